@@ -1,0 +1,73 @@
+cmake_minimum_required(VERSION 3.20)
+project(settle VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2")
+
+option(SETTLE_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SETTLE_BUILD_BENCH "Build the Google Benchmark suite" ON)
+
+find_package(SUNDIALS REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+
+# Version and git revision, recorded in every HDF5 file.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+  OUTPUT_VARIABLE SETTLE_GIT_REV OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT SETTLE_GIT_REV)
+  set(SETTLE_GIT_REV "unknown")
+endif()
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+# solver/: the hybrid integrator over CVODES. Knows nothing about robots.
+add_library(settle_solver STATIC
+  solver/hybrid.cpp
+  solver/recorder.cpp
+  solver/cvodes_driver.cpp
+  solver/fixed_step.cpp)
+target_include_directories(settle_solver PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(settle_solver PUBLIC
+  SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
+  SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
+  SUNDIALS::sunnonlinsolfixedpoint_shared)
+
+# models/: plant, references, disturbances, controllers, closed loops.
+add_library(settle_models STATIC
+  models/arm.cpp
+  models/signals.cpp
+  models/cffop.cpp
+  models/closed_loop.cpp
+  models/approach_law.cpp)
+target_include_directories(settle_models PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(settle_models PUBLIC settle_solver Eigen3::Eigen)
+
+# data/: scenario schema, loader and validator, HDF5 writer and reader.
+add_library(settle_data STATIC
+  data/scenario.cpp
+  data/h5io.cpp
+  data/run.cpp)
+target_include_directories(settle_data PUBLIC ${CMAKE_SOURCE_DIR} ${HDF5_C_INCLUDE_DIRS})
+target_compile_definitions(settle_data PRIVATE
+  SETTLE_VERSION="${PROJECT_VERSION}" SETTLE_GIT_REV="${SETTLE_GIT_REV}")
+target_link_libraries(settle_data PUBLIC settle_models tomlplusplus::tomlplusplus fmt::fmt ${HDF5_C_LIBRARIES})
+
+add_executable(settle app/main.cpp)
+target_link_libraries(settle PRIVATE settle_data CLI11::CLI11 fmt::fmt)
+
+if(SETTLE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SETTLE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

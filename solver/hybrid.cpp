@@ -1,0 +1,98 @@
+// settle/solver: options, names, the side fixed point and the run summary.
+#include "solver/hybrid.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace settle::solver {
+
+const char* to_string(Method m) { return m == Method::BDF ? "bdf" : "adams"; }
+
+const char* to_string(Mode m) {
+  switch (m) {
+    case Mode::Continuous: return "continuous";
+    case Mode::Sampled: return "sampled";
+    case Mode::Euler: return "euler";
+    case Mode::RK4: return "rk4";
+  }
+  return "?";
+}
+
+bool parse_method(const std::string& s, Method* m) {
+  if (s == "bdf") { *m = Method::BDF; return true; }
+  if (s == "adams") { *m = Method::Adams; return true; }
+  return false;
+}
+
+bool parse_mode(const std::string& s, Mode* m) {
+  for (Mode c : {Mode::Continuous, Mode::Sampled, Mode::Euler, Mode::RK4}) {
+    if (s == to_string(c)) { *m = c; return true; }
+  }
+  return false;
+}
+
+const char* to_string(Status s) {
+  switch (s) {
+    case Status::Ok: return "ok";
+    case Status::Terminated: return "terminated";
+    case Status::SolverFailure: return "solver_failure";
+    case Status::Zeno: return "zeno";
+    case Status::EventLimit: return "event_limit";
+    case Status::StepLimit: return "step_limit";
+    case Status::WallLimit: return "wall_limit";
+  }
+  return "?";
+}
+
+bool Options::IsValid(std::string* error) const {
+  auto fail = [&](const char* what) { if (error) *error = what; return false; };
+  if (!(std::isfinite(t0) && std::isfinite(t_final))) return fail("t0 and t_final must be finite");
+  if (!(t_final > t0)) return fail("t_final must be greater than t0");
+  if (!(rtol > 0 && std::isfinite(rtol))) return fail("rtol must be a positive number");
+  if (!(atol > 0 && std::isfinite(atol))) return fail("atol must be a positive number");
+  if (!(output_dt >= 0 && std::isfinite(output_dt))) return fail("output_dt must be >= 0");
+  if (!(step > 0 && std::isfinite(step))) return fail("step must be a positive number");
+  if (!(max_step >= 0 && std::isfinite(max_step))) return fail("max_step must be >= 0");
+  if (max_steps <= 0) return fail("max_steps must be positive");
+  if (max_events <= 0) return fail("max_events must be positive");
+  if (zeno_events < 2) return fail("zeno_events must be at least 2");
+  if (!(zeno_window > 0)) return fail("zeno_window must be positive");
+  if (!(max_wall_seconds >= 0)) return fail("max_wall_seconds must be >= 0");
+  return true;
+}
+
+void sides_from_state(HybridSystem& sys, double t, const double* x, std::vector<int>& sides,
+                      std::vector<double>& g) {
+  const auto& specs = sys.roots();
+  const std::size_t nr = specs.size();
+  sides.resize(nr, 0);
+  g.resize(nr);
+  if (nr == 0) return;
+  // A root may depend on other sides (saturation on the Theta/Xi branches): iterate. The
+  // dependency graph is acyclic in every system here, so nr + 1 passes always suffice.
+  for (std::size_t pass = 0; pass <= nr + 1; ++pass) {
+    sys.root_values(t, x, sides.data(), g.data());
+    bool changed = false;
+    for (std::size_t i = 0; i < nr; ++i) {
+      if (specs[i].latched && sides[i] == specs[i].latch_side) continue;
+      const int s = g[i] >= 0.0 ? 1 : -1;
+      if (s != sides[i]) { sides[i] = s; changed = true; }
+    }
+    if (!changed) return;
+  }
+}
+
+std::string Summary::BriefReport() const {
+  std::ostringstream o;
+  o << "status " << to_string(status) << " at t = " << t_end << " (" << to_string(options.mode)
+    << ", " << to_string(options.method) << ", rtol " << options.rtol << ", atol "
+    << options.atol << "): " << stats.steps << " steps, " << stats.rhs_evals << " rhs + "
+    << stats.rhs_evals_jac << " jacobian rhs evaluations, " << stats.jac_evals
+    << " jacobians, " << stats.newton_conv_fails << " newton failures, "
+    << stats.err_test_fails << " error-test failures, " << events.size() << " events, "
+    << stats.reinits << " restarts";
+  if (!message.empty()) o << "; " << message;
+  return o.str();
+}
+
+}  // namespace settle::solver

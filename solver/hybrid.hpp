@@ -1,0 +1,179 @@
+// settle/solver: the hybrid integrator's public interface.
+//
+// The solver integrates a *hybrid system*: smooth vector fields glued along switching
+// surfaces. A system declares a fixed list of root (witness) functions g_i(t, x). Each root
+// has a *side* s_i in {-1, +1}, the sign of g_i on the side of the surface the trajectory is
+// on. The sides are the system's discrete mode: the right-hand side reads its branches from
+// the sides (mode-locked, SOLVER.md item 1), never from the sign of the state, so between
+// events the vector field is smooth and CVODES' error control works as designed.
+//
+// When CVODES locates a root of g_i crossed in direction d, the solver sets s_i = d. A root
+// whose side is already d is a re-detection of an event just handled (SOLVER.md item 3) and
+// is ignored. After an event every other side is checked against the sign of its g at the
+// new mode; a side that disagrees (a surface jumped over by a discontinuity of the vector
+// field, e.g. tau_c jumping across a saturation edge when Xi switches branch) is switched too
+// and recorded as a jump event.
+//
+// The solver knows nothing about robots: it owns the sides, the event table and the
+// statistics, and drives CVODES (continuous and sampled-data modes) or a fixed-step
+// Euler/RK4 loop.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace settle::solver {
+
+// One declared root (witness) function.
+struct RootSpec {
+  std::string kind;        // e.g. "theta1", "xi", "sat_upper", "aso_ball", "coulomb"
+  int component = -1;      // joint / vector component, -1 when not applicable
+  std::string description; // one line, for reports
+  // A latched root switches to `latch_side` once and for all: after that its side never
+  // changes and it is no longer monitored (the ASO's frozen ball, MODEL.md §8).
+  bool latched = false;
+  int latch_side = -1;
+  // A terminal root stops the run when it fires (e.g. a reaching band for Theorem 2).
+  bool terminal = false;
+  // Monitored in sampled-data mode too (plant surfaces, e.g. Coulomb friction). Controller
+  // surfaces are evaluated at the samples instead.
+  bool plant = false;
+  // Pure restart roots (zero crossings of fractional-power arguments): the side is recorded
+  // but no branch depends on it.
+  bool restart_only = false;
+};
+
+// The system the solver integrates. All pointers are arrays of the declared sizes.
+class HybridSystem {
+ public:
+  virtual ~HybridSystem() = default;
+
+  virtual std::size_t num_states() const = 0;
+  virtual std::size_t num_quadratures() const = 0;
+  virtual const std::vector<RootSpec>& roots() const = 0;
+
+  virtual void initial_state(double t0, double* x) const = 0;
+  // Human-readable name of state component i (for failure messages), e.g. "q[1]".
+  virtual std::string state_label(std::size_t i) const { return "x[" + std::to_string(i) + "]"; }
+
+  // Mode-locked vector field. Return 0 on success, > 0 for a recoverable failure (CVODES
+  // retries with a smaller step), < 0 for an unrecoverable one.
+  virtual int rhs(double t, const double* x, const int* sides, double* xdot) = 0;
+  // Integrands of the quadrature components (IAE, ITAE, ISV, ...).
+  virtual int quadrature_rhs(double t, const double* x, const int* sides, double* qdot) = 0;
+  // Root function values for the given sides (a root may depend on other roots' sides).
+  virtual void root_values(double t, const double* x, const int* sides, double* g) = 0;
+
+  // Instants at which the vector field is discontinuous in time (e.g. reference steps).
+  virtual std::vector<double> time_events(double t0, double tf) const { return {}; }
+
+  // --- sampled-data support (SOLVER.md, "Sampled-data") ---------------------------------
+  // A system that supports sampling computes its control at a sample instant from the
+  // current state with branches taken from the state (sides passed in), holds it until the
+  // next sample, and advances its controller states by one explicit step of length h in x.
+  // While `held` is on, rhs() integrates the plant with the held input and zero controller
+  // state derivatives, and quadrature_rhs() uses the held input.
+  virtual bool supports_sampling() const { return false; }
+  virtual void sample(double t, double* x, const int* sides, double h) {}
+  virtual void set_held(bool on) {}
+};
+
+// One recorded event.
+struct Event {
+  double t = 0.0;
+  int root = -1;          // index into HybridSystem::roots()
+  int direction = 0;      // +1: g rose through 0, -1: g fell through 0
+  bool located = true;    // false: a jump (side disagreed after another event), or a
+                          // fixed-step branch change (no location)
+  std::vector<double> x;  // state at the event
+};
+
+enum class Method { BDF, Adams };
+enum class Mode { Continuous, Sampled, Euler, RK4 };
+
+const char* to_string(Method m);
+const char* to_string(Mode m);
+bool parse_method(const std::string& s, Method* m);
+bool parse_mode(const std::string& s, Mode* m);
+
+// Integration options (Ceres style: documented defaults, validated beside their definition).
+struct Options {
+  Mode mode = Mode::Continuous;
+  Method method = Method::BDF;     // BDF + Newton (dense DQ Jacobian) or Adams + fixed point
+  double t0 = 0.0;
+  double t_final = 10.0;
+  double rtol = 1e-8;              // CVODES relative tolerance (states and quadratures)
+  double atol = 1e-10;             // CVODES absolute tolerance (states and quadratures)
+  double output_dt = 1e-3;         // uniform output spacing (dense interpolation); <= 0: none
+  double step = 1e-3;              // sample period (sampled) or fixed step (euler, rk4)
+  double max_step = 0.0;           // CVODES maximum step; 0 = unlimited
+  long max_steps = 50000000;       // total internal steps over the run (CVODES mxstep is
+                                   // set to what remains of it before every call)
+  long max_events = 200000;        // total located events over the run
+  int zeno_events = 100;           // this many events ...
+  double zeno_window = 1e-9;       // ... within this time span is a Zeno burst: stop
+  double max_wall_seconds = 0.0;   // 0 = unlimited
+  bool record_event_states = true; // keep the state vector in each Event
+
+  bool IsValid(std::string* error) const;
+};
+
+enum class Status { Ok, Terminated, SolverFailure, Zeno, EventLimit, StepLimit, WallLimit };
+const char* to_string(Status s);
+
+struct Statistics {
+  long steps = 0;
+  long rhs_evals = 0;          // right-hand sides (integration)
+  long rhs_evals_jac = 0;      // right-hand sides spent on difference-quotient Jacobians
+  long jac_evals = 0;
+  long lin_setups = 0;
+  long newton_iters = 0;
+  long newton_conv_fails = 0;
+  long err_test_fails = 0;
+  long root_evals = 0;
+  long reinits = 0;
+  long ignored_redetections = 0;
+  long samples = 0;
+  std::map<std::string, long> events_by_kind;
+  double wall_seconds = 0.0;
+};
+
+// Receives every output row. kind: 0 = uniform output time, 1 = event (left limit, old
+// sides), 2 = event (right limit, new sides), 3 = start, 4 = end.
+class Observer {
+ public:
+  virtual ~Observer() = default;
+  virtual void on_row(double t, const double* x, const double* quad, const int* sides,
+                      int kind) = 0;
+};
+
+struct Summary {
+  Status status = Status::Ok;
+  std::string message;          // why the run stopped when status != Ok
+  double t_end = 0.0;
+  std::vector<double> x_end;
+  std::vector<double> quad_end;
+  std::vector<int> sides_end;
+  std::vector<Event> events;
+  Statistics stats;
+  Options options;
+
+  bool ok() const { return status == Status::Ok || status == Status::Terminated; }
+  std::string BriefReport() const;
+};
+
+// Integrate sys over [opts.t0, opts.t_final] in opts.mode. Never throws for numerical
+// failure: the Summary says what happened and where.
+Summary integrate(HybridSystem& sys, const Options& opts, Observer* observer = nullptr);
+
+// The sides implied by the state: iterate s_i = sign(g_i(x; s)) to a fixed point (a root may
+// depend on other sides), respecting latched roots. `sides` holds the current sides on entry
+// (used for latches and as the starting point).
+void sides_from_state(HybridSystem& sys, double t, const double* x, std::vector<int>& sides,
+                      std::vector<double>& g_work);
+
+}  // namespace settle::solver

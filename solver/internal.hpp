@@ -1,0 +1,64 @@
+// settle/solver internal: what the CVODES driver and the fixed-step loop share: the current
+// state, the sides (modes), event bookkeeping (re-detection, jumps, Zeno guard), output rows.
+#pragma once
+
+#include <deque>
+#include <vector>
+
+#include "solver/hybrid.hpp"
+
+namespace settle::solver {
+
+class Recorder {
+ public:
+  Recorder(HybridSystem& sys, const Options& opts, Observer* obs);
+
+  std::vector<double> x, q;  // current state and quadratures
+  std::vector<int> sides;    // current modes
+  bool held = false;         // sampled-data mode: controller surfaces are not monitored
+  Summary summary;
+
+  // Initialise state, quadratures and sides at t0.
+  void start(double t0);
+  // Root values as CVODES must see them: latched (done) roots and, in held mode, controller
+  // roots are masked by a constant so they never fire.
+  void masked_roots(double t, const double* xs, double* g);
+  // Apply the roots CVODES reported (directions in found[i]); record events, switch sides,
+  // reconcile the other sides, check the Zeno guard and terminal roots. Returns true when any
+  // side changed (the integrator must restart).
+  bool handle_roots(double t, const int* found);
+  // At a time event (discontinuity in t): reconcile every side with the state.
+  void after_time_event(double t);
+  // Sampled-data: sides from the state, then the system's sample().
+  void do_sample(double t, double h);
+  // Fixed-step modes: re-derive the sides from the state after a step and count changes
+  // as unlocated events.
+  void update_sides_fixed_step(double t);
+
+  double next_output_time() const;
+  void emit_output(double t);  // a uniform output row at t (advances the output clock)
+  void emit(double t, int kind);
+  void finish(double t);
+
+ private:
+  // Switch side i to s as an event at t; records it. Returns false if the side already is s.
+  bool switch_side(double t, std::size_t i, int s, bool located, int direction);
+  // Switch every side that disagrees with the sign of its root value (not those in skip;
+  // with keep_on_zero not those exactly on their surface), recording each switch as an
+  // unlocated event, except plant sides when silent_plant.
+  void settle(double t, const std::vector<char>* skip, bool keep_on_zero, bool silent_plant);
+  void zeno_check(double t);
+
+  HybridSystem& sys_;
+  const Options& opts_;
+  Observer* obs_;
+  std::vector<double> g_;
+  std::deque<double> recent_;
+  long k_out_ = 1;
+  double t0_ = 0.0;
+};
+
+Summary integrate_cvodes(HybridSystem& sys, const Options& opts, Observer* obs);
+Summary integrate_fixed_step(HybridSystem& sys, const Options& opts, Observer* obs);
+
+}  // namespace settle::solver

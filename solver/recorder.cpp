@@ -1,0 +1,177 @@
+// settle/solver: event bookkeeping shared by every integration mode.
+#include <cmath>
+#include <stdexcept>
+
+#include "solver/internal.hpp"
+
+namespace settle::solver {
+
+Recorder::Recorder(HybridSystem& sys, const Options& opts, Observer* obs)
+    : sys_(sys), opts_(opts), obs_(obs) {}
+
+void Recorder::start(double t0) {
+  t0_ = t0;
+  k_out_ = 1;
+  x.assign(sys_.num_states(), 0.0);
+  q.assign(sys_.num_quadratures(), 0.0);
+  sys_.initial_state(t0, x.data());
+  sides.assign(sys_.roots().size(), 0);
+  sides_from_state(sys_, t0, x.data(), sides, g_);
+  summary = Summary{};
+  summary.options = opts_;
+}
+
+void Recorder::masked_roots(double t, const double* xs, double* g) {
+  const auto& specs = sys_.roots();
+  sys_.root_values(t, xs, sides.data(), g);
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    if (specs[i].latched && sides[i] == specs[i].latch_side) g[i] = specs[i].latch_side;
+    else if (held && !specs[i].plant) g[i] = 1.0;
+  }
+}
+
+bool Recorder::switch_side(double t, std::size_t i, int s, bool located, int direction) {
+  if (sides[i] == s) return false;
+  sides[i] = s;
+  Event e;
+  e.t = t;
+  e.root = static_cast<int>(i);
+  e.direction = direction;
+  e.located = located;
+  if (opts_.record_event_states) e.x = x;
+  summary.events.push_back(std::move(e));
+  ++summary.stats.events_by_kind[sys_.roots()[i].kind];
+  return true;
+}
+
+void Recorder::settle(double t, const std::vector<char>* skip, bool keep_on_zero,
+                      bool silent_plant) {
+  const auto& specs = sys_.roots();
+  g_.resize(specs.size());
+  // A root may depend on other sides (saturation on the Theta/Xi branches): iterate to the
+  // fixed point; the dependencies are acyclic, so nr + 1 passes suffice.
+  for (std::size_t pass = 0; pass <= specs.size() + 1; ++pass) {
+    masked_roots(t, x.data(), g_.data());
+    bool changed = false;
+    for (std::size_t i = 0; i < specs.size(); ++i) {
+      if ((skip && (*skip)[i]) || (specs[i].latched && sides[i] == specs[i].latch_side)) continue;
+      if (held && !specs[i].plant) continue;
+      if (keep_on_zero && g_[i] == 0.0) continue;  // on the surface: keep the side it came from
+      const int s = g_[i] >= 0.0 ? 1 : -1;
+      if (s == sides[i]) continue;
+      changed = true;
+      if (silent_plant && specs[i].plant) sides[i] = s;
+      else switch_side(t, i, s, false, s);
+    }
+    if (!changed) return;
+  }
+}
+
+void Recorder::zeno_check(double t) {
+  recent_.push_back(t);
+  while (recent_.size() > static_cast<std::size_t>(opts_.zeno_events)) recent_.pop_front();
+  if (recent_.size() == static_cast<std::size_t>(opts_.zeno_events) &&
+      recent_.back() - recent_.front() <= opts_.zeno_window) {
+    summary.status = Status::Zeno;
+    summary.message = "Zeno burst: " + std::to_string(opts_.zeno_events) + " events within " +
+                      std::to_string(recent_.back() - recent_.front()) + " s before t = " +
+                      std::to_string(t) + " (last: " +
+                      sys_.roots()[summary.events.back().root].kind + ")";
+  }
+  if (static_cast<long>(summary.events.size()) >= opts_.max_events && summary.status == Status::Ok) {
+    summary.status = Status::EventLimit;
+    summary.message = "event limit of " + std::to_string(opts_.max_events) + " reached at t = " +
+                      std::to_string(t);
+  }
+}
+
+bool Recorder::handle_roots(double t, const int* found) {
+  const auto& specs = sys_.roots();
+  const std::vector<int> old_sides = sides;
+  std::vector<char> skip(specs.size(), 0);
+  bool changed = false, terminal = false;
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    if (found[i] == 0) continue;
+    skip[i] = 1;
+    const int d = found[i] > 0 ? 1 : -1;
+    if (switch_side(t, i, d, true, d)) {
+      changed = true;
+      terminal = terminal || specs[i].terminal;
+    } else {
+      ++summary.stats.ignored_redetections;  // the surface just handled, seen again
+    }
+  }
+  if (!changed) return false;
+  if (obs_) {
+    // Left limit: the state with the old modes.
+    obs_->on_row(t, x.data(), q.data(), old_sides.data(), 1);
+  }
+  settle(t, &skip, true, false);
+  if (obs_) obs_->on_row(t, x.data(), q.data(), sides.data(), 2);
+  zeno_check(t);
+  if (terminal && summary.status == Status::Ok) {
+    summary.status = Status::Terminated;
+    summary.message = "terminal root " + specs[summary.events.back().root].kind + " at t = " +
+                      std::to_string(t);
+  }
+  return true;
+}
+
+void Recorder::after_time_event(double t) {
+  const std::vector<int> old_sides = sides;
+  std::vector<char> skip(sys_.roots().size(), 0);
+  const std::size_t before = summary.events.size();
+  settle(t, &skip, true, false);
+  if (summary.events.size() != before && obs_) {
+    obs_->on_row(t, x.data(), q.data(), old_sides.data(), 1);
+    obs_->on_row(t, x.data(), q.data(), sides.data(), 2);
+  }
+}
+
+void Recorder::do_sample(double t, double h) {
+  // Branches from the state, as a digital controller computes them; latches persist.
+  const bool was_held = held;
+  held = false;
+  sys_.set_held(false);  // the branches come from the fresh control, not the held one
+  settle(t, nullptr, false, true);
+  held = was_held;
+  sys_.set_held(was_held);
+  sys_.sample(t, x.data(), sides.data(), h);
+}
+
+void Recorder::update_sides_fixed_step(double t) { settle(t, nullptr, false, false); }
+
+double Recorder::next_output_time() const {
+  if (opts_.output_dt <= 0) return opts_.t_final;
+  return std::min(opts_.t_final, t0_ + static_cast<double>(k_out_) * opts_.output_dt);
+}
+
+void Recorder::emit_output(double t) {
+  if (opts_.output_dt <= 0) return;
+  const double tol = 1e-12 * std::max(1.0, std::abs(t));
+  if (t + tol < next_output_time()) return;
+  if (t < opts_.t_final - tol) emit(t, 0);  // the end row is emitted by finish()
+  while (next_output_time() <= t + tol && next_output_time() < opts_.t_final) ++k_out_;
+}
+
+void Recorder::emit(double t, int kind) {
+  if (obs_) obs_->on_row(t, x.data(), q.data(), sides.data(), kind);
+}
+
+void Recorder::finish(double t) {
+  summary.t_end = t;
+  summary.x_end = x;
+  summary.quad_end = q;
+  summary.sides_end = sides;
+  emit(t, 4);
+}
+
+Summary integrate(HybridSystem& sys, const Options& opts, Observer* observer) {
+  std::string err;
+  if (!opts.IsValid(&err)) throw std::invalid_argument("invalid solver options: " + err);
+  if (opts.mode == Mode::Euler || opts.mode == Mode::RK4)
+    return integrate_fixed_step(sys, opts, observer);
+  return integrate_cvodes(sys, opts, observer);
+}
+
+}  // namespace settle::solver
