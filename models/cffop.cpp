@@ -1,0 +1,272 @@
+// settle/models: the CFFOP-FNITSM controllers of MODEL.md §4-9 (eq 22, 26-29, 44, 48-50)
+// and the zero controller.
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <stdexcept>
+
+#include "models/closed_loop.hpp"
+#include "models/functions.hpp"
+
+namespace settle::models {
+namespace {
+
+// tau_c = 0: the open-loop arm (energy tests, free response).
+class NoController final : public Controller {
+ public:
+  std::string name() const override { return "none"; }
+  void declare(Layout&, Layout&, RootTable&) override {}
+  void initial_state(double*) const override {}
+  void command(const LoopContext& c, const double*, const int*, VecN& tau_c) override {
+    tau_c.setZero(c.n);
+  }
+  void derivatives(const LoopContext&, const double*, const int*, const VecN&, const VecN&,
+                   double*) override {}
+  void root_values(const LoopContext&, const double*, const int*, double*) override {}
+  void signals(double*) const override {}
+};
+
+class CffopFnitsmc final : public Controller {
+ public:
+  CffopFnitsmc(const CffopParams& p, int n, const LoopOptions& o) : p_(p), n_(n), opts_(o) {
+    use_nn_ = p.kind == ControllerKind::CffopFnitsmcNn || p.kind == ControllerKind::CffopFnitsmcNnAso;
+    use_aso_ = p.kind == ControllerKind::CffopFnitsmcNnAso;
+    l_ = use_nn_ ? p.nodes : 0;
+    auto need = [&](const VecN& v, const char* what) {
+      if (v.size() != n) throw std::invalid_argument(std::string("controller.") + what + " must have one entry per joint");
+    };
+    need(p.p1, "p1"); need(p.r1, "r1"); need(p.r2, "r2"); need(p.eps1, "eps1"); need(p.eps2, "eps2");
+    if (p.approach == ApproachLaw::Cffop) { need(p.a3, "a3"); need(p.a4, "a4"); need(p.eps4, "eps4"); }
+    else { need(p.a1, "a1"); need(p.a2, "a2"); }
+    if (use_nn_) {
+      need(p.gamma_W, "nn.gamma_W");
+      if (l_ < 2) throw std::invalid_argument("controller.nn.nodes must be at least 2");
+    }
+    if (use_aso_) {
+      need(p.k1, "aso.k1"); need(p.k2, "aso.k2"); need(p.k3, "aso.k3");
+      need(p.K1, "aso.K1"); need(p.K2, "aso.K2"); need(p.zeta_init, "aso.zeta_init");
+    }
+    Phi_.setZero(l_);
+    X_.setZero(4 * n);
+  }
+
+  std::string name() const override {
+    switch (p_.kind) {
+      case ControllerKind::CffopFnitsmcNn: return "cffop_fnitsmc_nn";
+      case ControllerKind::CffopFnitsmcNnAso: return "cffop_fnitsmc_nn_aso";
+      default: return "cffop_fnitsmc";
+    }
+  }
+
+  void declare(Layout& st, Layout& sg, RootTable& roots) override {
+    off_I_ = st.add("I", n_, 1, "rad/s", "FNITSM integral term I (eq 22)");
+    if (use_nn_) {
+      off_W_ = st.add("W_hat", l_, n_, "rad/s^2", "ARBFNN output weights W-hat (eq 37)");
+      off_c_ = st.add("c_hat", l_, 1, "", "ARBFNN centres c-hat (one per node, equal in all 4n inputs; eq 37)");
+      off_b_ = st.add("b_hat", l_, 1, "", "ARBFNN widths b-hat (eq 37)");
+    }
+    if (use_aso_) off_z_ = st.add("zeta", n_, 1, "", "ASO compensator state zeta (eq 25)");
+    sg_e2_ = sg.add("e2", n_, 1, "rad/s", "e2 = e1' + p1 e1 (eq 9)");
+    sg_s_ = sg.add("s", n_, 1, "rad/s", "FNITSM surface s = e2 + I (eq 22)");
+    sg_th1_ = sg.add("theta1", n_, 1, "", "Theta(e1, omega1, sigma1, eps1) (eq 22)");
+    sg_th2_ = sg.add("theta2", n_, 1, "", "Theta(e2, omega2, sigma2, eps2) (eq 22)");
+    sg_xi_ = sg.add("xi", n_, 1, "", "Xi(s, alpha4, beta3, eps4) (eq 44); 0 for the power law");
+    sg_eq_ = sg.add("tau_eq", n_, 1, "N m", "equivalent control (eq 26)");
+    sg_nn_ = sg.add("tau_NN", n_, 1, "N m", "network compensation M-hat W-hat^T Phi (eq 27)");
+    sg_ac1_ = sg.add("tau_ac1", n_, 1, "N m", "approach-law torque M-hat (a3 s + a4 Xi) (eq 48)");
+    sg_a2_ = sg.add("tau_a2", n_, 1, "N m", "saturation compensation M-hat (K1 zeta + K2 sig^alpha1(s)) (eq 29)");
+    if (use_nn_) {
+      sg_Fhat_ = sg.add("F_hat", n_, 1, "rad/s^2", "network estimate of F_d: W-hat^T Phi (eq 20)");
+      sg_Phi_ = sg.add("Phi", l_, 1, "", "hidden-layer outputs Phi(X) (eq 14)");
+    }
+    if (use_aso_) sg_aso_ = sg.add("aso_active", 1, 1, "", "1 while the ASO integrates, 0 once frozen in the zeta0 ball");
+    r_th1_ = static_cast<int>(roots.specs.size());
+    for (int i = 0; i < n_; ++i) roots.add({"theta1", i, "|e1| - eps1 (Theta branch)"});
+    r_th2_ = static_cast<int>(roots.specs.size());
+    for (int i = 0; i < n_; ++i) roots.add({"theta2", i, "|e2| - eps2 (Theta branch)"});
+    r_xi_ = static_cast<int>(roots.specs.size());
+    if (p_.approach == ApproachLaw::Cffop)
+      for (int i = 0; i < n_; ++i) roots.add({"xi", i, "|s| - eps4 (Xi branch)"});
+    if (use_aso_) {
+      solver::RootSpec r{"aso_ball", -1, "||zeta|| - zeta0 (ASO freezes inside the ball)"};
+      r.latched = true;
+      r.latch_side = -1;
+      r_aso_ = roots.add(r);
+    }
+    r_zero_ = static_cast<int>(roots.specs.size());
+    if (opts_.power_zero_events) {
+      for (const char* k : {"zero_e1", "zero_e2", "zero_s"}) {
+        for (int i = 0; i < n_; ++i) {
+          solver::RootSpec r{k, i, "zero crossing of a fractional-power argument (restart only)"};
+          r.restart_only = true;
+          roots.add(r);
+        }
+      }
+    }
+  }
+
+  void initial_state(double* x) const override {
+    for (int i = 0; i < n_; ++i) x[off_I_ + i] = 0.0;  // I(0) = 0 (eq 22)
+    if (use_nn_) {
+      for (int k = 0; k < l_ * n_; ++k) x[off_W_ + k] = p_.W0;
+      for (int j = 0; j < l_; ++j) {
+        x[off_c_ + j] = p_.c_min + (p_.c_max - p_.c_min) * j / (l_ - 1);  // assumed spread
+        x[off_b_ + j] = p_.b0;
+      }
+    }
+    if (use_aso_)
+      for (int i = 0; i < n_; ++i) x[off_z_ + i] = p_.zeta_init[i];
+  }
+
+  void command(const LoopContext& c, const double* x, const int* sides, VecN& tau_c) override {
+    const int n = n_;
+    e1_ = c.qr - c.q;                                      // eq 9
+    e1d_ = c.qr_d - c.qd;
+    e2_ = e1d_ + p_.p1.cwiseProduct(e1_);
+    esd_ = c.qr_dd + p_.p1.cwiseProduct(e1d_);             // e_s' = q_r'' + p1 e1'
+    s_ = e2_ + Eigen::Map<const Eigen::VectorXd>(x + off_I_, n);  // eq 22
+    th1_.resize(n); th2_.resize(n); xi_.setZero(n); v_.resize(n);
+    for (int i = 0; i < n; ++i) {
+      th1_[i] = theta(e1_[i], p_.omega1, p_.sigma1, p_.eps1[i], sides[r_th1_ + i] > 0);
+      th2_[i] = theta(e2_[i], p_.omega2, p_.sigma2, p_.eps2[i], sides[r_th2_ + i] > 0);
+      if (p_.approach == ApproachLaw::Cffop) {
+        xi_[i] = xi(s_[i], p_.alpha4, p_.beta3, p_.eps4[i], sides[r_xi_ + i] > 0, p_.xi_form);
+        v_[i] = p_.a3[i] * s_[i] + p_.a4[i] * xi_[i];     // eq 44
+      } else {
+        v_[i] = p_.a1[i] * s_[i] + p_.a2[i] * sig(s_[i], p_.alpha2);  // eq 28
+      }
+    }
+    tau_eq_.noalias() = c.M_hat * (esd_ + p_.r1.cwiseProduct(th1_) + p_.r2.cwiseProduct(th2_));
+    tau_eq_ += c.N_hat;                                    // eq 26
+    tau_ac1_.noalias() = c.M_hat * v_;                     // eq 48
+    tau_nn_.setZero(n);
+    Fhat_.setZero(n);
+    if (use_nn_) {
+      // X = [e1; e2; q; q'] (MODEL.md §7)
+      X_ << e1_, e2_, c.q, c.qd;
+      const double* ch = x + off_c_;
+      const double* bh = x + off_b_;
+      const double sumX = X_.sum(), sumX2 = X_.squaredNorm();
+      const double m = static_cast<double>(X_.size());
+      for (int j = 0; j < l_; ++j) {
+        // ||X - c_j 1||^2, guarded against cancellation below zero
+        const double d2 = std::max(0.0, sumX2 - 2.0 * ch[j] * sumX + m * ch[j] * ch[j]);
+        const double b2 = bh[j] * bh[j];
+        // Guarded: a collapsed width (b-hat -> 0) gives Phi = 0 (or 1 exactly at the centre),
+        // never NaN.
+        Phi_[j] = b2 > 0.0 ? std::exp(-d2 / (2.0 * b2)) : (d2 == 0.0 ? 1.0 : 0.0);
+      }
+      const Eigen::Map<const Eigen::MatrixXd> W(x + off_W_, l_, n);
+      Fhat_.noalias() = W.transpose() * Phi_;              // eq 20
+      tau_nn_.noalias() = c.M_hat * Fhat_;                 // eq 27
+    }
+    tau_a2_.setZero(n);
+    if (use_aso_) {
+      VecN a(n);
+      for (int i = 0; i < n; ++i)
+        a[i] = p_.K1[i] * x[off_z_ + i] + p_.K2[i] * sig(s_[i], p_.alpha1);
+      tau_a2_.noalias() = c.M_hat * a;                     // eq 29
+    }
+    tau_c = tau_eq_ + tau_nn_ + tau_ac1_ + tau_a2_;        // eq 48-50
+  }
+
+  void derivatives(const LoopContext& c, const double* x, const int* sides, const VecN& tau_c,
+                   const VecN& tau_m, double* xdot) override {
+    const int n = n_;
+    for (int i = 0; i < n; ++i)
+      xdot[off_I_ + i] = p_.r1[i] * th1_[i] + p_.r2[i] * th2_[i];  // eq 22
+    const double ns = s_.norm();
+    if (use_nn_) {
+      const Eigen::Map<const Eigen::MatrixXd> W(x + off_W_, l_, n);
+      Eigen::Map<Eigen::MatrixXd> dW(xdot + off_W_, l_, n);
+      for (int j = 0; j < n; ++j)                          // (Phi s^T - ||s|| W) Gamma_W
+        dW.col(j) = (Phi_ * s_[j] - ns * W.col(j)) * p_.gamma_W[j];
+      for (int k = 0; k < l_; ++k) {
+        xdot[off_c_ + k] = -p_.gamma_c * ns * x[off_c_ + k];  // eq 37
+        xdot[off_b_ + k] = -p_.gamma_b * ns * x[off_b_ + k];
+      }
+    }
+    if (use_aso_) {
+      const bool active = sides[r_aso_] > 0;
+      aso_active_ = active;
+      if (!active) {
+        for (int i = 0; i < n; ++i) xdot[off_z_ + i] = 0.0;  // frozen in the ball (eq 25)
+      } else {
+        const Eigen::Map<const Eigen::VectorXd> z(x + off_z_, n);
+        const VecN dtau = tau_m - tau_c;                   // eq 12
+        const VecN Binv_dtau = c.M_hat.llt().solve(dtau);  // -B dtau
+        const double z2 = z.squaredNorm();
+        double quad = 0.0;
+        for (int i = 0; i < n; ++i) quad += p_.k3[i] * dtau[i] * dtau[i];
+        const double inward = (std::abs(s_.dot(Binv_dtau)) + 0.5 * quad) / z2;
+        for (int i = 0; i < n; ++i) {
+          xdot[off_z_ + i] = -p_.k1[i] * sig(z[i], p_.alpha1) - p_.k2[i] * sig(z[i], p_.beta1) +
+                             p_.k3[i] * dtau[i] - inward * z[i];  // eq 25
+        }
+      }
+    }
+  }
+
+  void root_values(const LoopContext& c, const double* x, const int* sides, double* g) override {
+    for (int i = 0; i < n_; ++i) {
+      g[r_th1_ + i] = std::abs(e1_[i]) - p_.eps1[i];
+      g[r_th2_ + i] = std::abs(e2_[i]) - p_.eps2[i];
+      if (p_.approach == ApproachLaw::Cffop) g[r_xi_ + i] = std::abs(s_[i]) - p_.eps4[i];
+    }
+    if (use_aso_) g[r_aso_] = Eigen::Map<const Eigen::VectorXd>(x + off_z_, n_).norm() - p_.zeta0;
+    if (opts_.power_zero_events) {
+      for (int i = 0; i < n_; ++i) {
+        g[r_zero_ + i] = e1_[i];
+        g[r_zero_ + n_ + i] = e2_[i];
+        g[r_zero_ + 2 * n_ + i] = s_[i];
+      }
+    }
+  }
+
+  void signals(double* out) const override {
+    for (int i = 0; i < n_; ++i) {
+      out[sg_e2_ + i] = e2_[i];
+      out[sg_s_ + i] = s_[i];
+      out[sg_th1_ + i] = th1_[i];
+      out[sg_th2_ + i] = th2_[i];
+      out[sg_xi_ + i] = xi_[i];
+      out[sg_eq_ + i] = tau_eq_[i];
+      out[sg_nn_ + i] = tau_nn_[i];
+      out[sg_ac1_ + i] = tau_ac1_[i];
+      out[sg_a2_ + i] = tau_a2_[i];
+    }
+    if (use_nn_) {
+      for (int i = 0; i < n_; ++i) out[sg_Fhat_ + i] = Fhat_[i];
+      for (int j = 0; j < l_; ++j) out[sg_Phi_ + j] = Phi_[j];
+    }
+    if (use_aso_) out[sg_aso_] = aso_active_ ? 1.0 : 0.0;
+  }
+
+  bool estimate(VecN& F_hat) const override {
+    if (!use_nn_) return false;
+    F_hat = Fhat_;
+    return true;
+  }
+
+ private:
+  CffopParams p_;
+  int n_, l_ = 0;
+  LoopOptions opts_;
+  bool use_nn_ = false, use_aso_ = false, aso_active_ = true;
+  int off_I_ = 0, off_W_ = 0, off_c_ = 0, off_b_ = 0, off_z_ = 0;
+  int sg_e2_ = 0, sg_s_ = 0, sg_th1_ = 0, sg_th2_ = 0, sg_xi_ = 0, sg_eq_ = 0, sg_nn_ = 0,
+      sg_ac1_ = 0, sg_a2_ = 0, sg_Fhat_ = 0, sg_Phi_ = 0, sg_aso_ = 0;
+  int r_th1_ = 0, r_th2_ = 0, r_xi_ = 0, r_aso_ = -1, r_zero_ = 0;
+  // Workspace from the last command().
+  VecN e1_, e1d_, e2_, esd_, s_, th1_, th2_, xi_, v_, tau_eq_, tau_ac1_, tau_nn_, tau_a2_, Fhat_;
+  Eigen::VectorXd Phi_, X_;
+};
+
+}  // namespace
+
+std::unique_ptr<Controller> make_controller(const CffopParams& p, int joints,
+                                            const LoopOptions& opts) {
+  if (p.kind == ControllerKind::None) return std::make_unique<NoController>();
+  return std::make_unique<CffopFnitsmc>(p, joints, opts);
+}
+
+}  // namespace settle::models

@@ -1,0 +1,252 @@
+#include "models/closed_loop.hpp"
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include "models/functions.hpp"
+
+namespace settle::models {
+
+ClosedLoop::ClosedLoop(const PlantParams& plant, const ReferenceParams& ref,
+                       const DisturbanceParams& dist, std::unique_ptr<Controller> controller,
+                       const LoopOptions& opts)
+    : plant_(plant),
+      n_(plant.joints),
+      truth_(plant.truth),
+      nominal_(plant.nominal),
+      reference_(ref, plant.joints),
+      disturbance_(dist, plant.joints),
+      controller_(std::move(controller)),
+      opts_(opts) {
+  if (n_ != truth_.joints()) throw std::invalid_argument("the two-link arm has 2 joints");
+  if (!controller_) throw std::invalid_argument("closed loop without a controller");
+  auto need = [&](const VecN& v, const char* what) {
+    if (v.size() != n_) throw std::invalid_argument(std::string(what) + " must have one entry per joint");
+  };
+  need(plant_.tau_max, "plant.tau_max");
+  need(plant_.q0, "plant.q0");
+  need(plant_.qd0, "plant.qd0");
+  for (auto* f : {&plant_.friction.viscous, &plant_.friction.coulomb,
+                  &plant_.friction_nominal.viscous, &plant_.friction_nominal.coulomb})
+    if (f->size() == 0) f->setZero(n_);
+  off_q_ = states_.add("q", n_, 1, "rad", "joint positions (eq 6)");
+  off_qd_ = states_.add("qd", n_, 1, "rad/s", "joint velocities (eq 6)");
+  sig_qr_ = signals_.add("q_r", n_, 1, "rad", "reference (eq 46)");
+  sig_qr_d_ = signals_.add("q_r_dot", n_, 1, "rad/s", "reference velocity (exact)");
+  sig_qr_dd_ = signals_.add("q_r_ddot", n_, 1, "rad/s^2", "reference acceleration (exact)");
+  sig_e1_ = signals_.add("e1", n_, 1, "rad", "tracking error e1 = q_r - q (eq 9)");
+  sig_e1d_ = signals_.add("e1_dot", n_, 1, "rad/s", "error rate q_r' - q'");
+  sig_tau_c_ = signals_.add("tau_c", n_, 1, "N m", "commanded torque (before saturation)");
+  sig_tau_m_ = signals_.add("tau_m", n_, 1, "N m", "applied torque sat(tau_c) (eq 3, 11)");
+  sig_dtau_ = signals_.add("delta_tau", n_, 1, "N m", "saturation depth tau_m - tau_c (eq 12)");
+  sig_tau_d_ = signals_.add("tau_d", n_, 1, "N m", "external disturbance (eq 47)");
+  sig_qdd_ = signals_.add("q_ddot", n_, 1, "rad/s^2", "true joint acceleration");
+  sig_Fd_ = signals_.add("F_d", n_, 1, "rad/s^2",
+                         "true lumped uncertainty M-hat^-1 (tau_m - N-hat) - q'' (MODEL.md §3)");
+  sig_sat_ = signals_.add("saturated", n_, 1, "", "saturation branch per joint: -1 lower, 0 linear, +1 upper");
+  sig_energy_ = signals_.add("energy", 1, 1, "J", "mechanical energy 1/2 q'^T M q' + P(q) of the true plant");
+  root_sat_ = -1;
+  for (int i = 0; i < n_; ++i) {
+    const int a = roots_.add({"sat_upper", i, "tau_c - tau_max (upper saturation edge)"});
+    roots_.add({"sat_lower", i, "tau_c + tau_max (lower saturation edge)"});
+    if (i == 0) root_sat_ = a;
+  }
+  root_coulomb_.assign(n_, -1);
+  for (int i = 0; i < n_; ++i) {
+    if (plant_.friction.coulomb[i] != 0.0 || plant_.friction_nominal.coulomb[i] != 0.0) {
+      solver::RootSpec r{"coulomb", i, "joint velocity (sign of Coulomb friction)"};
+      r.plant = true;
+      root_coulomb_[i] = roots_.add(r);
+    }
+  }
+  controller_->declare(states_, signals_, roots_);
+  if (const Block* b = signals_.find("F_hat")) sig_Fhat_ = b->offset;
+  held_signals_.assign(signals_.size(), 0.0);
+  tau_c_.setZero(n_);
+  tau_m_.setZero(n_);
+  held_tau_c_.setZero(n_);
+  held_tau_m_.setZero(n_);
+}
+
+void ClosedLoop::initial_state(double t0, double* x) const {
+  for (int i = 0; i < states_.size(); ++i) x[i] = 0.0;
+  for (int i = 0; i < n_; ++i) {
+    x[off_q_ + i] = plant_.q0[i];
+    x[off_qd_ + i] = plant_.qd0[i];
+  }
+  controller_->initial_state(x);
+}
+
+double ClosedLoop::coulomb_sign(int i, const int* sides, const VecN& qd) const {
+  if (root_coulomb_[i] < 0) return 0.0;
+  return sides[root_coulomb_[i]] > 0 ? 1.0 : -1.0;
+}
+
+void ClosedLoop::plant_acceleration(double t, const VecN& q, const VecN& qd, const VecN& tau_m,
+                                    const int* sides, VecN& qdd) const {
+  MatN M, C;
+  VecN G, tau_d, rhs(n_);
+  truth_.mass(q, M);
+  truth_.coriolis(q, qd, C);
+  truth_.gravity(q, G);
+  disturbance_.eval(t, tau_d);
+  for (int i = 0; i < n_; ++i) {
+    rhs[i] = tau_m[i] - G[i] - plant_.friction.viscous[i] * qd[i] -
+             plant_.friction.coulomb[i] * coulomb_sign(i, sides, qd) - tau_d[i];
+  }
+  rhs.noalias() -= C * qd;
+  qdd = M.llt().solve(rhs);  // eq 6
+}
+
+void ClosedLoop::evaluate(double t, const double* x, const int* sides, bool want_derivs,
+                          double* xdot) {
+  const std::size_t nx = static_cast<std::size_t>(states_.size()), nr = roots_.specs.size();
+  if (cache_valid_ && cache_t_ == t && cache_held_ == held_ && (!want_derivs || cache_derivs_) &&
+      std::equal(x, x + nx, cache_x_.begin()) && std::equal(sides, sides + nr, cache_sides_.begin())) {
+    if (want_derivs) std::copy(cache_xdot_.begin(), cache_xdot_.end(), xdot);
+    return;
+  }
+  cache_valid_ = false;
+  ctx_.t = t;
+  ctx_.n = n_;
+  ctx_.q = Eigen::Map<const Eigen::VectorXd>(x + off_q_, n_);
+  ctx_.qd = Eigen::Map<const Eigen::VectorXd>(x + off_qd_, n_);
+  reference_.eval(t, ctx_.qr, ctx_.qr_d, ctx_.qr_dd);
+  nominal_.mass(ctx_.q, ctx_.M_hat);
+  nominal_.coriolis(ctx_.q, ctx_.qd, C_);
+  nominal_.gravity(ctx_.q, G_);
+  ctx_.N_hat.noalias() = C_ * ctx_.qd;
+  for (int i = 0; i < n_; ++i) {
+    ctx_.N_hat[i] += G_[i] + plant_.friction_nominal.viscous[i] * ctx_.qd[i] +
+                     plant_.friction_nominal.coulomb[i] * coulomb_sign(i, sides, ctx_.qd);
+  }
+  if (held_) {
+    tau_c_ = held_tau_c_;
+    tau_m_ = held_tau_m_;
+  } else {
+    controller_->command(ctx_, x, sides, tau_c_);
+    for (int i = 0; i < n_; ++i) {
+      tau_m_[i] = sat_branch(tau_c_[i], plant_.tau_max[i], sides[root_sat_ + 2 * i],
+                             sides[root_sat_ + 2 * i + 1]);
+    }
+  }
+  cache_valid_ = true;
+  cache_t_ = t;
+  cache_held_ = held_;
+  cache_derivs_ = want_derivs;
+  cache_x_.assign(x, x + nx);
+  cache_sides_.assign(sides, sides + nr);
+  if (!want_derivs) return;
+  plant_acceleration(t, ctx_.q, ctx_.qd, tau_m_, sides, qdd_);
+  for (int i = 0; i < n_; ++i) {
+    xdot[off_q_ + i] = ctx_.qd[i];
+    xdot[off_qd_ + i] = qdd_[i];
+  }
+  if (held_) {
+    for (int i = 2 * n_; i < states_.size(); ++i) xdot[i] = 0.0;
+  } else {
+    controller_->derivatives(ctx_, x, sides, tau_c_, tau_m_, xdot);
+  }
+  cache_xdot_.assign(xdot, xdot + nx);
+}
+
+int ClosedLoop::rhs(double t, const double* x, const int* sides, double* xdot) {
+  evaluate(t, x, sides, true, xdot);
+  return 0;
+}
+
+int ClosedLoop::quadrature_rhs(double t, const double* x, const int* sides, double* qdot) {
+  evaluate(t, x, sides, false, nullptr);
+  for (int i = 0; i < n_; ++i) {
+    const double ae = std::abs(ctx_.qr[i] - ctx_.q[i]);
+    qdot[i] = ae;                                   // IAE
+    qdot[n_ + i] = t * ae;                          // ITAE
+    qdot[2 * n_ + i] = tau_m_[i] * tau_m_[i];       // ISV of the applied torque
+    qdot[3 * n_ + i] = tau_c_[i] * tau_c_[i];       // ISV of the commanded torque
+    // Time saturated: the branch indicator, piecewise constant between events.
+    const bool satd = held_ ? std::abs(tau_m_[i]) >= plant_.tau_max[i]
+                            : (sides[root_sat_ + 2 * i] > 0 || sides[root_sat_ + 2 * i + 1] < 0);
+    qdot[4 * n_ + i] = satd ? 1.0 : 0.0;
+  }
+  return 0;
+}
+
+void ClosedLoop::root_values(double t, const double* x, const int* sides, double* g) {
+  evaluate(t, x, sides, false, nullptr);
+  for (int i = 0; i < n_; ++i) {
+    g[root_sat_ + 2 * i] = tau_c_[i] - plant_.tau_max[i];
+    g[root_sat_ + 2 * i + 1] = tau_c_[i] + plant_.tau_max[i];
+    if (root_coulomb_[i] >= 0) g[root_coulomb_[i]] = ctx_.qd[i];
+  }
+  controller_->root_values(ctx_, x, sides, g);
+}
+
+std::vector<double> ClosedLoop::time_events(double t0, double tf) const {
+  return reference_.discontinuities(t0, tf);
+}
+
+void ClosedLoop::sample(double t, double* x, const int* sides, double h) {
+  cache_valid_ = false;
+  const bool was = held_;
+  held_ = false;
+  std::vector<double> xdot(states_.size(), 0.0);
+  evaluate(t, x, sides, true, xdot.data());
+  held_tau_c_ = tau_c_;
+  held_tau_m_ = tau_m_;
+  controller_->signals(held_signals_.data());
+  have_held_ = true;
+  // The controller's own states advance by one explicit step, as a digital controller does.
+  for (int i = 2 * n_; i < states_.size(); ++i) x[i] += h * xdot[i];
+  held_ = was;
+  cache_valid_ = false;
+}
+
+void ClosedLoop::signals(double t, const double* x, const int* sides, double* out) {
+  std::vector<double> xdot(states_.size(), 0.0);
+  evaluate(t, x, sides, true, xdot.data());
+  for (int i = 0; i < signals_.size(); ++i) out[i] = 0.0;
+  if (held_ && have_held_) {
+    for (int i = 0; i < signals_.size(); ++i) out[i] = held_signals_[i];
+  } else {
+    controller_->signals(out);
+  }
+  VecN tau_d;
+  disturbance_.eval(t, tau_d);
+  const VecN Fd = ctx_.M_hat.llt().solve(tau_m_ - ctx_.N_hat) - qdd_;  // MODEL.md §3
+  for (int i = 0; i < n_; ++i) {
+    out[sig_qr_ + i] = ctx_.qr[i];
+    out[sig_qr_d_ + i] = ctx_.qr_d[i];
+    out[sig_qr_dd_ + i] = ctx_.qr_dd[i];
+    out[sig_e1_ + i] = ctx_.qr[i] - ctx_.q[i];
+    out[sig_e1d_ + i] = ctx_.qr_d[i] - ctx_.qd[i];
+    out[sig_tau_c_ + i] = tau_c_[i];
+    out[sig_tau_m_ + i] = tau_m_[i];
+    out[sig_dtau_ + i] = tau_m_[i] - tau_c_[i];
+    out[sig_tau_d_ + i] = tau_d[i];
+    out[sig_qdd_ + i] = qdd_[i];
+    out[sig_Fd_ + i] = Fd[i];
+    const int up = sides[root_sat_ + 2 * i], lo = sides[root_sat_ + 2 * i + 1];
+    out[sig_sat_ + i] = held_ ? (tau_m_[i] >= plant_.tau_max[i] ? 1.0 : (tau_m_[i] <= -plant_.tau_max[i] ? -1.0 : 0.0))
+                              : (up > 0 ? 1.0 : (lo < 0 ? -1.0 : 0.0));
+  }
+  out[sig_energy_] = energy(x);
+}
+
+double ClosedLoop::energy(const double* x) const {
+  const VecN q = Eigen::Map<const Eigen::VectorXd>(x + off_q_, n_);
+  const VecN qd = Eigen::Map<const Eigen::VectorXd>(x + off_qd_, n_);
+  MatN M;
+  truth_.mass(q, M);
+  return 0.5 * qd.dot(M * qd) + truth_.potential(q);
+}
+
+std::vector<std::string> ClosedLoop::quadrature_names() const {
+  std::vector<std::string> out;
+  for (const char* k : {"IAE", "ITAE", "ISV_tau_m", "ISV_tau_c", "T_sat"})
+    for (int i = 0; i < n_; ++i) out.push_back(std::string(k) + "[" + std::to_string(i) + "]");
+  return out;
+}
+
+}  // namespace settle::models

@@ -1,0 +1,144 @@
+// settle/models: the closed loop (plant + reference + disturbance + controller) as one hybrid
+// system for the solver. Components declare their states, signals and root functions; the
+// loop assembles them (ARCHITECTURE.md).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "models/arm.hpp"
+#include "models/layout.hpp"
+#include "models/params.hpp"
+#include "models/signals.hpp"
+#include "solver/hybrid.hpp"
+
+namespace settle::models {
+
+// What a controller may read at one evaluation. The loop fills it once per evaluation.
+struct LoopContext {
+  double t = 0.0;
+  int n = 0;
+  VecN q, qd;                 // measured joint positions and velocities
+  VecN qr, qr_d, qr_dd;       // reference and its exact derivatives (eq 46)
+  MatN M_hat;                 // nominal inertia M-hat(q) = -B^{-1}
+  VecN N_hat;                 // nominal N-hat(q, q') = C-hat q' + G-hat + f-hat_d q' + f-hat_s
+};
+
+// Root declarations go through this: the controller gets back its first root index.
+struct RootTable {
+  std::vector<solver::RootSpec> specs;
+  int add(solver::RootSpec s) {
+    specs.push_back(std::move(s));
+    return static_cast<int>(specs.size()) - 1;
+  }
+};
+
+// A controller: tau_c from the measurement and its own states. Adding a controller means
+// implementing this interface; the integrator and the loop are untouched.
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  virtual std::string name() const = 0;
+  // Declare states, signals and roots (called once, before anything else).
+  virtual void declare(Layout& states, Layout& signals, RootTable& roots) = 0;
+  // Write the initial values of its own states into the full state vector x.
+  virtual void initial_state(double* x) const = 0;
+  // The commanded torque tau_c (before saturation). Keeps intermediate terms for signals().
+  virtual void command(const LoopContext& c, const double* x, const int* sides, VecN& tau_c) = 0;
+  // Derivatives of its own states, after command(), given the applied torque tau_m.
+  virtual void derivatives(const LoopContext& c, const double* x, const int* sides,
+                           const VecN& tau_c, const VecN& tau_m, double* xdot) = 0;
+  // Values of its own roots (after command()), written at g[first_root...].
+  virtual void root_values(const LoopContext& c, const double* x, const int* sides,
+                           double* g) = 0;
+  // Its declared signals from the last command()/derivatives(), written into the flat
+  // signal vector.
+  virtual void signals(double* out) const = 0;
+  // The network's estimate of the lumped uncertainty F_d, where the controller has one.
+  virtual bool estimate(VecN& F_hat) const { return false; }
+};
+
+// Options of the loop that are not model parameters.
+struct LoopOptions {
+  bool power_zero_events = false;  // restart at zero crossings of fractional-power arguments
+};
+
+class ClosedLoop final : public solver::HybridSystem {
+ public:
+  ClosedLoop(const PlantParams& plant, const ReferenceParams& ref, const DisturbanceParams& dist,
+             std::unique_ptr<Controller> controller, const LoopOptions& opts = {});
+
+  // --- solver::HybridSystem
+  std::size_t num_states() const override { return static_cast<std::size_t>(states_.size()); }
+  std::size_t num_quadratures() const override { return static_cast<std::size_t>(5 * n_); }
+  const std::vector<solver::RootSpec>& roots() const override { return roots_.specs; }
+  void initial_state(double t0, double* x) const override;
+  std::string state_label(std::size_t i) const override { return states_.label(static_cast<int>(i)); }
+  int rhs(double t, const double* x, const int* sides, double* xdot) override;
+  int quadrature_rhs(double t, const double* x, const int* sides, double* qdot) override;
+  void root_values(double t, const double* x, const int* sides, double* g) override;
+  std::vector<double> time_events(double t0, double tf) const override;
+  bool supports_sampling() const override { return true; }
+  void sample(double t, double* x, const int* sides, double h) override;
+  void set_held(bool on) override { held_ = on; }
+
+  // --- recording
+  const Layout& state_layout() const { return states_; }
+  const Layout& signal_layout() const { return signals_; }
+  // Every declared signal at (t, x) with the given sides (the held values in sampled mode).
+  void signals(double t, const double* x, const int* sides, double* out);
+  // Quadrature names: IAE[i], ITAE[i], ISV_tau_m[i], ISV_tau_c[i], T_sat[i] (time saturated).
+  std::vector<std::string> quadrature_names() const;
+  int joints() const { return n_; }
+  const PlantParams& plant() const { return plant_; }
+  // Total mechanical energy 1/2 q'^T M q' + P(q) of the true plant.
+  double energy(const double* x) const;
+  // The true plant's acceleration for an applied torque (used by tests and F_d).
+  void plant_acceleration(double t, const VecN& q, const VecN& qd, const VecN& tau_m,
+                          const int* sides, VecN& qdd) const;
+
+ private:
+  // Evaluate everything at (t, x, sides): context, tau_c, tau_m, q''. Controller
+  // derivatives only when want_derivs.
+  void evaluate(double t, const double* x, const int* sides, bool want_derivs, double* xdot);
+  double coulomb_sign(int i, const int* sides, const VecN& qd) const;
+
+  PlantParams plant_;
+  int n_;
+  TwoLinkArm truth_, nominal_;
+  Reference reference_;
+  Disturbance disturbance_;
+  std::unique_ptr<Controller> controller_;
+  LoopOptions opts_;
+  Layout states_, signals_;
+  RootTable roots_;
+  int off_q_ = 0, off_qd_ = 0;
+  int sig_qr_ = 0, sig_qr_d_ = 0, sig_qr_dd_ = 0, sig_e1_ = 0, sig_e1d_ = 0, sig_tau_c_ = 0,
+      sig_tau_m_ = 0, sig_dtau_ = 0, sig_tau_d_ = 0, sig_Fd_ = 0, sig_Fhat_ = -1, sig_sat_ = 0,
+      sig_qdd_ = 0, sig_energy_ = 0;
+  int root_sat_ = 0;                 // 2 per joint: upper, lower
+  std::vector<int> root_coulomb_;    // per joint, -1 when no Coulomb friction
+  // Evaluation workspace (no allocation in the right-hand side).
+  LoopContext ctx_;
+  VecN tau_c_, tau_m_, tau_d_, qdd_;
+  MatN M_, C_;
+  VecN G_;
+  // Sampled-data mode: the held input and signals.
+  bool held_ = false;
+  VecN held_tau_c_, held_tau_m_;
+  std::vector<double> held_signals_;
+  bool have_held_ = false;
+  // Cache of the last evaluation point: CVODES evaluates the quadrature integrands and the
+  // root functions at the same (t, y) after each step; the controller runs once for both.
+  bool cache_valid_ = false, cache_derivs_ = false, cache_held_ = false;
+  double cache_t_ = 0.0;
+  std::vector<double> cache_x_, cache_xdot_;
+  std::vector<int> cache_sides_;
+};
+
+// The controllers of MODEL.md §5 ("none" gives tau_c = 0: open loop, for energy tests).
+std::unique_ptr<Controller> make_controller(const CffopParams& p, int joints,
+                                            const LoopOptions& opts);
+
+}  // namespace settle::models

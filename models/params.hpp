@@ -1,0 +1,105 @@
+// settle/models: parameter sets of the plant, reference, disturbance and controllers.
+// Every field is a scenario setting (data/scenario.hpp loads and validates them); the
+// defaults here are the paper's values (MODEL.md §9, Table 1) or the spec's assumed values.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace settle::models {
+
+// Joint vectors never exceed kMaxJoints entries: fixed-capacity Eigen types, so the
+// right-hand side does not allocate.
+constexpr int kMaxJoints = 8;
+using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxJoints, 1>;
+using MatN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxJoints, kMaxJoints>;
+
+// Two-link arm of Section 5 (MODEL.md §1).
+struct ArmParams {
+  double m1 = 0.5, m2 = 1.5;   // link masses [kg]
+  double l1 = 1.0, l2 = 0.8;   // link lengths [m]
+  double J1 = 5.0, J2 = 5.0;   // link inertias [kg m^2]
+  double g = 9.8;              // gravity [m/s^2]
+};
+
+struct FrictionParams {
+  VecN viscous;   // f_d, per joint [N m s/rad]
+  VecN coulomb;   // f_c, per joint [N m]
+};
+
+struct PlantParams {
+  int joints = 2;
+  ArmParams nominal;           // used by every controller (hat parameters)
+  ArmParams truth;             // used by the plant only
+  FrictionParams friction;     // true friction (the plant)
+  FrictionParams friction_nominal;  // the controllers' friction model (N-hat); assumed zero
+  VecN tau_max;                // actuator limits [N m] (eq 3, 11)
+  VecN q0, qd0;                // initial state [rad, rad/s]
+};
+
+enum class ReferenceKind { PaperEq46, Constant, Step, Sinusoid };
+struct ReferenceParams {
+  ReferenceKind kind = ReferenceKind::PaperEq46;
+  VecN value;                  // constant: q_r = value
+  VecN initial, final;         // step: q_r = initial for t < step_time, final after
+  double step_time = 1.0;
+  VecN offset, amplitude, omega, phase;  // sinusoid: offset + amplitude sin(omega t + phase)
+};
+
+struct SinusoidTerm {
+  int joint = 0;               // 0-based joint index
+  double amplitude = 0.0;      // [N m]
+  double omega = 0.0;          // [rad/s]
+  double phase = 0.0;          // [rad]
+};
+enum class DisturbanceKind { None, PaperEq47, Sinusoids };
+struct DisturbanceParams {
+  DisturbanceKind kind = DisturbanceKind::PaperEq47;
+  std::vector<SinusoidTerm> terms;  // sinusoids: tau_d,j = sum of its terms
+};
+
+enum class ControllerKind { None, CffopFnitsmc, CffopFnitsmcNn, CffopFnitsmcNnAso };
+enum class XiForm { Paper, Continuous };
+enum class ApproachLaw { Cffop, Power };
+
+// FNITSM surface, CFFOP approach law, ARBFNN and ASO (MODEL.md §4-9).
+struct CffopParams {
+  ControllerKind kind = ControllerKind::CffopFnitsmc;
+  // FNITSM surface (eq 22)
+  VecN p1, r1, r2;
+  double omega1 = 1.2, omega2 = 1.5;
+  double sigma1 = 1.0 / 3.0, sigma2 = 0.5;
+  VecN eps1, eps2;
+  // Approach law: CFFOP (eq 44/48) or the plain power law (eq 28)
+  ApproachLaw approach = ApproachLaw::Cffop;
+  VecN a3, a4, eps4;
+  double alpha4 = 2.5, beta3 = 1.0 / 3.0;
+  XiForm xi_form = XiForm::Paper;
+  VecN a1, a2;
+  double alpha2 = 0.5;
+  // ARBFNN (eq 14, 20, 37)
+  int nodes = 21;
+  VecN gamma_W;                // per output column
+  double gamma_c = 10.0, gamma_b = 20.0;
+  double W0 = 0.0;             // initial weights (assumed)
+  double c_min = -2.0, c_max = 2.0;  // initial centres spread evenly (assumed)
+  double b0 = 3.0;             // initial widths (assumed)
+  // ASO (eq 25, 29)
+  VecN k1, k2, k3;
+  double alpha1 = 0.8, beta1 = 1.5;
+  double zeta0 = 0.005;
+  VecN zeta_init;              // assumed zeta0 * (1, ..., 1)
+  VecN K1, K2;
+};
+
+// Scalar approach-law system s' = sat(u(s)) (MODEL.md §11-12), used for Theorem 2.
+struct ApproachParams {
+  double rho1 = 1.0, rho2 = 1.0, eps = 0.5, alpha = 2.0, beta = 0.5;
+  XiForm xi_form = XiForm::Paper;
+  double s0 = 2.0;
+  double u_max = 0.0;          // output limit; 0 = none
+  double band = 0.0;           // terminal root |s| = band; 0 = none
+};
+
+}  // namespace settle::models
