@@ -1,0 +1,87 @@
+// settle/data: simulate a validated scenario and collect its trajectory, events and metrics.
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "data/run.hpp"
+#include "models/closed_loop.hpp"
+
+namespace settle::data {
+
+const Channel* Trajectory::find(const std::string& name) const {
+  for (const auto& c : states) if (c.name == name) return &c;
+  for (const auto& c : signals) if (c.name == name) return &c;
+  return nullptr;
+}
+
+namespace {
+
+// Records every output row: the states as integrated and every declared signal.
+class TrajectoryRecorder final : public solver::Observer {
+ public:
+  TrajectoryRecorder(models::ClosedLoop& loop, Trajectory& tr) : loop_(loop), tr_(tr) {
+    for (const auto& b : loop.state_layout().blocks())
+      tr_.states.push_back({b.name, b.rows, b.cols, b.unit, b.description, {}});
+    for (const auto& b : loop.signal_layout().blocks())
+      tr_.signals.push_back({b.name, b.rows, b.cols, b.unit, b.description, {}});
+    sig_.resize(loop.signal_layout().size());
+  }
+  void on_row(double t, const double* x, const double*, const int* sides, int kind) override {
+    tr_.t.push_back(t);
+    tr_.kind.push_back(static_cast<std::int8_t>(kind));
+    const auto& sb = loop_.state_layout().blocks();
+    for (std::size_t k = 0; k < sb.size(); ++k)
+      tr_.states[k].data.insert(tr_.states[k].data.end(), x + sb[k].offset, x + sb[k].offset + sb[k].size());
+    loop_.signals(t, x, sides, sig_.data());
+    const auto& gb = loop_.signal_layout().blocks();
+    for (std::size_t k = 0; k < gb.size(); ++k)
+      tr_.signals[k].data.insert(tr_.signals[k].data.end(), sig_.begin() + gb[k].offset,
+                                 sig_.begin() + gb[k].offset + gb[k].size());
+  }
+
+ private:
+  models::ClosedLoop& loop_;
+  Trajectory& tr_;
+  std::vector<double> sig_;
+};
+
+}  // namespace
+
+RunResult simulate(const Scenario& sc) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  RunResult run;
+  run.scenario = sc;
+  models::LoopOptions lo;
+  lo.power_zero_events = sc.power_zero_events;
+  models::ClosedLoop loop(sc.plant, sc.reference, sc.disturbance,
+                          models::make_controller(sc.controller, sc.plant.joints, lo), lo);
+  TrajectoryRecorder rec(loop, run.trajectory);
+  run.summary = solver::integrate(loop, sc.solver, &rec);
+  run.quadrature_names = loop.quadrature_names();
+
+  const auto& specs = loop.roots();
+  for (const auto& e : run.summary.events)
+    run.events.push_back({e.t, specs[e.root].kind, specs[e.root].component, e.direction, e.located});
+
+  const int n = sc.plant.joints;
+  const auto& q = run.summary.quad_end;
+  Metrics& m = run.metrics;
+  const double span = run.summary.t_end - sc.solver.t0;
+  for (int i = 0; i < n; ++i) {
+    m.iae.push_back(q[i]);
+    m.itae.push_back(q[n + i]);
+    m.isv_m.push_back(q[2 * n + i]);
+    m.isv_c.push_back(q[3 * n + i]);
+    m.saturated_fraction.push_back(span > 0 ? q[4 * n + i] / span : 0.0);
+  }
+  m.peak_tau_c.assign(n, 0.0);
+  if (const Channel* tc = run.trajectory.find("tau_c")) {
+    for (std::size_t k = 0; k < run.trajectory.size(); ++k)
+      for (int i = 0; i < n; ++i)
+        m.peak_tau_c[i] = std::max(m.peak_tau_c[i], std::abs(tc->data[k * n + i]));
+  }
+  run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return run;
+}
+
+}  // namespace settle::data

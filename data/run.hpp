@@ -1,0 +1,84 @@
+// settle/data: one simulation run, as recorded and exported.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "data/scenario.hpp"
+#include "solver/hybrid.hpp"
+
+namespace settle::data {
+
+// A named block of columns recorded at every output row (a state or a derived signal).
+struct Channel {
+  std::string name;         // e.g. "q", "e1", "tau_c", "W_hat"
+  int rows = 1, cols = 1;   // shape of one sample (a vector: rows x 1; W_hat: l x n)
+  std::string unit;         // SI unit, "" for dimensionless
+  std::string description;  // one line, with the equation it comes from
+  std::vector<double> data; // row-major: sample k occupies [k*rows*cols, (k+1)*rows*cols)
+  int width() const { return rows * cols; }
+};
+
+struct Trajectory {
+  std::vector<double> t;
+  // 0 uniform output, 1 event left limit, 2 event right limit, 3 start, 4 end (see Observer)
+  std::vector<std::int8_t> kind;
+  std::vector<Channel> states;    // every declared state, by name
+  std::vector<Channel> signals;   // every derived signal, by name
+  std::size_t size() const { return t.size(); }
+  const Channel* find(const std::string& name) const;
+};
+
+// One row of the event table.
+struct EventRow {
+  double t = 0.0;
+  std::string kind;          // RootSpec::kind
+  int component = -1;
+  int direction = 0;
+  bool located = true;
+};
+
+// Metrics (MODEL.md §10), from the error-controlled quadrature states, per joint.
+struct Metrics {
+  std::vector<double> iae, itae, isv_m, isv_c;
+  std::vector<double> peak_tau_c;        // max |tau_c| over output rows and event points
+  std::vector<double> saturated_fraction;  // time fraction with |tau_c| > tau_max
+};
+
+struct RunResult {
+  Scenario scenario;
+  solver::Summary summary;
+  Trajectory trajectory;
+  std::vector<EventRow> events;
+  Metrics metrics;
+  std::vector<std::string> quadrature_names;  // names of summary.quad_end entries
+  double wall_seconds = 0.0;
+};
+
+// Simulate a validated scenario (mode, tolerances, etc. from scenario.solver).
+RunResult simulate(const Scenario& scenario);
+
+// --- HDF5 (data/h5io.cpp; layout in docs/hdf5_layout.md) ----------------------------------
+// Write the run to `path`: written to a temporary name in the same directory and renamed
+// when complete, so an existing file of that name is never left half-written. Throws
+// std::runtime_error with a one-line message on failure.
+void write_hdf5(const RunResult& run, const std::string& path);
+
+// What a reader gets back (enough for round-trip tests and for `settle verify RUN.h5`).
+struct LoadedRun {
+  std::map<std::string, std::string> attributes;      // root string attributes
+  std::vector<double> t;
+  std::vector<std::int8_t> kind;
+  std::map<std::string, Channel> states, signals;     // data row-major as written
+  std::vector<EventRow> events;
+  Metrics metrics;
+};
+// Throws InputError ("FILE: not a settle run file (...)") for files that are not settle's.
+LoadedRun read_hdf5(const std::string& path);
+
+extern const char* const kVersion;
+extern const char* const kGitRevision;
+
+}  // namespace settle::data

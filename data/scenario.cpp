@@ -1,0 +1,865 @@
+// settle/data: the scenario loader and validator (scenario.hpp; every key is documented in
+// docs/scenario_keys.md, generated from the schema table below).
+//
+// Pipeline: parse the TOML text (syntax errors carry file:line:col) -> apply the --set
+// overrides (each value parsed as TOML and inserted into the tree, its nodes tagged with the
+// source "--set KEY") -> reject unknown keys (nearest valid key suggested) -> read every key
+// of the schema in a fixed order, checking type, vector length, finiteness and range, filling
+// defaults -> build the Scenario and, alongside, the resolved TOML table.
+//
+// Every error is one line, "LOCATION: KEY: what was expected (got WHAT)", where LOCATION is
+// "FILE:LINE" for a value from the file and "--set KEY" for a value from an override (the key
+// is then not repeated when it is the overridden key itself).
+#include "data/scenario.hpp"
+
+#include <fmt/core.h>
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <climits>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string_view>
+#include <tuple>
+
+namespace settle::data {
+namespace {
+
+using models::VecN;
+
+// ---------------------------------------------------------------------------------------
+// The schema. One row per dotted key; schema_keys() and docs/scenario_keys.md come from it.
+// Keys "disturbance.terms.X" are the keys inside each [[disturbance.terms]] table.
+struct KeyInfo {
+  const char* key;
+  const char* type;
+  const char* def;
+  const char* range;
+  const char* meaning;
+  const char* section;
+};
+
+const std::vector<KeyInfo>& schema() {
+  static const std::vector<KeyInfo> rows = {
+      // scenario
+      {"scenario.name", "string", "file name without extension", "", "scenario name, used in reports and output files", "-"},
+      {"scenario.description", "string", "\"\"", "", "free-text description", "-"},
+      // plant
+      {"plant.model", "string", "\"two_link\"", "\"two_link\"", "plant model", "MODEL.md §1"},
+      {"plant.joints", "int", "2", "1..8; two_link requires 2", "number of joints n (length of every per-joint array)", "MODEL.md §1"},
+      {"plant.g", "double", "9.8", "> 0", "gravity [m/s^2]; sets both the nominal and the true g", "MODEL.md §1"},
+      {"plant.nominal.m1", "double", "0.5", "> 0", "nominal mass of link 1 m̂1 [kg] (controllers)", "MODEL.md §1"},
+      {"plant.nominal.m2", "double", "1.5", "> 0", "nominal mass of link 2 m̂2 [kg] (controllers)", "MODEL.md §1"},
+      {"plant.nominal.l1", "double", "1.0", "> 0", "nominal length of link 1 [m] (controllers)", "MODEL.md §1"},
+      {"plant.nominal.l2", "double", "0.8", "> 0", "nominal length of link 2 [m] (controllers)", "MODEL.md §1"},
+      {"plant.nominal.J1", "double", "5.0", "> 0", "nominal inertia of link 1 Ĵ1 [kg m^2] (controllers)", "MODEL.md §1"},
+      {"plant.nominal.J2", "double", "5.0", "> 0", "nominal inertia of link 2 Ĵ2 [kg m^2] (controllers)", "MODEL.md §1"},
+      {"plant.true.m1", "double", "1.2 × plant.nominal.m1", "> 0", "true mass of link 1 [kg] (plant only)", "MODEL.md §1"},
+      {"plant.true.m2", "double", "1.2 × plant.nominal.m2", "> 0", "true mass of link 2 [kg] (plant only)", "MODEL.md §1"},
+      {"plant.true.l1", "double", "plant.nominal.l1", "> 0", "true length of link 1 [m] (plant only)", "MODEL.md §1"},
+      {"plant.true.l2", "double", "plant.nominal.l2", "> 0", "true length of link 2 [m] (plant only)", "MODEL.md §1"},
+      {"plant.true.J1", "double", "1.2 × plant.nominal.J1", "> 0", "true inertia of link 1 [kg m^2] (plant only)", "MODEL.md §1"},
+      {"plant.true.J2", "double", "1.2 × plant.nominal.J2", "> 0", "true inertia of link 2 [kg m^2] (plant only)", "MODEL.md §1"},
+      {"plant.tau_max", "array[n]", "[30, 30]", "each > 0", "actuator limits τ_max [N m], τ_m = sat(τ_c)", "MODEL.md §1, eq 3, 11"},
+      {"plant.q0", "array[n]", "[0.2, 2.0] = q_d(0) (assumed); required if n != 2", "finite", "initial joint angles q(0) [rad]", "MODEL.md §2"},
+      {"plant.qd0", "array[n]", "zeros", "finite", "initial joint velocities q̇(0) [rad/s]", "MODEL.md §2"},
+      {"plant.friction.viscous", "array[n]", "zeros (assumed)", "each >= 0", "true viscous friction f_d [N m s/rad] (plant)", "MODEL.md §1"},
+      {"plant.friction.coulomb", "array[n]", "zeros (assumed)", "each >= 0", "true Coulomb friction f_c [N m] (plant)", "MODEL.md §1"},
+      {"plant.friction_nominal.viscous", "array[n]", "zeros (assumed)", "each >= 0", "viscous friction in the controllers' model N̂ [N m s/rad]", "MODEL.md §3"},
+      {"plant.friction_nominal.coulomb", "array[n]", "zeros (assumed)", "each >= 0", "Coulomb friction in the controllers' model N̂ [N m]", "MODEL.md §3"},
+      // reference
+      {"reference.kind", "string", "\"paper_eq46\"", "\"paper_eq46\" (n = 2), \"constant\", \"step\", \"sinusoid\"", "reference q_r(t)", "MODEL.md §2, eq 46"},
+      {"reference.value", "array[n]", "none; required by kind \"constant\"", "finite", "constant reference q_r = value [rad]", "-"},
+      {"reference.initial", "array[n]", "none; required by kind \"step\"", "finite", "step reference before step_time [rad]", "-"},
+      {"reference.final", "array[n]", "none; required by kind \"step\"", "finite", "step reference after step_time [rad]", "-"},
+      {"reference.step_time", "double", "none; required by kind \"step\"", ">= 0", "instant of the step [s]", "-"},
+      {"reference.offset", "array[n]", "none; required by kind \"sinusoid\"", "finite", "q_r = offset + amplitude sin(omega t + phase): offset [rad]", "-"},
+      {"reference.amplitude", "array[n]", "none; required by kind \"sinusoid\"", "finite", "sinusoid reference amplitude [rad]", "-"},
+      {"reference.omega", "array[n]", "none; required by kind \"sinusoid\"", "finite", "sinusoid reference angular frequency [rad/s]", "-"},
+      {"reference.phase", "array[n]", "none; required by kind \"sinusoid\"", "finite", "sinusoid reference phase [rad]", "-"},
+      // disturbance
+      {"disturbance.kind", "string", "\"paper_eq47\"", "\"none\", \"paper_eq47\" (n = 2), \"sinusoids\"", "external disturbance τ_d, subtracted from τ_m", "MODEL.md §1, eq 47"},
+      {"disturbance.terms", "array of tables", "[] (at least one term required by kind \"sinusoids\")", "", "[[disturbance.terms]]: τ_d,joint += amplitude sin(omega t + phase)", "MODEL.md §1"},
+      {"disturbance.terms.joint", "int", "none; required", "1..n (1-based)", "joint the term acts on", "-"},
+      {"disturbance.terms.amplitude", "double", "none; required", "finite", "term amplitude [N m]", "-"},
+      {"disturbance.terms.omega", "double", "none; required", "finite", "term angular frequency [rad/s]", "-"},
+      {"disturbance.terms.phase", "double", "0", "finite", "term phase [rad]", "-"},
+      // controller
+      {"controller.kind", "string", "\"cffop_fnitsmc\"", "\"none\", \"cffop_fnitsmc\", \"cffop_fnitsmc_nn\", \"cffop_fnitsmc_nn_aso\"", "controller variant (eq 48 / 50 / 49)", "MODEL.md §5"},
+      {"controller.p1", "array[n]", "[2, 2] (Case 2: [8, 6])", "each > 0", "error gain p1: e2 = ė1 + p1 e1", "MODEL.md §2, §9, eq 9"},
+      {"controller.r1", "array[n]", "[3, 3]", "each >= 0", "FNITSM integral gain r1", "MODEL.md §4, §9, eq 22"},
+      {"controller.r2", "array[n]", "[1.3, 1.3]", "each >= 0", "FNITSM integral gain r2", "MODEL.md §4, §9, eq 22"},
+      {"controller.omega1", "double", "1.2", ">= 1", "FNITSM outer power ω1 (Θ of e1)", "MODEL.md §4, §9, eq 22"},
+      {"controller.omega2", "double", "1.5", ">= 1", "FNITSM outer power ω2 (Θ of e2)", "MODEL.md §4, §9, eq 22"},
+      {"controller.sigma1", "double", "1/3", "in (0, 1); σ1 = σ2/(2 − σ2) is checked by the verifier, not here", "FNITSM inner power σ1 (Θ of e1)", "MODEL.md §4, §9, eq 22"},
+      {"controller.sigma2", "double", "1/2", "in (0, 1)", "FNITSM inner power σ2 (Θ of e2)", "MODEL.md §4, §9, eq 22"},
+      {"controller.eps1", "array[n]", "[0.2, 0.2]", "each > 0", "Θ branch threshold ε1 (of e1)", "MODEL.md §4, §9, eq 22"},
+      {"controller.eps2", "array[n]", "[0.1, 0.1]", "each > 0", "Θ branch threshold ε2 (of e2)", "MODEL.md §4, §9, eq 22"},
+      {"controller.approach", "string", "\"cffop\"", "\"cffop\", \"power\"", "approach law: CFFOP τ_ac1 (eq 44/48) or plain power law τ_a1 (eq 28)", "MODEL.md §5, §6"},
+      {"controller.a3", "array[n]", "[15, 15]", "each >= 0", "CFFOP linear gain a3", "MODEL.md §5, §9, eq 48"},
+      {"controller.a4", "array[n]", "[1, 1]", "each >= 0", "CFFOP power-term gain a4", "MODEL.md §5, §9, eq 48"},
+      {"controller.eps4", "array[n]", "[0.1, 0.1]", "each > 0", "Ξ branch threshold ε4", "MODEL.md §6, §9, eq 44"},
+      {"controller.alpha4", "double", "2.5", ">= 1", "Ξ outer power α4", "MODEL.md §6, §9, eq 44"},
+      {"controller.beta3", "double", "1/3", "in (0, 1)", "Ξ inner power β3", "MODEL.md §6, §9, eq 44"},
+      {"controller.xi_form", "string", "\"paper\"", "\"paper\", \"continuous\"", "Ξ as printed (inner branch sig^β(s)/ε^β, jumps at |s| = ε) or continuous (inner branch sig^β(s))", "MODEL.md §6"},
+      {"controller.a1", "array[n]", "[15, 15] (assumed, = a3)", "each >= 0", "power-law linear gain a1 (approach = \"power\")", "MODEL.md §5, eq 28"},
+      {"controller.a2", "array[n]", "[1, 1] (assumed, = a4)", "each >= 0", "power-law power-term gain a2 (approach = \"power\")", "MODEL.md §5, eq 28"},
+      {"controller.alpha2", "double", "0.5 (assumed)", "in (0, 1)", "power-law power α2 (approach = \"power\")", "MODEL.md §5, eq 28"},
+      {"controller.nn.nodes", "int", "21", ">= 2", "ARBFNN hidden nodes l", "MODEL.md §7, §9"},
+      {"controller.nn.gamma_W", "array[n]", "[100, 50]; required if n != 2", "each > 0", "weight adaptation gain Γ_W, per output column", "MODEL.md §7, §9, eq 20"},
+      {"controller.nn.gamma_c", "double", "10", "> 0", "centre adaptation gain Γ_c", "MODEL.md §7, §9, eq 37"},
+      {"controller.nn.gamma_b", "double", "20", "> 0", "width adaptation gain Γ_b", "MODEL.md §7, §9, eq 37"},
+      {"controller.nn.W0", "double", "0 (assumed)", "finite", "initial value of every weight Ŵ(0)", "MODEL.md §7"},
+      {"controller.nn.c_min", "double", "-2 (assumed)", "finite", "initial centres spread evenly over [c_min, c_max]: lower end", "MODEL.md §7"},
+      {"controller.nn.c_max", "double", "2 (assumed)", "> c_min", "initial centres spread evenly over [c_min, c_max]: upper end", "MODEL.md §7"},
+      {"controller.nn.b0", "double", "3 (assumed)", "> 0", "initial width of every node b̂(0)", "MODEL.md §7"},
+      {"controller.aso.k1", "array[n]", "[0.05, 0.05]", "each >= 0", "ASO gain k1 (sig^α1 term)", "MODEL.md §8, §9, eq 25"},
+      {"controller.aso.k2", "array[n]", "[1, 1]", "each >= 0", "ASO gain k2 (sig^β1 term)", "MODEL.md §8, §9, eq 25"},
+      {"controller.aso.k3", "array[n]", "[0.05, 0.05]", "each >= 0", "ASO gain k3 (Δτ term)", "MODEL.md §8, §9, eq 25"},
+      {"controller.aso.K1", "array[n]", "[0.1, 1.1]; required if n != 2", "each >= 0", "compensator gain K1 (K1 ζ term of τ_a2)", "MODEL.md §5, §9, eq 29"},
+      {"controller.aso.K2", "array[n]", "[0.11, 0.11]", "each >= 0", "compensator gain K2 (K2 sig^α1(s) term of τ_a2)", "MODEL.md §5, §9, eq 29"},
+      {"controller.aso.zeta_init", "array[n]", "zeta0 × ones (assumed)", "finite", "initial ASO state ζ(0)", "MODEL.md §8"},
+      {"controller.aso.alpha1", "double", "0.8", "in (0, 1)", "ASO power α1 (also the power of τ_a2)", "MODEL.md §8, §9, eq 25, 29"},
+      {"controller.aso.beta1", "double", "1.5", "> 1", "ASO power β1", "MODEL.md §8, §9, eq 25"},
+      {"controller.aso.zeta0", "double", "0.005", "> 0", "radius of the ASO ball ‖ζ‖ ≤ ζ0 where ζ freezes", "MODEL.md §8, §9, eq 25"},
+      // solver
+      {"solver.mode", "string", "\"continuous\"", "\"continuous\", \"sampled\", \"rk4\", \"euler\"", "integration mode", "SOLVER.md"},
+      {"solver.method", "string", "\"bdf\"", "\"bdf\", \"adams\"", "CVODES linear multistep method", "SOLVER.md item 5"},
+      {"solver.rtol", "double", "1e-8", "> 0", "CVODES relative tolerance", "SOLVER.md"},
+      {"solver.atol", "double", "1e-10", "> 0", "CVODES absolute tolerance", "SOLVER.md"},
+      {"solver.t_final", "double", "10 (assumed)", "> 0", "simulation horizon t_f [s]", "MODEL.md §2"},
+      {"solver.output_rate", "double", "1000", ">= 0", "uniform output rate [Hz]; 0 = event and end points only", "SOLVER.md item 7"},
+      {"solver.step", "double", "1e-3", "> 0", "sample period (sampled) or fixed step (euler, rk4) [s]", "SOLVER.md"},
+      {"solver.max_step", "double", "0", ">= 0", "CVODES maximum step [s]; 0 = unlimited", "SOLVER.md"},
+      {"solver.max_steps", "int", "50000000", "> 0", "total internal steps over the run", "SOLVER.md"},
+      {"solver.max_events", "int", "200000", "> 0", "total located events over the run", "SOLVER.md item 3"},
+      {"solver.zeno_events", "int", "100", ">= 2", "this many events within zeno_window is a Zeno burst: stop", "SOLVER.md item 3"},
+      {"solver.zeno_window", "double", "1e-9", "> 0", "time span of a Zeno burst [s]", "SOLVER.md item 3"},
+      {"solver.max_wall_seconds", "double", "0", ">= 0", "wall-clock limit [s]; 0 = unlimited", "SOLVER.md"},
+      {"solver.power_zero_events", "bool", "false", "", "restart at zero crossings of fractional-power arguments", "SOLVER.md item 2"},
+  };
+  return rows;
+}
+
+constexpr std::string_view kTermsKey = "disturbance.terms";
+constexpr std::string_view kTermsPrefix = "disturbance.terms.";
+constexpr std::string_view kSetPrefix = "--set ";
+
+bool is_term_field(std::string_view key) { return key.substr(0, kTermsPrefix.size()) == kTermsPrefix; }
+
+// Keys that may appear in the tree (every schema key except the fields inside a term).
+const std::vector<std::string>& leaf_keys() {
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> k;
+    for (const auto& r : schema())
+      if (!is_term_field(r.key)) k.emplace_back(r.key);
+    return k;
+  }();
+  return keys;
+}
+
+// Every table of the schema: the proper prefixes of the leaf keys.
+const std::set<std::string>& table_keys() {
+  static const std::set<std::string> tables = [] {
+    std::set<std::string> t;
+    for (const auto& k : leaf_keys())
+      for (std::size_t p = k.find('.'); p != std::string::npos; p = k.find('.', p + 1))
+        t.insert(k.substr(0, p));
+    return t;
+  }();
+  return tables;
+}
+
+bool is_leaf(std::string_view key) {
+  const auto& k = leaf_keys();
+  return std::find(k.begin(), k.end(), key) != k.end();
+}
+bool is_table(const std::string& key) { return table_keys().count(key) > 0; }
+
+const std::vector<std::string>& term_fields() {
+  static const std::vector<std::string> f = {"joint", "amplitude", "omega", "phase"};
+  return f;
+}
+
+// ---------------------------------------------------------------------------------------
+// Suggestions: nearest key by Levenshtein distance over the full dotted keys, also matching
+// the same (or a close) leaf name in another table: plant.m1 -> plant.true.m1 or
+// plant.nominal.m1.
+std::size_t levenshtein(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1] ? 1 : 0)});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string_view leaf_of(std::string_view key) {
+  const auto p = key.rfind('.');
+  return p == std::string_view::npos ? key : key.substr(p + 1);
+}
+
+// "did you mean X?" / "did you mean X or Y?", or "" when nothing is close.
+std::string suggestion(std::string_view unknown, const std::vector<std::string>& candidates) {
+  const std::string_view leaf = leaf_of(unknown);
+  struct Scored {
+    std::size_t score, full, order;
+    const std::string* key;
+  };
+  std::vector<Scored> scored;
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    const std::string& c = candidates[i];
+    const std::string_view cleaf = leaf_of(c);
+    const std::size_t full = levenshtein(unknown, c);
+    // The same leaf in another table ranks first (controller.k1 -> controller.aso.k1), then
+    // one edit of the full key or of the leaf, then a prefix of a leaf (amp -> amplitude).
+    std::size_t score = leaf == cleaf ? 0 : std::min(full, levenshtein(leaf, cleaf) + 1);
+    if (leaf.size() >= 3 && cleaf.substr(0, leaf.size()) == leaf) score = std::min<std::size_t>(score, 2);
+    scored.push_back({score, full, i, &c});
+  }
+  if (scored.empty()) return {};
+  std::sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) {
+    return std::tie(a.score, a.full, a.order) < std::tie(b.score, b.full, b.order);
+  });
+  const std::size_t threshold = std::max<std::size_t>(2, leaf.size() / 2);
+  if (scored[0].score > threshold) return {};
+  std::vector<std::string> best;
+  for (const auto& s : scored)
+    if (s.score == scored[0].score && best.size() < 3) best.push_back(*s.key);
+  std::string out = "did you mean " + best[0];
+  for (std::size_t i = 1; i < best.size(); ++i) out += (i + 1 == best.size() ? " or " : ", ") + best[i];
+  return out + "?";
+}
+
+// ---------------------------------------------------------------------------------------
+// Describing values in messages.
+std::string one_line(std::string_view s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else if (c == '\t') out += "\\t";
+    else out += c;
+  }
+  return out;
+}
+
+std::string quote(std::string_view s) { return "\"" + one_line(s) + "\""; }
+
+std::string num_text(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  if (v == std::floor(v) && std::fabs(v) < 1e16) return fmt::format("{:.1f}", v);
+  return fmt::format("{}", v);
+}
+
+std::string describe(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::string: return "string " + quote(n.as_string()->get());
+    case toml::node_type::integer: return fmt::format("integer {}", n.as_integer()->get());
+    case toml::node_type::floating_point: {
+      const double v = n.as_floating_point()->get();
+      return std::isfinite(v) ? "float " + num_text(v) : num_text(v);
+    }
+    case toml::node_type::boolean: return n.as_boolean()->get() ? "boolean true" : "boolean false";
+    case toml::node_type::array: {
+      const std::size_t k = n.as_array()->size();
+      return fmt::format("array of {} element{}", k, k == 1 ? "" : "s");
+    }
+    case toml::node_type::table: return "table";
+    case toml::node_type::date: return "date";
+    case toml::node_type::time: return "time";
+    case toml::node_type::date_time: return "date-time";
+    default: return "nothing";
+  }
+}
+
+std::string join_quoted(const std::vector<std::string>& options) {
+  std::string out;
+  for (std::size_t i = 0; i < options.size(); ++i) out += (i ? ", " : "") + quote(options[i]);
+  return out;
+}
+
+// A closed / open interval for range checks; an empty text means "any finite number".
+struct Range {
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_open = false, hi_open = false;
+  std::string text;
+  bool ok(double v) const {
+    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  }
+};
+Range any() { return {}; }
+Range gt(double a) { return {a, std::numeric_limits<double>::infinity(), true, false, fmt::format("> {}", a)}; }
+Range ge(double a) { return {a, std::numeric_limits<double>::infinity(), false, false, fmt::format(">= {}", a)}; }
+Range open01() { return {0.0, 1.0, true, true, "in (0, 1)"}; }
+
+VecN rep(int n, double v) { return VecN::Constant(n, v); }
+VecN vec2(double a, double b) {
+  VecN v(2);
+  v << a, b;
+  return v;
+}
+
+// 1.2 × x, the paper's +20 %, computed as (12 x)/10 so that decimal inputs give the nearest
+// double (1.2 × 1.5 = 1.7999999999999998, (12 × 1.5)/10 = 1.8).
+double plus20(double x) { return (12.0 * x) / 10.0; }
+
+std::string file_stem(const std::string& path) {
+  std::string s = std::filesystem::path(path).stem().string();
+  return s.empty() ? "scenario" : s;
+}
+
+// ---------------------------------------------------------------------------------------
+// Why a key without a default is required (the message names it and points at its cause).
+struct Why {
+  const toml::node* at = nullptr;
+  std::string reason;
+};
+
+class Loader {
+ public:
+  Loader(toml::table& root, std::string path, std::set<std::string> override_sources)
+      : root_(root), path_(std::move(path)), override_sources_(std::move(override_sources)) {}
+
+  Scenario run();
+
+  // --- locations and errors -----------------------------------------------------------
+  std::string where(const toml::source_region& src) const {
+    if (src.path && override_sources_.count(*src.path)) return *src.path;
+    if (src.begin.line > 0) return fmt::format("{}:{}", path_, src.begin.line);
+    return path_;
+  }
+  std::string where(const toml::node* n) const { return n ? where(n->source()) : path_; }
+
+  [[noreturn]] void fail_at(const std::string& loc, std::string_view key, const std::string& text) const {
+    if (loc == std::string(kSetPrefix) + std::string(key)) throw InputError(fmt::format("{}: {}", one_line(loc), text));
+    throw InputError(fmt::format("{}: {}: {}", one_line(loc), one_line(key), text));
+  }
+  [[noreturn]] void fail(const toml::node* n, std::string_view key, const std::string& expected,
+                         const std::string& got) const {
+    fail_at(where(n), key, fmt::format("expected {} (got {})", expected, got));
+  }
+
+ private:
+  // --- lookup ---------------------------------------------------------------------------
+  const toml::node* find(std::string_view key) const {
+    const toml::node* n = &root_;
+    std::size_t start = 0;
+    while (true) {
+      const std::size_t dot = key.find('.', start);
+      const std::string_view part = key.substr(start, dot == std::string_view::npos ? key.npos : dot - start);
+      const toml::table* t = n->as_table();
+      if (!t) return nullptr;
+      n = t->get(part);
+      if (!n) return nullptr;
+      if (dot == std::string_view::npos) return n;
+      start = dot + 1;
+    }
+  }
+
+  // --- the resolved table ----------------------------------------------------------------
+  template <typename V>
+  void put(std::string_view key, V&& value) {
+    toml::table* t = &resolved_;
+    std::size_t start = 0;
+    for (std::size_t dot = key.find('.'); dot != std::string_view::npos; dot = key.find('.', start)) {
+      const std::string_view part = key.substr(start, dot - start);
+      auto [it, inserted] = t->insert(part, toml::table{});
+      t = it->second.as_table();
+      start = dot + 1;
+    }
+    t->insert_or_assign(key.substr(start), std::forward<V>(value));
+  }
+  void put_vec(std::string_view key, const VecN& v) {
+    toml::array a;
+    for (int i = 0; i < v.size(); ++i) a.push_back(v[i]);
+    put(key, std::move(a));
+  }
+
+  // --- readers from a node (nullptr = absent) ------------------------------------------
+  double number_node(const toml::node* n, std::string_view key, std::optional<double> def,
+                     const Range& r, const Why& why = {}) const {
+    const std::string expected = r.text.empty() ? "a number" : "a number " + r.text;
+    if (!n) {
+      if (!def) fail(why.at, key, expected + ", " + why.reason, "nothing");
+      return *def;
+    }
+    if (!n->is_number()) fail(n, key, expected, describe(*n));
+    const double v = n->is_integer() ? static_cast<double>(n->as_integer()->get())
+                                     : n->as_floating_point()->get();
+    if (!std::isfinite(v)) fail(n, key, r.text.empty() ? "a finite number" : "a finite number " + r.text, num_text(v));
+    if (!r.ok(v)) fail(n, key, expected, num_text(v));
+    return v;
+  }
+
+  long integer_node(const toml::node* n, std::string_view key, std::optional<long> def, long lo,
+                    long hi, const Why& why = {}) const {
+    std::string expected = hi >= INT_MAX ? (lo == 1 ? "an integer > 0" : fmt::format("an integer >= {}", lo))
+                                          : fmt::format("an integer in {}..{}", lo, hi);
+    if (!n) {
+      if (!def) fail(why.at, key, expected + ", " + why.reason, "nothing");
+      return *def;
+    }
+    if (!n->is_integer()) fail(n, key, expected, describe(*n));
+    const int64_t v = n->as_integer()->get();
+    if (v < lo || v > hi) fail(n, key, expected, fmt::format("{}", v));
+    return static_cast<long>(v);
+  }
+
+  // --- readers by key (they also record the final value in the resolved table) ----------
+  double number(std::string_view key, std::optional<double> def, const Range& r, const Why& why = {}) {
+    const double v = number_node(find(key), key, def, r, why);
+    put(key, v);
+    return v;
+  }
+
+  long integer(std::string_view key, std::optional<long> def, long lo, long hi, const Why& why = {}) {
+    const long v = integer_node(find(key), key, def, lo, hi, why);
+    put(key, static_cast<int64_t>(v));
+    return v;
+  }
+
+  VecN vec(std::string_view key, std::optional<VecN> def, const Range& r, const Why& why = {}) {
+    const toml::node* n = find(key);
+    const std::string expected = fmt::format("an array of {} number{}", n_, n_ == 1 ? "" : "s");
+    VecN v;
+    if (!n) {
+      if (!def) fail(why.at, key, expected + ", " + why.reason, "nothing");
+      v = *def;
+    } else {
+      const toml::array* a = n->as_array();
+      if (!a) fail(n, key, expected, describe(*n));
+      if (static_cast<int>(a->size()) != n_) fail(n, key, expected, describe(*n));
+      v.resize(n_);
+      for (int i = 0; i < n_; ++i) {
+        const toml::node& e = (*a)[static_cast<std::size_t>(i)];
+        if (!e.is_number()) fail(&e, key, expected, fmt::format("{} at element {}", describe(e), i + 1));
+        const double x = e.is_integer() ? static_cast<double>(e.as_integer()->get()) : e.as_floating_point()->get();
+        if (!std::isfinite(x)) fail(&e, key, "finite numbers", fmt::format("{} at element {}", num_text(x), i + 1));
+        if (!r.ok(x)) fail(&e, key, "every element " + r.text, fmt::format("{} at element {}", num_text(x), i + 1));
+        v[i] = x;
+      }
+    }
+    put_vec(key, v);
+    return v;
+  }
+
+  std::string str(std::string_view key, const std::string& def) {
+    const toml::node* n = find(key);
+    std::string v = def;
+    if (n) {
+      if (!n->is_string()) fail(n, key, "a string", describe(*n));
+      v = n->as_string()->get();
+    }
+    put(key, v);
+    return v;
+  }
+
+  // One of `options`; returns its index.
+  std::size_t choice(std::string_view key, const std::string& def, const std::vector<std::string>& options) {
+    const toml::node* n = find(key);
+    std::string v = def;
+    const std::string expected = options.size() == 1 ? quote(options[0]) : "one of " + join_quoted(options);
+    if (n) {
+      if (!n->is_string()) fail(n, key, expected, describe(*n));
+      v = n->as_string()->get();
+    }
+    const auto it = std::find(options.begin(), options.end(), v);
+    if (it == options.end()) fail(n, key, expected, quote(v));
+    put(key, v);
+    return static_cast<std::size_t>(it - options.begin());
+  }
+
+  bool boolean(std::string_view key, bool def) {
+    const toml::node* n = find(key);
+    bool v = def;
+    if (n) {
+      if (!n->is_boolean()) fail(n, key, "true or false", describe(*n));
+      v = n->as_boolean()->get();
+    }
+    put(key, v);
+    return v;
+  }
+
+  // --- the passes ------------------------------------------------------------------------
+  struct Unknown {
+    std::string key;
+    toml::source_region src;
+  };
+  void collect_unknown(const toml::node& v, const toml::key& k, const std::string& path,
+                       std::vector<Unknown>& out) const {
+    if (const toml::table* t = v.as_table(); t && !t->empty()) {
+      for (auto&& [ck, cv] : *t) collect_unknown(cv, ck, path + "." + std::string(ck.str()), out);
+      return;
+    }
+    out.push_back({path, k.source()});
+  }
+
+  void check_structure(const toml::table& t, const std::string& prefix, std::vector<Unknown>& out) const {
+    for (auto&& [k, v] : t) {
+      const std::string path = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+      if (is_leaf(path)) continue;
+      if (is_table(path)) {
+        if (!v.is_table()) fail(&v, path, "a table", describe(v));
+        check_structure(*v.as_table(), path, out);
+        continue;
+      }
+      collect_unknown(v, k, path, out);
+    }
+  }
+
+  void reject_unknown_keys() const {
+    std::vector<Unknown> unknown;
+    check_structure(root_, "", unknown);
+    if (unknown.empty()) return;
+    const auto first = std::min_element(unknown.begin(), unknown.end(), [](const Unknown& a, const Unknown& b) {
+      return a.src.begin.line < b.src.begin.line;
+    });
+    const std::string s = suggestion(first->key, leaf_keys());
+    fail_at(where(first->src), first->key,
+            s.empty() ? "unknown key (no similar key; see docs/scenario_keys.md)" : "unknown key (" + s + ")");
+  }
+
+  void read_terms(models::DisturbanceParams& d, const toml::node* kind_node, bool required) {
+    const std::string key(kTermsKey);
+    const toml::node* n = find(key);
+    const std::string expected = "an array of [[disturbance.terms]] tables with keys joint, amplitude, omega, phase";
+    toml::array out;
+    if (!n) {
+      if (required) fail(kind_node, key, expected + ", required by disturbance.kind = \"sinusoids\"", "nothing");
+    } else {
+      const toml::array* a = n->as_array();
+      if (!a) fail(n, key, expected, describe(*n));
+      if (required && a->empty())
+        fail(n, key, "at least one term, required by disturbance.kind = \"sinusoids\"", "an empty array");
+      for (std::size_t i = 0; i < a->size(); ++i) {
+        const toml::node& e = (*a)[i];
+        const std::string tkey = fmt::format("{}[{}]", key, i + 1);
+        const toml::table* t = e.as_table();
+        if (!t) fail(&e, tkey, "a table with keys joint, amplitude, omega, phase", describe(e));
+        // Unknown keys inside a term, the first in the file.
+        const toml::key* bad = nullptr;
+        for (auto&& [k, v] : *t) {
+          if (std::find(term_fields().begin(), term_fields().end(), k.str()) != term_fields().end()) continue;
+          if (!bad || k.source().begin.line < bad->source().begin.line) bad = &k;
+        }
+        if (bad) {
+          std::vector<std::string> cands;
+          for (const auto& f : term_fields()) cands.push_back(tkey + "." + f);
+          const std::string s = suggestion(tkey + "." + std::string(bad->str()), cands);
+          fail_at(where(bad->source()), tkey + "." + std::string(bad->str()),
+                  "unknown key (" + (s.empty() ? "expected one of joint, amplitude, omega, phase" : s) + ")");
+        }
+        const Why need{&e, "required in every [[disturbance.terms]]"};
+        models::SinusoidTerm term;
+        term.joint = static_cast<int>(integer_node(t->get("joint"), tkey + ".joint", std::nullopt, 1, n_, need)) - 1;
+        term.amplitude = number_node(t->get("amplitude"), tkey + ".amplitude", std::nullopt, any(), need);
+        term.omega = number_node(t->get("omega"), tkey + ".omega", std::nullopt, any(), need);
+        term.phase = number_node(t->get("phase"), tkey + ".phase", 0.0, any());
+        d.terms.push_back(term);
+        toml::table rt;
+        rt.insert("joint", static_cast<int64_t>(term.joint + 1));
+        rt.insert("amplitude", term.amplitude);
+        rt.insert("omega", term.omega);
+        rt.insert("phase", term.phase);
+        out.push_back(std::move(rt));
+      }
+    }
+    put(key, std::move(out));
+  }
+
+  toml::table& root_;
+  std::string path_;
+  std::set<std::string> override_sources_;
+  toml::table resolved_;
+  int n_ = 2;
+};
+
+Scenario Loader::run() {
+  reject_unknown_keys();
+
+  Scenario sc;
+  sc.source_path = path_;
+  sc.name = str("scenario.name", file_stem(path_));
+  sc.description = str("scenario.description", "");
+
+  // --- plant (MODEL.md §1-2) -------------------------------------------------------------
+  choice("plant.model", "two_link", {"two_link"});
+  const long joints = integer("plant.joints", 2, 1, models::kMaxJoints);
+  if (joints != 2) fail(find("plant.joints"), "plant.joints", "2 for plant.model = \"two_link\"", fmt::format("{}", joints));
+  n_ = static_cast<int>(joints);
+  const bool two = n_ == 2;
+  const Why no_default{find("plant.joints"), fmt::format("required: no default for plant.joints = {}", n_)};
+
+  auto& P = sc.plant;
+  P.joints = n_;
+  const models::ArmParams arm_def;
+  const double g = number("plant.g", arm_def.g, gt(0));
+  P.nominal.g = P.truth.g = g;
+  P.nominal.m1 = number("plant.nominal.m1", arm_def.m1, gt(0));
+  P.nominal.m2 = number("plant.nominal.m2", arm_def.m2, gt(0));
+  P.nominal.l1 = number("plant.nominal.l1", arm_def.l1, gt(0));
+  P.nominal.l2 = number("plant.nominal.l2", arm_def.l2, gt(0));
+  P.nominal.J1 = number("plant.nominal.J1", arm_def.J1, gt(0));
+  P.nominal.J2 = number("plant.nominal.J2", arm_def.J2, gt(0));
+  P.truth.m1 = number("plant.true.m1", plus20(P.nominal.m1), gt(0));
+  P.truth.m2 = number("plant.true.m2", plus20(P.nominal.m2), gt(0));
+  P.truth.l1 = number("plant.true.l1", P.nominal.l1, gt(0));
+  P.truth.l2 = number("plant.true.l2", P.nominal.l2, gt(0));
+  P.truth.J1 = number("plant.true.J1", plus20(P.nominal.J1), gt(0));
+  P.truth.J2 = number("plant.true.J2", plus20(P.nominal.J2), gt(0));
+  P.tau_max = vec("plant.tau_max", rep(n_, 30.0), gt(0));
+  P.q0 = vec("plant.q0", two ? std::optional<VecN>(vec2(0.2, 2.0)) : std::nullopt, any(), no_default);
+  P.qd0 = vec("plant.qd0", rep(n_, 0.0), any());
+  P.friction.viscous = vec("plant.friction.viscous", rep(n_, 0.0), ge(0));
+  P.friction.coulomb = vec("plant.friction.coulomb", rep(n_, 0.0), ge(0));
+  P.friction_nominal.viscous = vec("plant.friction_nominal.viscous", rep(n_, 0.0), ge(0));
+  P.friction_nominal.coulomb = vec("plant.friction_nominal.coulomb", rep(n_, 0.0), ge(0));
+
+  // --- reference (MODEL.md §2) -----------------------------------------------------------
+  {
+    auto& R = sc.reference;
+    const toml::node* kind_node = find("reference.kind");
+    const std::vector<std::string> kinds = {"paper_eq46", "constant", "step", "sinusoid"};
+    const std::size_t k = choice("reference.kind", "paper_eq46", kinds);
+    if (k == 0 && !two)
+      fail(kind_node, "reference.kind",
+           fmt::format("\"constant\", \"step\" or \"sinusoid\" (\"paper_eq46\" is defined for 2 joints, plant.joints = {})", n_),
+           quote(kinds[k]));
+    R.kind = static_cast<models::ReferenceKind>(k);
+    const Why need{kind_node, fmt::format("required by reference.kind = \"{}\"", kinds[k])};
+    // Keys of the chosen kind are required; keys of other kinds are optional, checked and
+    // kept when given, and unused.
+    auto opt_vec = [&](std::string_view key, bool required, VecN& out) {
+      if (required) out = vec(key, std::nullopt, any(), need);
+      else if (find(key)) out = vec(key, std::nullopt, any());
+    };
+    opt_vec("reference.value", k == 1, R.value);
+    opt_vec("reference.initial", k == 2, R.initial);
+    opt_vec("reference.final", k == 2, R.final);
+    if (k == 2 || find("reference.step_time")) R.step_time = number("reference.step_time", std::nullopt, ge(0), need);
+    opt_vec("reference.offset", k == 3, R.offset);
+    opt_vec("reference.amplitude", k == 3, R.amplitude);
+    opt_vec("reference.omega", k == 3, R.omega);
+    opt_vec("reference.phase", k == 3, R.phase);
+  }
+
+  // --- disturbance (MODEL.md §1, eq 47) --------------------------------------------------
+  {
+    const toml::node* kind_node = find("disturbance.kind");
+    const std::vector<std::string> kinds = {"none", "paper_eq47", "sinusoids"};
+    const std::size_t k = choice("disturbance.kind", "paper_eq47", kinds);
+    if (k == 1 && !two)
+      fail(kind_node, "disturbance.kind",
+           fmt::format("\"none\" or \"sinusoids\" (\"paper_eq47\" is defined for 2 joints, plant.joints = {})", n_),
+           quote(kinds[k]));
+    sc.disturbance.kind = static_cast<models::DisturbanceKind>(k);
+    read_terms(sc.disturbance, kind_node, k == 2);
+  }
+
+  // --- controller (MODEL.md §4-9, Table 1) -----------------------------------------------
+  {
+    auto& C = sc.controller;
+    const models::CffopParams d;
+    const std::size_t kind = choice("controller.kind", "cffop_fnitsmc",
+                                    {"none", "cffop_fnitsmc", "cffop_fnitsmc_nn", "cffop_fnitsmc_nn_aso"});
+    C.kind = static_cast<models::ControllerKind>(kind);
+    C.p1 = vec("controller.p1", rep(n_, 2.0), gt(0));
+    C.r1 = vec("controller.r1", rep(n_, 3.0), ge(0));
+    C.r2 = vec("controller.r2", rep(n_, 1.3), ge(0));
+    C.omega1 = number("controller.omega1", d.omega1, ge(1));
+    C.omega2 = number("controller.omega2", d.omega2, ge(1));
+    // sigma1 = sigma2/(2 - sigma2) (eq 22) is a design claim the verifier reports on.
+    C.sigma1 = number("controller.sigma1", d.sigma1, open01());
+    C.sigma2 = number("controller.sigma2", d.sigma2, open01());
+    C.eps1 = vec("controller.eps1", rep(n_, 0.2), gt(0));
+    C.eps2 = vec("controller.eps2", rep(n_, 0.1), gt(0));
+    C.approach = static_cast<models::ApproachLaw>(choice("controller.approach", "cffop", {"cffop", "power"}));
+    C.a3 = vec("controller.a3", rep(n_, 15.0), ge(0));
+    C.a4 = vec("controller.a4", rep(n_, 1.0), ge(0));
+    C.eps4 = vec("controller.eps4", rep(n_, 0.1), gt(0));
+    C.alpha4 = number("controller.alpha4", d.alpha4, ge(1));
+    C.beta3 = number("controller.beta3", d.beta3, open01());
+    C.xi_form = static_cast<models::XiForm>(choice("controller.xi_form", "paper", {"paper", "continuous"}));
+    // Eq 28 gains: not in Table 1; assumed equal to the CFFOP gains a3, a4.
+    C.a1 = vec("controller.a1", rep(n_, 15.0), ge(0));
+    C.a2 = vec("controller.a2", rep(n_, 1.0), ge(0));
+    C.alpha2 = number("controller.alpha2", d.alpha2, open01());
+
+    C.nodes = static_cast<int>(integer("controller.nn.nodes", d.nodes, 2, INT_MAX));
+    C.gamma_W = vec("controller.nn.gamma_W", two ? std::optional<VecN>(vec2(100.0, 50.0)) : std::nullopt, gt(0), no_default);
+    C.gamma_c = number("controller.nn.gamma_c", d.gamma_c, gt(0));
+    C.gamma_b = number("controller.nn.gamma_b", d.gamma_b, gt(0));
+    C.W0 = number("controller.nn.W0", d.W0, any());
+    C.c_min = number("controller.nn.c_min", d.c_min, any());
+    C.c_max = number("controller.nn.c_max", d.c_max, any());
+    if (!(C.c_max > C.c_min)) {
+      const toml::node* n = find("controller.nn.c_max");
+      if (n) fail(n, "controller.nn.c_max", fmt::format("a number > controller.nn.c_min = {}", num_text(C.c_min)), num_text(C.c_max));
+      fail(find("controller.nn.c_min"), "controller.nn.c_min",
+           fmt::format("a number < controller.nn.c_max = {}", num_text(C.c_max)), num_text(C.c_min));
+    }
+    C.b0 = number("controller.nn.b0", d.b0, gt(0));
+
+    C.k1 = vec("controller.aso.k1", rep(n_, 0.05), ge(0));
+    C.k2 = vec("controller.aso.k2", rep(n_, 1.0), ge(0));
+    C.k3 = vec("controller.aso.k3", rep(n_, 0.05), ge(0));
+    C.K1 = vec("controller.aso.K1", two ? std::optional<VecN>(vec2(0.1, 1.1)) : std::nullopt, ge(0), no_default);
+    C.K2 = vec("controller.aso.K2", rep(n_, 0.11), ge(0));
+    C.alpha1 = number("controller.aso.alpha1", d.alpha1, open01());
+    C.beta1 = number("controller.aso.beta1", d.beta1, gt(1));
+    C.zeta0 = number("controller.aso.zeta0", d.zeta0, gt(0));
+    C.zeta_init = vec("controller.aso.zeta_init", rep(n_, C.zeta0), any());
+  }
+
+  // --- solver (SOLVER.md) ----------------------------------------------------------------
+  {
+    auto& S = sc.solver;
+    const solver::Options d;
+    {
+      const std::vector<std::string> modes = {"continuous", "sampled", "rk4", "euler"};
+      const std::string m = modes[choice("solver.mode", "continuous", modes)];
+      if (!solver::parse_mode(m, &S.mode))
+        fail(find("solver.mode"), "solver.mode", "a mode known to the solver", quote(m));
+      const std::vector<std::string> methods = {"bdf", "adams"};
+      const std::string me = methods[choice("solver.method", "bdf", methods)];
+      if (!solver::parse_method(me, &S.method))
+        fail(find("solver.method"), "solver.method", "a method known to the solver", quote(me));
+    }
+    S.rtol = number("solver.rtol", d.rtol, gt(0));
+    S.atol = number("solver.atol", d.atol, gt(0));
+    S.t_final = number("solver.t_final", d.t_final, gt(0));
+    const double rate = number("solver.output_rate", d.output_dt > 0 ? 1.0 / d.output_dt : 0.0, ge(0));
+    S.output_dt = rate > 0 ? 1.0 / rate : 0.0;
+    S.step = number("solver.step", d.step, gt(0));
+    S.max_step = number("solver.max_step", d.max_step, ge(0));
+    S.max_steps = integer("solver.max_steps", d.max_steps, 1, LONG_MAX);
+    S.max_events = integer("solver.max_events", d.max_events, 1, LONG_MAX);
+    S.zeno_events = static_cast<int>(integer("solver.zeno_events", d.zeno_events, 2, INT_MAX));
+    S.zeno_window = number("solver.zeno_window", d.zeno_window, gt(0));
+    S.max_wall_seconds = number("solver.max_wall_seconds", d.max_wall_seconds, ge(0));
+    sc.power_zero_events = boolean("solver.power_zero_events", false);
+    std::string err;
+    if (!S.IsValid(&err)) throw InputError(fmt::format("{}: solver: invalid options: {}", path_, one_line(err)));
+  }
+
+  std::ostringstream os;
+  os << "# settle: fully resolved scenario (every key, defaults filled in, overrides applied)\n"
+     << resolved_ << "\n";
+  sc.resolved_toml = os.str();
+  return sc;
+}
+
+std::string trim(std::string_view s) {
+  const auto b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string_view::npos) return {};
+  const auto e = s.find_last_not_of(" \t\r\n");
+  return std::string(s.substr(b, e - b + 1));
+}
+
+// Apply one "--set dotted.key=value" to the parsed tree. Returns the source tag of its nodes.
+std::string apply_override(toml::table& root, const std::string& ov, const Loader& where) {
+  const auto eq = ov.find('=');
+  if (eq == std::string::npos)
+    throw InputError(fmt::format("--set {}: expected dotted.key=value with the value in TOML syntax (got no '=')", one_line(ov)));
+  const std::string key = trim(std::string_view(ov).substr(0, eq));
+  const std::string value = trim(std::string_view(ov).substr(eq + 1));
+  const std::string tag = std::string(kSetPrefix) + key;
+  if (key.empty())
+    throw InputError(fmt::format("--set {}: expected dotted.key=value with the value in TOML syntax (got an empty key)", one_line(ov)));
+  if (is_table(key))
+    throw InputError(fmt::format("--set {}: expected a key, not a table (set its keys one at a time, e.g. {})", key,
+                                 *std::find_if(leaf_keys().begin(), leaf_keys().end(), [&](const std::string& k) {
+                                   return k.rfind(key + ".", 0) == 0;
+                                 })));
+  if (!is_leaf(key)) {
+    const std::string s = suggestion(key, leaf_keys());
+    throw InputError(fmt::format("--set {}: unknown key ({})", one_line(key),
+                                 s.empty() ? "no similar key; see docs/scenario_keys.md" : s));
+  }
+  if (value.empty()) throw InputError(fmt::format("{}: expected a value in TOML syntax after '=' (got nothing)", tag));
+  toml::table parsed;
+  try {
+    parsed = toml::parse(std::string_view("v = " + value), std::string_view(tag));
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}: expected a value in TOML syntax, e.g. 1.5, [1, 2] or \"text\" (got {}: {})", tag,
+                                 quote(value), one_line(e.description())));
+  }
+  if (parsed.size() != 1 || !parsed.contains("v"))
+    throw InputError(fmt::format("{}: expected a single TOML value (got {})", tag, quote(value)));
+
+  // Walk to the parent table, creating missing tables.
+  toml::table* t = &root;
+  std::string path;
+  std::size_t start = 0;
+  for (std::size_t dot = key.find('.'); dot != std::string::npos; dot = key.find('.', start)) {
+    const std::string part = key.substr(start, dot - start);
+    path += (path.empty() ? "" : ".") + part;
+    toml::node* child = t->get(part);
+    if (!child) child = &t->insert(part, toml::table{}).first->second;
+    if (!child->is_table()) where.fail(child, path, "a table", describe(*child));
+    t = child->as_table();
+    start = dot + 1;
+  }
+  t->insert_or_assign(key.substr(start), std::move(*parsed.get("v")));  // keeps its source tag
+  return tag;
+}
+
+}  // namespace
+
+Scenario parse_scenario(const std::string& text, const std::string& path,
+                        const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(std::string_view(text), std::string_view(path));
+  } catch (const toml::parse_error& e) {
+    const auto& b = e.source().begin;
+    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", path, b.line, b.column, one_line(e.description())));
+  }
+  std::set<std::string> tags;
+  for (const auto& ov : overrides) {
+    const Loader where(root, path, tags);
+    tags.insert(apply_override(root, ov, where));
+  }
+  Loader loader(root, path, tags);
+  return loader.run();
+}
+
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(fmt::format("{}: cannot read scenario file ({})", path, std::strerror(EISDIR)));
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot read scenario file ({})", path, std::strerror(errno)));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw InputError(fmt::format("{}: cannot read scenario file ({})", path, std::strerror(errno)));
+  return parse_scenario(ss.str(), path, overrides);
+}
+
+std::vector<std::pair<std::string, std::string>> schema_keys() {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& r : schema()) {
+    std::string doc = fmt::format("{} ({}; default {}", r.meaning, r.type, r.def);
+    if (*r.range) doc += fmt::format("; {}", r.range);
+    doc += ")";
+    if (std::string_view(r.section) != "-") doc += fmt::format(" [{}]", r.section);
+    out.emplace_back(r.key, doc);
+  }
+  return out;
+}
+
+}  // namespace settle::data

@@ -1,0 +1,50 @@
+// settle/data: the scenario schema, its loader and validator.
+//
+// A scenario is a TOML file (data/scenarios/*.toml). The loader rejects unknown keys (naming
+// the nearest valid key), wrong types, wrong vector lengths and out-of-range values, each
+// with the file, line and key, before anything is simulated or written. Any value can be
+// overridden with `--set key=value` (the value in TOML syntax: `controller.a3=[20,20]`).
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "models/params.hpp"
+#include "solver/hybrid.hpp"
+
+namespace settle::data {
+
+// Bad input: a one-line message "file:line: key: what was expected". Exit code 2.
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Scenario {
+  std::string name;
+  std::string description;
+  models::PlantParams plant;
+  models::ReferenceParams reference;
+  models::DisturbanceParams disturbance;
+  models::CffopParams controller;
+  solver::Options solver;
+  // Restart the integrator at zero crossings of fractional-power arguments (SOLVER.md 2).
+  bool power_zero_events = false;
+  // The fully resolved scenario (every key, defaults filled in, overrides applied) as TOML.
+  std::string resolved_toml;
+  std::string source_path;
+};
+
+// Load, apply overrides ("dotted.key=toml-value"), validate. Throws InputError.
+Scenario load_scenario(const std::string& path,
+                       const std::vector<std::string>& overrides = {});
+// Same, from text (path is used in messages only).
+Scenario parse_scenario(const std::string& text, const std::string& path,
+                        const std::vector<std::string>& overrides = {});
+
+// Every valid dotted key of the schema, with its one-line documentation.
+std::vector<std::pair<std::string, std::string>> schema_keys();
+
+}  // namespace settle::data
