@@ -1,0 +1,146 @@
+// settle: command-line front end.
+//
+// Exit codes: 0 ok, 2 bad input (scenario, --set values, flags), 3 solver failure (the run
+// did not reach t_final), 1 any other error (e.g. the output file cannot be written).
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "data/run.hpp"
+#include "data/scenario.hpp"
+
+namespace {
+
+using settle::data::RunResult;
+
+std::string join_joint(const std::vector<double>& v, const char* f = "{:.6g}") {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (i) s += "  ";
+    s += fmt::format(fmt::runtime(f), v[i]);
+  }
+  return s;
+}
+
+void print_summary(const RunResult& r) {
+  const auto& sc = r.scenario;
+  const auto& st = r.summary.stats;
+  fmt::print("scenario   {} ({})\n", sc.name, sc.source_path);
+  fmt::print("controller {}   mode {}   method {}   rtol {:g}   atol {:g}\n",
+             sc.controller.kind == settle::models::ControllerKind::None ? "none"
+             : sc.controller.kind == settle::models::ControllerKind::CffopFnitsmc ? "cffop_fnitsmc"
+             : sc.controller.kind == settle::models::ControllerKind::CffopFnitsmcNn ? "cffop_fnitsmc_nn"
+                                                                                 : "cffop_fnitsmc_nn_aso",
+             settle::solver::to_string(sc.solver.mode), settle::solver::to_string(sc.solver.method),
+             sc.solver.rtol, sc.solver.atol);
+  fmt::print("status     {}  (t = {:.9g} of {:g} s)\n", settle::solver::to_string(r.summary.status),
+             r.summary.t_end, sc.solver.t_final);
+  if (!r.summary.message.empty()) fmt::print("           {}\n", r.summary.message);
+  fmt::print("\nper joint                 ");
+  for (std::size_t i = 0; i < r.metrics.iae.size(); ++i) fmt::print("{:>16}", fmt::format("joint {}", i + 1));
+  fmt::print("\n");
+  auto row = [&](const char* name, const std::vector<double>& v) {
+    fmt::print("{:<26}", name);
+    for (double x : v) fmt::print("{:>16.9g}", x);
+    fmt::print("\n");
+  };
+  row("IAE      [rad s]", r.metrics.iae);
+  row("ITAE     [rad s^2]", r.metrics.itae);
+  row("ISV tau_m [N^2 m^2 s]", r.metrics.isv_m);
+  row("ISV tau_c [N^2 m^2 s]", r.metrics.isv_c);
+  row("peak |tau_c| [N m]", r.metrics.peak_tau_c);
+  row("time saturated [frac]", r.metrics.saturated_fraction);
+  fmt::print("\nevents     {} located", r.events.size());
+  std::string kinds;
+  for (const auto& [k, c] : st.events_by_kind) kinds += fmt::format("  {} {}", k, c);
+  fmt::print("   by kind:{}\n", kinds.empty() ? " none" : kinds);
+  fmt::print("solver     {} steps, {} rhs + {} jacobian-rhs evaluations, {} jacobians,\n"
+             "           {} newton iterations, {} newton failures, {} error-test failures,\n"
+             "           {} root evaluations, {} restarts, {} re-detections ignored, {} samples\n",
+             st.steps, st.rhs_evals, st.rhs_evals_jac, st.jac_evals, st.newton_iters,
+             st.newton_conv_fails, st.err_test_fails, st.root_evals, st.reinits,
+             st.ignored_redetections, st.samples);
+  fmt::print("wall time  {:.3f} s (integration {:.3f} s)\n", r.wall_seconds, st.wall_seconds);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"settle: high-accuracy offline verification of finite-time sliding-mode controllers"};
+  app.footer(
+      "Exit codes: 0 ok, 1 other error (e.g. output not writable), 2 bad input, 3 solver failure.");
+  app.require_subcommand(1);
+
+  auto* sim = app.add_subcommand("simulate", "Simulate a scenario, print its summary, optionally write HDF5");
+  std::string scenario_path, out_path, mode, method;
+  std::vector<std::string> sets;
+  double rtol = 0, atol = 0, step = 0, output_rate = -1, t_final = 0;
+  sim->add_option("SCENARIO", scenario_path, "scenario TOML file")->required();
+  sim->add_option("-o,--output", out_path, "write the run to this HDF5 file");
+  sim->add_option("--mode", mode, "continuous | sampled | rk4 | euler (overrides solver.mode)");
+  sim->add_option("--method", method, "bdf | adams (overrides solver.method)");
+  sim->add_option("--rtol", rtol, "relative tolerance (overrides solver.rtol)");
+  sim->add_option("--atol", atol, "absolute tolerance (overrides solver.atol)");
+  sim->add_option("--step", step, "sample period / fixed step [s] (overrides solver.step)");
+  sim->add_option("--output-rate", output_rate, "uniform output rate [Hz], 0 = events only");
+  sim->add_option("--t-final", t_final, "final time [s] (overrides solver.t_final)");
+  sim->add_option("--set", sets, "override any scenario key: --set controller.a3=[20,20]");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+
+  if (*sim) {
+    // Flags become overrides, so that one validator checks everything.
+    std::vector<std::string> ov = sets;
+    if (!mode.empty()) ov.push_back("solver.mode=\"" + mode + "\"");
+    if (!method.empty()) ov.push_back("solver.method=\"" + method + "\"");
+    if (sim->count("--rtol")) ov.push_back(fmt::format("solver.rtol={:.17g}", rtol));
+    if (sim->count("--atol")) ov.push_back(fmt::format("solver.atol={:.17g}", atol));
+    if (sim->count("--step")) ov.push_back(fmt::format("solver.step={:.17g}", step));
+    if (sim->count("--output-rate")) ov.push_back(fmt::format("solver.output_rate={:.17g}", output_rate));
+    if (sim->count("--t-final")) ov.push_back(fmt::format("solver.t_final={:.17g}", t_final));
+    settle::data::Scenario sc;
+    try {
+      sc = settle::data::load_scenario(scenario_path, ov);
+    } catch (const settle::data::InputError& e) {
+      fmt::print(stderr, "settle: {}\n", e.what());
+      return 2;
+    }
+    RunResult run;
+    try {
+      run = settle::data::simulate(sc);
+    } catch (const std::invalid_argument& e) {
+      fmt::print(stderr, "settle: {}: {}\n", scenario_path, e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "settle: simulation failed: {}\n", e.what());
+      return 3;
+    }
+    print_summary(run);
+    if (!out_path.empty()) {
+      try {
+        settle::data::write_hdf5(run, out_path);
+        fmt::print("wrote      {}\n", out_path);
+      } catch (const std::exception& e) {
+        fmt::print(stderr, "settle: {}\n", e.what());
+        return 1;
+      }
+    }
+    if (!run.summary.ok()) {
+      fmt::print(stderr, "settle: solver failure: {}\n", run.summary.message);
+      return 3;
+    }
+    return 0;
+  }
+  return 0;
+}

@@ -1,0 +1,63 @@
+// settle benchmarks (Google Benchmark). Speed targets live here, never in unit tests.
+//   BM_Rhs/Case2           one right-hand-side evaluation of Case 2 (21 nodes, 92 states)
+//   BM_Run/<case>/<mode>   a whole 10 s run (continuous at rtol 1e-8, sampled 1 ms, rk4 1 ms)
+#include <benchmark/benchmark.h>
+
+#include <string>
+#include <vector>
+
+#include "data/run.hpp"
+#include "data/scenario.hpp"
+#include "models/closed_loop.hpp"
+
+using namespace settle;
+
+namespace {
+std::string path(const std::string& n) {
+  return std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/" + n + ".toml";
+}
+
+void BM_Rhs(benchmark::State& st) {
+  const auto sc = data::load_scenario(path("paper_case2_aso"));
+  models::ClosedLoop loop(sc.plant, sc.reference, sc.disturbance,
+                          models::make_controller(sc.controller, 2, {}));
+  std::vector<double> x(loop.num_states()), xd(loop.num_states()), g(loop.roots().size());
+  loop.initial_state(0, x.data());
+  std::vector<int> sides;
+  solver::sides_from_state(loop, 0.0, x.data(), sides, g);
+  double t = 0.1;
+  for (auto _ : st) {
+    loop.rhs(t, x.data(), sides.data(), xd.data());
+    benchmark::DoNotOptimize(xd.data());
+    t += 1e-9;
+  }
+  st.counters["states"] = static_cast<double>(loop.num_states());
+}
+BENCHMARK(BM_Rhs)->Name("BM_Rhs/Case2");
+
+void BM_Run(benchmark::State& st, const char* scenario, const char* mode) {
+  const auto sc = data::load_scenario(path(scenario), {std::string("solver.mode=\"") + mode + "\"",
+                                                       "solver.output_rate=100"});
+  long steps = 0, rhs = 0, events = 0;
+  for (auto _ : st) {
+    auto r = data::simulate(sc);
+    steps = r.summary.stats.steps;
+    rhs = r.summary.stats.rhs_evals + r.summary.stats.rhs_evals_jac;
+    events = static_cast<long>(r.events.size());
+    benchmark::DoNotOptimize(r.metrics.iae.data());
+  }
+  st.counters["steps"] = static_cast<double>(steps);
+  st.counters["rhs"] = static_cast<double>(rhs);
+  st.counters["events"] = static_cast<double>(events);
+}
+BENCHMARK_CAPTURE(BM_Run, Case1/continuous, "paper_case1", "continuous")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Run, Case1/sampled, "paper_case1", "sampled")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Run, Case1/rk4, "paper_case1", "rk4")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Run, Case2/continuous, "paper_case2_aso", "continuous")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Run, Case2/sampled, "paper_case2_aso", "sampled")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Run, Case2/rk4, "paper_case2_aso", "rk4")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Run, Case2noASO/continuous, "paper_case2_no_aso", "continuous")->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
