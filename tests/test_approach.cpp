@@ -1,0 +1,151 @@
+// Theorem 2 (MODEL.md §11): the simulated reaching time of the scalar CFFOP law equals the
+// exact quadrature to 1e-8 relative; and a saturation edge located against its analytic time.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+
+#include "models/approach_law.hpp"
+#include "solver/hybrid.hpp"
+
+using namespace settle::models;
+using settle::solver::Options;
+
+namespace {
+
+// Independent numerical quadrature of T = int_0^a d sigma / (rho1 sigma + rho2 Xi(sigma)):
+// composite 20-point Gauss-Legendre; on the inner branch after sigma = u^(1/(1-beta)), which
+// removes the endpoint singularity. Nothing here shares code with cffop_travel_time.
+double gl_integrate(const std::function<double(double)>& f, double a, double b, int panels) {
+  static const double x[10] = {0.0765265211334973, 0.2277858511416451, 0.3737060887154195,
+                               0.5108670019508271, 0.6360536807265150, 0.7463319064601508,
+                               0.8391169718222188, 0.9122344282513259, 0.9639719272779138,
+                               0.9931285991850949};
+  static const double w[10] = {0.1527533871307258, 0.1491729864726037, 0.1420961093183820,
+                               0.1316886384491766, 0.1181945319615184, 0.1019301198172404,
+                               0.0832767415767048, 0.0626720483341091, 0.0406014298003869,
+                               0.0176140071391521};
+  double sum = 0;
+  const double h = (b - a) / panels;
+  for (int p = 0; p < panels; ++p) {
+    const double m = a + (p + 0.5) * h, r = 0.5 * h;
+    for (int k = 0; k < 10; ++k) sum += w[k] * r * (f(m - r * x[k]) + f(m + r * x[k]));
+  }
+  return sum;
+}
+
+double quadrature_time(const ApproachParams& p) {
+  const double a = p.s0;
+  auto xi_in = [&](double s) { return p.xi_form == XiForm::Paper ? std::pow(s / p.eps, p.beta) : std::pow(s, p.beta); };
+  auto xi_out = [&](double s) { return std::pow(p.eps, p.beta - p.alpha) * std::pow(s, p.alpha); };
+  const double g = 1.0 / (1.0 - p.beta);
+  auto inner = [&](double u) {  // sigma = u^g, d sigma = g u^(g-1) du
+    const double s = std::pow(u, g);
+    return g * std::pow(u, g - 1) / (p.rho1 * s + p.rho2 * xi_in(s));
+  };
+  auto outer = [&](double s) { return 1.0 / (p.rho1 * s + p.rho2 * xi_out(s)); };
+  const double e = std::min(a, p.eps);
+  double T = gl_integrate(inner, 0.0, std::pow(e, 1.0 - p.beta), 200);
+  if (a > p.eps) T += gl_integrate(outer, p.eps, a, 200);
+  return T;
+}
+
+// The approach-law settings of Figures 3 and 4 (MODEL.md §12), without disturbance.
+std::vector<ApproachParams> figure_settings(XiForm form) {
+  ApproachParams f3;  // Figure 3: rho1 = rho2 = 1, eps 0.5, alpha 2, beta 0.5, s0 = 2
+  f3.xi_form = form;
+  ApproachParams f4;  // Figure 4 gains: rho1 5, rho2 6, eps 0.2, alpha 2, beta 0.25
+  f4.rho1 = 5; f4.rho2 = 6; f4.eps = 0.2; f4.alpha = 2; f4.beta = 0.25; f4.xi_form = form;
+  return {f3, f4};
+}
+
+struct ReachResult { double t_band; double T_sim; long steps; };
+
+ReachResult simulate_reach(ApproachParams p, double band, double rtol) {
+  p.band = band;
+  ApproachLawSystem sys(p);
+  Options o;
+  o.t_final = 100.0;
+  o.rtol = rtol;
+  o.atol = 1e-16;
+  o.output_dt = 0;
+  auto sum = settle::solver::integrate(sys, o);
+  EXPECT_EQ(sum.status, settle::solver::Status::Terminated) << sum.message;
+  // The band root is located at |s| = band; the tail below it is the exact nominal tail.
+  return {sum.t_end, sum.t_end + cffop_travel_time(p, band, 0.0), sum.stats.steps};
+}
+
+}  // namespace
+
+TEST(Theorem2, ClosedFormMatchesIndependentQuadrature) {
+  for (auto form : {XiForm::Paper, XiForm::Continuous}) {
+    for (const auto& p : figure_settings(form)) {
+      const double Tc = cffop_travel_time(p, p.s0, 0.0), Tq = quadrature_time(p);
+      EXPECT_NEAR(Tc, Tq, 1e-12 * Tq);
+    }
+  }
+}
+
+TEST(Theorem2, SimulatedReachingTimeEqualsQuadrature) {
+  for (auto form : {XiForm::Paper, XiForm::Continuous}) {
+    for (const auto& p : figure_settings(form)) {
+      const double T = quadrature_time(p);
+      const auto r = simulate_reach(p, 1e-9, 1e-12);
+      EXPECT_NEAR(r.T_sim, T, 1e-8 * T) << "band reached at " << r.t_band;
+      // The tail is not negligible at this accuracy: stopping at the band would be wrong.
+      EXPECT_GT(T - r.t_band, 1e-7 * T);
+    }
+  }
+}
+
+TEST(Theorem2, XiEventIsLocatedAtTheBranchSurface) {
+  ApproachParams p;  // Figure 3
+  p.band = 1e-6;
+  ApproachLawSystem sys(p);
+  Options o;
+  o.t_final = 50;
+  o.rtol = 1e-12;
+  o.atol = 1e-16;
+  o.output_dt = 0;
+  auto sum = settle::solver::integrate(sys, o);
+  ASSERT_EQ(sum.status, settle::solver::Status::Terminated);
+  ASSERT_GE(sum.events.size(), 2u);
+  const auto& e = sum.events.front();
+  EXPECT_EQ(e.root, sys.root_xi());
+  EXPECT_EQ(e.direction, -1);
+  EXPECT_NEAR(e.x[0], p.eps, 1e-12);
+  // Time from s0 to eps on the outer branch, in closed form.
+  const double t_eps = cffop_travel_time(p, p.s0, p.eps);
+  EXPECT_NEAR(e.t, t_eps, 1e-10 * t_eps);
+}
+
+TEST(Saturation, ExitTimeMatchesAnalyticCrossing) {
+  // s' = sat(-s - Xi(s)), |u| <= 1, s(0) = 2: saturated at -1 until rho1 s + (s/eps)^beta = 1
+  // on the inner branch (eps 0.5, beta 0.5): with w = sqrt(s), w^2 + sqrt(2) w - 1 = 0.
+  ApproachParams p;
+  p.u_max = 1.0;
+  p.band = 1e-3;
+  ApproachLawSystem sys(p);
+  Options o;
+  o.t_final = 50;
+  o.rtol = 1e-12;
+  o.atol = 1e-15;
+  o.output_dt = 0;
+  auto sum = settle::solver::integrate(sys, o);
+  ASSERT_EQ(sum.status, settle::solver::Status::Terminated) << sum.message;
+  const double w = (-std::sqrt(2.0) + std::sqrt(6.0)) / 2.0, s_star = w * w;
+  // Events in order: xi at s = eps (t = 1.5), sat exit at s*, band.
+  int found = 0;
+  for (const auto& e : sum.events) {
+    if (e.root == sys.root_xi()) EXPECT_NEAR(e.t, 2.0 - p.eps, 1e-11);
+    if (e.root == sys.root_sat_upper() + 1) {  // the lower edge u + u_max rises through 0
+      ++found;
+      EXPECT_EQ(e.direction, +1);
+      EXPECT_NEAR(e.t, 2.0 - s_star, 1e-11);
+      EXPECT_NEAR(e.x[0], s_star, 1e-11);
+    }
+  }
+  EXPECT_EQ(found, 1);
+  // After the exit the nominal law takes over: the band time is exit + travel(s*, band).
+  EXPECT_NEAR(sum.t_end, 2.0 - s_star + cffop_travel_time(p, s_star, p.band), 1e-9);
+}
