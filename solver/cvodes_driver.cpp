@@ -224,16 +224,38 @@ Summary CvodesRun::run() {
     rec_.held = true;
     rec_.do_sample(t, opts_.step);
     ++k_sample;
+    ++rec_.summary.stats.samples;
   }
   setup(t0);
 
   bool done = false;
   while (!done && rec_.summary.status == Status::Ok) {
+    const double tiny = 1e-14 * std::max(1.0, std::abs(t));
+    // Hard stops due now (reached by the last call, or coinciding with an event): a time
+    // event (the vector field jumps in t) and/or a sample instant; then restart.
+    bool due_time = false;
+    while (next_stop < stops.size() && stops[next_stop] <= t + tiny) { ++next_stop; due_time = true; }
+    const bool due_sample = sampled && t > t0 && sample_time(k_sample) <= t + tiny;
+    if (due_time || due_sample) {
+      if (due_time) rec_.after_time_event(t);
+      if (due_sample) {
+        rec_.do_sample(t, opts_.step);
+        ++k_sample;
+        ++rec_.summary.stats.samples;
+      }
+      reinit(t);
+      continue;
+    }
     // Next hard stop: a time event, a sample instant or the end.
     double t_stop = tf;
     if (next_stop < stops.size() && stops[next_stop] < t_stop) t_stop = stops[next_stop];
     if (sampled) t_stop = std::min(t_stop, sample_time(k_sample));
     const double t_out = rec_.next_output_time();
+    if (t_out < tf && t_out <= t + tiny) {
+      // An output time that coincides with the event just handled: the state is there.
+      rec_.emit_output(t);
+      continue;
+    }
     const double t_target = std::min(t_out, t_stop);
     check(CVodeSetStopTime(mem_, t_stop), "CVodeSetStopTime");
     {
@@ -280,25 +302,9 @@ Summary CvodesRun::run() {
       if (rec_.summary.status == Status::Ok) reinit(t);
       if (rec_.summary.status != Status::Ok) break;
     } else {
-      // CV_SUCCESS at t_target or CV_TSTOP_RETURN at t_stop.
+      // CV_SUCCESS at t_target or CV_TSTOP_RETURN at t_stop (handled at the loop's top).
       if (t >= t_out) rec_.emit_output(t);
-      if (t >= t_stop) {
-        const double tol = 1e-14 * std::max(1.0, std::abs(t));
-        bool time_event = false;
-        while (next_stop < stops.size() && stops[next_stop] <= t + tol) { ++next_stop; time_event = true; }
-        const bool sample_due = sampled && t >= sample_time(k_sample) - tol;
-        if (t >= tf - tol) {
-          done = true;
-        } else if (sample_due || time_event) {
-          if (time_event) rec_.after_time_event(t);
-          if (sample_due) {
-            rec_.do_sample(t, opts_.step);
-            ++k_sample;
-            ++rec_.summary.stats.samples;
-          }
-          reinit(t);
-        }
-      }
+      if (t >= tf - 1e-14 * std::max(1.0, std::abs(tf))) done = true;
     }
     // Limits.
     long steps_now = 0;

@@ -142,7 +142,7 @@ TEST(Solver, SampledDataMatchesDiscreteSolution) {
   EXPECT_NEAR(s.x_end[1], z, 1e-11);
   // The exact continuous loop would give e^{-3}: the sampled one differs visibly.
   EXPECT_GT(std::abs(s.x_end[0] - std::exp(-3.0)), 1e-3);
-  EXPECT_EQ(s.stats.samples, 99);
+  EXPECT_EQ(s.stats.samples, 100);  // t = 0, 0.01, ..., 0.99
 }
 
 TEST(Solver, FixedStepEulerAndRK4AreTheTextbookMaps) {
