@@ -61,6 +61,7 @@ ClosedLoop::ClosedLoop(const PlantParams& plant, const ReferenceParams& ref,
       root_coulomb_[i] = roots_.add(r);
     }
   }
+  if (reference_.has_step()) root_ref_ = roots_.add({"ref_step", -1, "t - step_time (step reference)"});
   controller_->declare(states_, signals_, roots_);
   if (const Block* b = signals_.find("F_hat")) sig_Fhat_ = b->offset;
   held_signals_.assign(signals_.size(), 0.0);
@@ -113,7 +114,7 @@ void ClosedLoop::evaluate(double t, const double* x, const int* sides, bool want
   ctx_.n = n_;
   ctx_.q = Eigen::Map<const Eigen::VectorXd>(x + off_q_, n_);
   ctx_.qd = Eigen::Map<const Eigen::VectorXd>(x + off_qd_, n_);
-  reference_.eval(t, ctx_.qr, ctx_.qr_d, ctx_.qr_dd);
+  reference_.eval(t, ctx_.qr, ctx_.qr_d, ctx_.qr_dd, root_ref_ >= 0 && sides[root_ref_] > 0);
   nominal_.mass(ctx_.q, ctx_.M_hat);
   nominal_.coriolis(ctx_.q, ctx_.qd, C_);
   nominal_.gravity(ctx_.q, G_);
@@ -180,11 +181,8 @@ void ClosedLoop::root_values(double t, const double* x, const int* sides, double
     g[root_sat_ + 2 * i + 1] = tau_c_[i] + plant_.tau_max[i];
     if (root_coulomb_[i] >= 0) g[root_coulomb_[i]] = ctx_.qd[i];
   }
+  if (root_ref_ >= 0) g[root_ref_] = t - reference_.step_time();
   controller_->root_values(ctx_, x, sides, g);
-}
-
-std::vector<double> ClosedLoop::time_events(double t0, double tf) const {
-  return reference_.discontinuities(t0, tf);
 }
 
 void ClosedLoop::sample(double t, double* x, const int* sides, double h) {

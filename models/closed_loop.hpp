@@ -78,7 +78,6 @@ class ClosedLoop final : public solver::HybridSystem {
   int rhs(double t, const double* x, const int* sides, double* xdot) override;
   int quadrature_rhs(double t, const double* x, const int* sides, double* qdot) override;
   void root_values(double t, const double* x, const int* sides, double* g) override;
-  std::vector<double> time_events(double t0, double tf) const override;
   bool supports_sampling() const override { return true; }
   void sample(double t, double* x, const int* sides, double h) override;
   void set_held(bool on) override { held_ = on; }
@@ -118,6 +117,7 @@ class ClosedLoop final : public solver::HybridSystem {
       sig_tau_m_ = 0, sig_dtau_ = 0, sig_tau_d_ = 0, sig_Fd_ = 0, sig_Fhat_ = -1, sig_sat_ = 0,
       sig_qdd_ = 0, sig_energy_ = 0;
   int root_sat_ = 0;                 // 2 per joint: upper, lower
+  int root_ref_ = -1;                // step reference: t - step_time
   std::vector<int> root_coulomb_;    // per joint, -1 when no Coulomb friction
   // Evaluation workspace (no allocation in the right-hand side).
   LoopContext ctx_;

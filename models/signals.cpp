@@ -11,7 +11,7 @@ Reference::Reference(const ReferenceParams& p, int joints) : p_(p), n_(joints) {
     throw std::invalid_argument("reference paper_eq46 is defined for 2 joints");
 }
 
-void Reference::eval(double t, VecN& qr, VecN& qr_d, VecN& qr_dd) const {
+void Reference::eval(double t, VecN& qr, VecN& qr_d, VecN& qr_dd, bool after_step) const {
   qr.setZero(n_);
   qr_d.setZero(n_);
   qr_dd.setZero(n_);
@@ -30,7 +30,7 @@ void Reference::eval(double t, VecN& qr, VecN& qr_d, VecN& qr_dd) const {
       qr = p_.value;
       break;
     case ReferenceKind::Step:
-      qr = t < p_.step_time ? p_.initial : p_.final;
+      qr = after_step ? p_.final : p_.initial;
       break;
     case ReferenceKind::Sinusoid:
       for (int i = 0; i < n_; ++i) {
@@ -41,12 +41,6 @@ void Reference::eval(double t, VecN& qr, VecN& qr_d, VecN& qr_dd) const {
       }
       break;
   }
-}
-
-std::vector<double> Reference::discontinuities(double t0, double tf) const {
-  if (p_.kind == ReferenceKind::Step && p_.step_time > t0 && p_.step_time < tf)
-    return {p_.step_time};
-  return {};
 }
 
 Disturbance::Disturbance(const DisturbanceParams& p, int joints) : n_(joints) {

@@ -11,9 +11,11 @@ namespace settle::models {
 class Reference {
  public:
   Reference(const ReferenceParams& p, int joints);
-  void eval(double t, VecN& qr, VecN& qr_d, VecN& qr_dd) const;
-  // Discontinuities in time (a step reference), for the integrator to stop at.
-  std::vector<double> discontinuities(double t0, double tf) const;
+  // after_step: the branch of a step reference (the loop's "ref_step" side), so that the
+  // reference is left-continuous at the step for the integrator.
+  void eval(double t, VecN& qr, VecN& qr_d, VecN& qr_dd, bool after_step) const;
+  bool has_step() const { return p_.kind == ReferenceKind::Step; }
+  double step_time() const { return p_.step_time; }
 
  private:
   ReferenceParams p_;

@@ -212,11 +212,6 @@ Summary CvodesRun::run() {
   rec_.start(t0);
   double t = t0;
   rec_.emit(t, 3);
-  std::vector<double> stops = sys_.time_events(t0, tf);
-  std::sort(stops.begin(), stops.end());
-  std::size_t next_stop = 0;
-  while (next_stop < stops.size() && stops[next_stop] <= t0) ++next_stop;
-
   long k_sample = 0;
   auto sample_time = [&](long k) { return t0 + static_cast<double>(k) * opts_.step; };
   if (sampled) {
@@ -231,24 +226,17 @@ Summary CvodesRun::run() {
   bool done = false;
   while (!done && rec_.summary.status == Status::Ok) {
     const double tiny = 1e-14 * std::max(1.0, std::abs(t));
-    // Hard stops due now (reached by the last call, or coinciding with an event): a time
-    // event (the vector field jumps in t) and/or a sample instant; then restart.
-    bool due_time = false;
-    while (next_stop < stops.size() && stops[next_stop] <= t + tiny) { ++next_stop; due_time = true; }
-    const bool due_sample = sampled && t > t0 && sample_time(k_sample) <= t + tiny;
-    if (due_time || due_sample) {
-      if (due_time) rec_.after_time_event(t);
-      if (due_sample) {
-        rec_.do_sample(t, opts_.step);
-        ++k_sample;
-        ++rec_.summary.stats.samples;
-      }
+    // A sample instant due now (reached by the last call, or coinciding with an event):
+    // sample, then restart (the held input jumps).
+    if (sampled && sample_time(k_sample) <= t + tiny) {
+      rec_.do_sample(t, opts_.step);
+      ++k_sample;
+      ++rec_.summary.stats.samples;
       reinit(t);
       continue;
     }
-    // Next hard stop: a time event, a sample instant or the end.
+    // Next hard stop: a sample instant or the end.
     double t_stop = tf;
-    if (next_stop < stops.size() && stops[next_stop] < t_stop) t_stop = stops[next_stop];
     if (sampled) t_stop = std::min(t_stop, sample_time(k_sample));
     const double t_out = rec_.next_output_time();
     if (t_out < tf && t_out <= t + tiny) {

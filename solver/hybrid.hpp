@@ -68,8 +68,8 @@ class HybridSystem {
   // Root function values for the given sides (a root may depend on other roots' sides).
   virtual void root_values(double t, const double* x, const int* sides, double* g) = 0;
 
-  // Instants at which the vector field is discontinuous in time (e.g. reference steps).
-  virtual std::vector<double> time_events(double t0, double tf) const { return {}; }
+  // A discontinuity in time (a reference step at t_s) is a root t - t_s with a side like
+  // any other: CVODES locates it exactly and the right-hand side stays left-continuous.
 
   // --- sampled-data support (SOLVER.md, "Sampled-data") ---------------------------------
   // A system that supports sampling computes its control at a sample instant from the

@@ -20,6 +20,8 @@ class Recorder {
 
   // Initialise state, quadratures and sides at t0.
   void start(double t0);
+  // Sides of roots exactly zero at t0, from the direction of the flow.
+  void resolve_zero_sides(double t0);
   // Root values as CVODES must see them: latched (done) roots and, in held mode, controller
   // roots are masked by a constant so they never fire.
   void masked_roots(double t, const double* xs, double* g);
@@ -27,8 +29,6 @@ class Recorder {
   // reconcile the other sides, check the Zeno guard and terminal roots. Returns true when any
   // side changed (the integrator must restart).
   bool handle_roots(double t, const int* found);
-  // At a time event (discontinuity in t): reconcile every side with the state.
-  void after_time_event(double t);
   // Sampled-data: sides from the state, then the system's sample().
   void do_sample(double t, double h);
   // Fixed-step modes: re-derive the sides from the state after a step and count changes

@@ -17,8 +17,31 @@ void Recorder::start(double t0) {
   sys_.initial_state(t0, x.data());
   sides.assign(sys_.roots().size(), 0);
   sides_from_state(sys_, t0, x.data(), sides, g_);
+  resolve_zero_sides(t0);
   summary = Summary{};
   summary.options = opts_;
+}
+
+void Recorder::resolve_zero_sides(double t0) {
+  // A root exactly on its surface at the start (q' = 0 at rest with Coulomb friction) has no
+  // side yet: take the side the flow goes to, by a short trial step with each candidate.
+  const auto& specs = sys_.roots();
+  sys_.root_values(t0, x.data(), sides.data(), g_.data());
+  std::vector<double> f(x.size()), xt(x.size()), gt(specs.size());
+  const double dt = 1e-8 * std::max(1.0, std::abs(t0));
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    if (g_[i] != 0.0 || (specs[i].latched && sides[i] == specs[i].latch_side)) continue;
+    for (int cand : {+1, -1}) {
+      std::vector<int> trial = sides;
+      trial[i] = cand;
+      if (sys_.rhs(t0, x.data(), trial.data(), f.data()) != 0) continue;
+      for (std::size_t k = 0; k < x.size(); ++k) xt[k] = x[k] + dt * f[k];
+      sys_.root_values(t0 + dt, xt.data(), trial.data(), gt.data());
+      if ((gt[i] > 0.0 ? 1 : -1) == cand && gt[i] != 0.0) { sides[i] = cand; break; }
+    }
+    // Neither side is consistent: the flow holds the surface (sticking, sliding). The side
+    // stays +1; Filippov sliding is a later extension.
+  }
 }
 
 void Recorder::masked_roots(double t, const double* xs, double* g) {
@@ -115,17 +138,6 @@ bool Recorder::handle_roots(double t, const int* found) {
                       std::to_string(t);
   }
   return true;
-}
-
-void Recorder::after_time_event(double t) {
-  const std::vector<int> old_sides = sides;
-  std::vector<char> skip(sys_.roots().size(), 0);
-  const std::size_t before = summary.events.size();
-  settle(t, &skip, true, false);
-  if (summary.events.size() != before && obs_) {
-    obs_->on_row(t, x.data(), q.data(), old_sides.data(), 1);
-    obs_->on_row(t, x.data(), q.data(), sides.data(), 2);
-  }
 }
 
 void Recorder::do_sample(double t, double h) {

@@ -149,3 +149,34 @@ TEST(Saturation, ExitTimeMatchesAnalyticCrossing) {
   // After the exit the nominal law takes over: the band time is exit + travel(s*, band).
   EXPECT_NEAR(sum.t_end, 2.0 - s_star + cffop_travel_time(p, s_star, p.band), 1e-9);
 }
+
+TEST(Saturation, EntryTimeMatchesAnalyticCrossing) {
+  // An unstable law u = s (rho1 = -1, rho2 = 0) from s0 = 0.1 with |u| <= 1: s = 0.1 e^t until
+  // it enters saturation at t* = ln 10, then s' = 1.
+  ApproachParams p;
+  p.rho1 = -1.0;
+  p.rho2 = 0.0;
+  p.s0 = 0.1;
+  p.u_max = 1.0;
+  ApproachLawSystem sys(p);
+  Options o;
+  o.t_final = 4.0;
+  o.rtol = 1e-12;
+  o.atol = 1e-15;
+  o.output_dt = 0;
+  auto sum = settle::solver::integrate(sys, o);
+  ASSERT_EQ(sum.status, settle::solver::Status::Ok) << sum.message;
+  int found = 0;
+  for (const auto& e : sum.events) {
+    if (e.root != sys.root_sat_upper()) continue;
+    ++found;
+    EXPECT_EQ(e.direction, +1);
+    EXPECT_NEAR(e.t, std::log(10.0), 1e-10);  // s grows like e^t: integration error, 2e-11 relative
+    EXPECT_NEAR(e.x[0], 1.0, 1e-11);
+  }
+  EXPECT_EQ(found, 1);
+  EXPECT_NEAR(sum.x_end[0], 1.0 + 4.0 - std::log(10.0), 1e-10);
+  // integral of |s|: 0.1 (e^{t*} - 1) + the saturated ramp
+  const double ts = std::log(10.0), T = 4.0 - ts;
+  EXPECT_NEAR(sum.quad_end[0], 0.1 * (10.0 - 1.0) + T + 0.5 * T * T, 1e-9);
+}

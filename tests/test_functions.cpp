@@ -61,16 +61,16 @@ TEST(Signals, PaperReferenceStartsAtRestAndDerivativesAreExact) {
   ReferenceParams rp;  // eq 46
   Reference r(rp, 2);
   VecN q, qd, qdd;
-  r.eval(0.0, q, qd, qdd);
+  r.eval(0.0, q, qd, qdd, false);
   EXPECT_NEAR(q[0], 0.2, 1e-15);
   EXPECT_NEAR(q[1], 2.0, 1e-15);
   EXPECT_NEAR(qd.norm(), 0.0, 1e-15);
   for (double t : {0.3, 1.7, 6.0}) {
     const double h = 1e-5;
     VecN a, ad, add, b, bd, bdd;
-    r.eval(t - h, a, ad, add);
-    r.eval(t + h, b, bd, bdd);
-    r.eval(t, q, qd, qdd);
+    r.eval(t - h, a, ad, add, false);
+    r.eval(t + h, b, bd, bdd, false);
+    r.eval(t, q, qd, qdd, false);
     for (int i = 0; i < 2; ++i) {
       EXPECT_NEAR((b[i] - a[i]) / (2 * h), qd[i], 1e-9);
       EXPECT_NEAR((bd[i] - ad[i]) / (2 * h), qdd[i], 1e-9);

@@ -1,0 +1,81 @@
+// The closed loop beyond the paper's scenarios: a step reference (a time event), Coulomb
+// friction (plant events), and the sampled-data hold.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "data/run.hpp"
+#include "data/scenario.hpp"
+
+using namespace settle;
+
+namespace {
+data::Scenario scenario(std::vector<std::string> ov) {
+  return data::load_scenario(std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/paper_case1.toml", ov);
+}
+}  // namespace
+
+TEST(Loop, StepReferenceStopsAtTheStepAndSwitchesBranches) {
+  auto sc = scenario({"reference.kind=\"step\"", "reference.initial=[0.5,1.5]",
+                      "reference.final=[0.8,1.2]", "reference.step_time=1.0",
+                      "disturbance.kind=\"none\"", "solver.t_final=3"});
+  const auto r = data::simulate(sc);
+  ASSERT_TRUE(r.summary.ok()) << r.summary.message;
+  // e1 jumps by 0.3 at t = 1: the Theta1 branch of both joints switches there, unlocated
+  // (a jump in time, not a crossing), and the integrator restarted exactly at the step.
+  int at_step = 0;
+  for (const auto& e : r.events)
+    if (e.kind == "theta1" && std::abs(e.t - 1.0) < 1e-14) { ++at_step; EXPECT_FALSE(e.located); }
+  EXPECT_EQ(at_step, 2);
+  // Before the step the arm sits on the initial reference: e1 = 0 exactly.
+  EXPECT_LT(r.metrics.iae[0], 0.3);
+  EXPECT_GT(r.metrics.iae[0], 0.01);
+}
+
+TEST(Loop, CoulombFrictionEventsAndDissipation) {
+  auto sc = scenario({"controller.kind=\"none\"", "disturbance.kind=\"none\"",
+                      "plant.friction.coulomb=[0.4,0.3]", "plant.friction.viscous=[0.05,0.05]",
+                      "plant.q0=[0.3,0.6]", "solver.t_final=8", "solver.rtol=1e-10",
+                      "solver.atol=1e-12"});
+  const auto r = data::simulate(sc);
+  ASSERT_TRUE(r.summary.ok()) << r.summary.message;
+  const auto* E = r.trajectory.find("energy");
+  const auto* qd = r.trajectory.find("qd");
+  ASSERT_TRUE(E && qd);
+  // Friction only dissipates: energy never rises (to integration accuracy).
+  for (std::size_t k = 1; k < r.trajectory.size(); ++k)
+    EXPECT_LE(E->data[k], E->data[k - 1] + 1e-8) << "t = " << r.trajectory.t[k];
+  EXPECT_LT(E->data.back(), E->data.front() - 0.1);
+  // Velocity reversals are located events with q' = 0 there.
+  int n = 0;
+  for (std::size_t k = 0; k < r.trajectory.size(); ++k) {
+    if (r.trajectory.kind[k] != 1) continue;
+    for (const auto& e : r.events) {
+      if (e.kind != "coulomb" || e.t != r.trajectory.t[k]) continue;
+      EXPECT_NEAR(qd->data[2 * k + e.component], 0.0, 1e-9);
+      ++n;
+    }
+  }
+  EXPECT_GE(n, 4);
+}
+
+TEST(Loop, SampledModeHoldsTheTorqueBetweenSamples) {
+  auto sc = scenario({"solver.mode=\"sampled\"", "solver.step=0.01", "solver.output_rate=1000",
+                      "solver.t_final=0.5"});
+  const auto r = data::simulate(sc);
+  ASSERT_TRUE(r.summary.ok()) << r.summary.message;
+  const auto* tc = r.trajectory.find("tau_c");
+  const auto& t = r.trajectory.t;
+  // Within one 10 ms period tau_c is constant; it changes at the samples. The hold is
+  // left-continuous: the row at a sample instant still shows the previous period's value.
+  int changes_inside = 0, changes_at_samples = 0;
+  for (std::size_t k = 1; k < r.trajectory.size(); ++k) {
+    if (r.trajectory.kind[k] != 0 || r.trajectory.kind[k - 1] != 0) continue;
+    const bool differs = tc->data[2 * k] != tc->data[2 * k - 2];
+    const double period = std::floor((t[k] - 1e-9) / 0.01), prev = std::floor((t[k - 1] - 1e-9) / 0.01);
+    if (differs && period == prev) ++changes_inside;
+    if (differs && period != prev) ++changes_at_samples;
+  }
+  EXPECT_EQ(changes_inside, 0);
+  EXPECT_GT(changes_at_samples, 10);
+}
