@@ -59,17 +59,23 @@ std::vector<ApproachParams> figure_settings(XiForm form) {
   return {f3, f4};
 }
 
+// Integrate the scalar system with tight tolerances and no uniform output.
+settle::solver::Summary integrate_tight(ApproachLawSystem& sys, double t_final, double rtol,
+                                        double atol) {
+  Options o;
+  o.t_final = t_final;
+  o.rtol = rtol;
+  o.atol = atol;
+  o.output_dt = 0;
+  return settle::solver::integrate(sys, o);
+}
+
 struct ReachResult { double t_band; double T_sim; long steps; };
 
 ReachResult simulate_reach(ApproachParams p, double band, double rtol) {
   p.band = band;
   ApproachLawSystem sys(p);
-  Options o;
-  o.t_final = 100.0;
-  o.rtol = rtol;
-  o.atol = 1e-16;
-  o.output_dt = 0;
-  auto sum = settle::solver::integrate(sys, o);
+  auto sum = integrate_tight(sys, 100.0, rtol, 1e-16);
   EXPECT_EQ(sum.status, settle::solver::Status::Terminated) << sum.message;
   // The band root is located at |s| = band; the tail below it is the exact nominal tail.
   return {sum.t_end, sum.t_end + cffop_travel_time(p, band, 0.0), sum.stats.steps};
@@ -102,12 +108,7 @@ TEST(Theorem2, XiEventIsLocatedAtTheBranchSurface) {
   ApproachParams p;  // Figure 3
   p.band = 1e-6;
   ApproachLawSystem sys(p);
-  Options o;
-  o.t_final = 50;
-  o.rtol = 1e-12;
-  o.atol = 1e-16;
-  o.output_dt = 0;
-  auto sum = settle::solver::integrate(sys, o);
+  auto sum = integrate_tight(sys, 50, 1e-12, 1e-16);
   ASSERT_EQ(sum.status, settle::solver::Status::Terminated);
   ASSERT_GE(sum.events.size(), 2u);
   const auto& e = sum.events.front();
@@ -126,12 +127,7 @@ TEST(Saturation, ExitTimeMatchesAnalyticCrossing) {
   p.u_max = 1.0;
   p.band = 1e-3;
   ApproachLawSystem sys(p);
-  Options o;
-  o.t_final = 50;
-  o.rtol = 1e-12;
-  o.atol = 1e-15;
-  o.output_dt = 0;
-  auto sum = settle::solver::integrate(sys, o);
+  auto sum = integrate_tight(sys, 50, 1e-12, 1e-15);
   ASSERT_EQ(sum.status, settle::solver::Status::Terminated) << sum.message;
   const double w = (-std::sqrt(2.0) + std::sqrt(6.0)) / 2.0, s_star = w * w;
   // Events in order: xi at s = eps (t = 1.5), sat exit at s*, band.
@@ -159,12 +155,7 @@ TEST(Saturation, EntryTimeMatchesAnalyticCrossing) {
   p.s0 = 0.1;
   p.u_max = 1.0;
   ApproachLawSystem sys(p);
-  Options o;
-  o.t_final = 4.0;
-  o.rtol = 1e-12;
-  o.atol = 1e-15;
-  o.output_dt = 0;
-  auto sum = settle::solver::integrate(sys, o);
+  auto sum = integrate_tight(sys, 4.0, 1e-12, 1e-15);
   ASSERT_EQ(sum.status, settle::solver::Status::Ok) << sum.message;
   int found = 0;
   for (const auto& e : sum.events) {
