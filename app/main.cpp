@@ -56,10 +56,13 @@ void print_summary(const RunResult& r) {
   row("ISV tau_c [N^2 m^2 s]", r.metrics.isv_c);
   row("peak |tau_c| [N m]", r.metrics.peak_tau_c);
   row("time saturated [frac]", r.metrics.saturated_fraction);
-  fmt::print("\nevents     {} located", r.events.size());
+  std::size_t located = 0;
+  for (const auto& e : r.events) located += e.located ? 1 : 0;
+  fmt::print("\nevents     {} located, {} unlocated (branch changes without a located crossing)\n",
+             located, r.events.size() - located);
   std::string kinds;
   for (const auto& [k, c] : st.events_by_kind) kinds += fmt::format("  {} {}", k, c);
-  fmt::print("   by kind:{}\n", kinds.empty() ? " none" : kinds);
+  fmt::print("           by kind:{}\n", kinds.empty() ? " none" : kinds);
   fmt::print("solver     {} steps, {} rhs + {} jacobian-rhs evaluations, {} jacobians,\n"
              "           {} newton iterations, {} newton failures, {} error-test failures,\n"
              "           {} root evaluations, {} restarts, {} re-detections ignored, {} samples\n",

@@ -8,7 +8,9 @@
 namespace settle::models {
 
 ApproachLawSystem::ApproachLawSystem(const ApproachParams& p) : p_(p) {
-  roots_.push_back({"xi", 0, "|s| - eps (Xi branch)"});
+  solver::RootSpec xi{"xi", 0, "|s| - eps (Xi branch)"};
+  xi.tie_side = -1;  // inner branch for |s| <= eps (eq 44)
+  roots_.push_back(xi);
   if (p_.u_max > 0) {
     root_sat_ = static_cast<int>(roots_.size());
     roots_.push_back({"sat_upper", 0, "u - u_max"});

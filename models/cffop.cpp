@@ -65,6 +65,7 @@ class CffopFnitsmc final : public Controller {
       off_b_ = st.add("b_hat", l_, 1, "", "ARBFNN widths b-hat (eq 37)");
     }
     if (use_aso_) off_z_ = st.add("zeta", n_, 1, "", "ASO compensator state zeta (eq 25)");
+    own_end_ = st.size();
     sg_e2_ = sg.add("e2", n_, 1, "rad/s", "e2 = e1' + p1 e1 (eq 9)");
     sg_s_ = sg.add("s", n_, 1, "rad/s", "FNITSM surface s = e2 + I (eq 22)");
     sg_th1_ = sg.add("theta1", n_, 1, "", "Theta(e1, omega1, sigma1, eps1) (eq 22)");
@@ -80,16 +81,23 @@ class CffopFnitsmc final : public Controller {
     }
     if (use_aso_) sg_aso_ = sg.add("aso_active", 1, 1, "", "1 while the ASO integrates, 0 once frozen in the zeta0 ball");
     r_th1_ = static_cast<int>(roots.specs.size());
-    for (int i = 0; i < n_; ++i) roots.add({"theta1", i, "|e1| - eps1 (Theta branch)"});
+    // Inner branches hold for |x| <= eps: the tie side is -1.
+    auto branch = [](const char* kind, int i, const char* what) {
+      solver::RootSpec r{kind, i, what};
+      r.tie_side = -1;
+      return r;
+    };
+    for (int i = 0; i < n_; ++i) roots.add(branch("theta1", i, "|e1| - eps1 (Theta branch)"));
     r_th2_ = static_cast<int>(roots.specs.size());
-    for (int i = 0; i < n_; ++i) roots.add({"theta2", i, "|e2| - eps2 (Theta branch)"});
+    for (int i = 0; i < n_; ++i) roots.add(branch("theta2", i, "|e2| - eps2 (Theta branch)"));
     r_xi_ = static_cast<int>(roots.specs.size());
     if (p_.approach == ApproachLaw::Cffop)
-      for (int i = 0; i < n_; ++i) roots.add({"xi", i, "|s| - eps4 (Xi branch)"});
+      for (int i = 0; i < n_; ++i) roots.add(branch("xi", i, "|s| - eps4 (Xi branch)"));
     if (use_aso_) {
       solver::RootSpec r{"aso_ball", -1, "||zeta|| - zeta0 (ASO freezes inside the ball)"};
       r.latched = true;
       r.latch_side = -1;
+      r.tie_side = -1;  // the closed ball ||zeta|| <= zeta0 is frozen (eq 25)
       r_aso_ = roots.add(r);
     }
     r_zero_ = static_cast<int>(roots.specs.size());
@@ -198,12 +206,35 @@ class CffopFnitsmc final : public Controller {
         double quad = 0.0;
         for (int i = 0; i < n; ++i) quad += p_.k3[i] * dtau[i] * dtau[i];
         const double inward = (std::abs(s_.dot(Binv_dtau)) + 0.5 * quad) / z2;
+        last_inward_ = inward;
         for (int i = 0; i < n; ++i) {
           xdot[off_z_ + i] = -p_.k1[i] * sig(z[i], p_.alpha1) - p_.k2[i] * sig(z[i], p_.beta1) +
                              p_.k3[i] * dtau[i] - inward * z[i];  // eq 25
         }
       }
     }
+  }
+
+  // Explicit Euler, except the ASO's inward term, which is linear in zeta with a coefficient
+  // that grows like 1/||zeta||^2 (stiff while saturated): taken implicitly, so one period
+  // cannot overshoot through zero (h * inward can be 100 at 1 ms).
+  bool discrete_update(const LoopContext& c, const double* x, const int* sides, const VecN& tau_c,
+                       const VecN& tau_m, const double* xdot, double h, double* dx) const override {
+    for (int i = off_I_; i < own_end_; ++i)
+      if (!use_aso_ || i < off_z_ || i >= off_z_ + n_) dx[i] = h * xdot[i];
+    if (!use_aso_) return true;
+    if (sides[r_aso_] < 0) {
+      for (int i = 0; i < n_; ++i) dx[off_z_ + i] = 0.0;
+      return true;
+    }
+    const Eigen::Map<const Eigen::VectorXd> z(x + off_z_, n_);
+    for (int i = 0; i < n_; ++i) {
+      // xdot = explicit part - inward * z  =>  explicit part = xdot + inward * z
+      const double expl = xdot[off_z_ + i] + last_inward_ * z[i];
+      const double znew = (z[i] + h * expl) / (1.0 + h * last_inward_);
+      dx[off_z_ + i] = znew - z[i];
+    }
+    return true;
   }
 
   void root_values(const LoopContext& c, const double* x, const int* sides, double* g) override {
@@ -252,7 +283,8 @@ class CffopFnitsmc final : public Controller {
   int n_, l_ = 0;
   LoopOptions opts_;
   bool use_nn_ = false, use_aso_ = false, aso_active_ = true;
-  int off_I_ = 0, off_W_ = 0, off_c_ = 0, off_b_ = 0, off_z_ = 0;
+  double last_inward_ = 0.0;  // the ASO's inward coefficient at the last derivatives()
+  int off_I_ = 0, off_W_ = 0, off_c_ = 0, off_b_ = 0, off_z_ = 0, own_end_ = 0;
   int sg_e2_ = 0, sg_s_ = 0, sg_th1_ = 0, sg_th2_ = 0, sg_xi_ = 0, sg_eq_ = 0, sg_nn_ = 0,
       sg_ac1_ = 0, sg_a2_ = 0, sg_Fhat_ = 0, sg_Phi_ = 0, sg_aso_ = 0;
   int r_th1_ = 0, r_th2_ = 0, r_xi_ = 0, r_aso_ = -1, r_zero_ = 0;

@@ -61,7 +61,12 @@ ClosedLoop::ClosedLoop(const PlantParams& plant, const ReferenceParams& ref,
       root_coulomb_[i] = roots_.add(r);
     }
   }
-  if (reference_.has_step()) root_ref_ = roots_.add({"ref_step", -1, "t - step_time (step reference)"});
+  if (reference_.has_step()) {
+    // Monitored between samples too: the reference is not the controller's (IAE, e1).
+    solver::RootSpec r{"ref_step", -1, "t - step_time (step reference)"};
+    r.plant = true;
+    root_ref_ = roots_.add(r);
+  }
   controller_->declare(states_, signals_, roots_);
   if (const Block* b = signals_.find("F_hat")) sig_Fhat_ = b->offset;
   held_signals_.assign(signals_.size(), 0.0);
@@ -195,9 +200,18 @@ void ClosedLoop::sample(double t, double* x, const int* sides, double h) {
   held_tau_m_ = tau_m_;
   controller_->signals(held_signals_.data());
   have_held_ = true;
-  // The controller's own states advance by one explicit step, as a digital controller does.
-  for (int i = 2 * n_; i < states_.size(); ++i) x[i] += h * xdot[i];
+  // The controller's own states advance by one step of its discrete update (explicit Euler
+  // unless the controller says otherwise), applied at the next sample.
+  pending_.assign(states_.size(), 0.0);
+  if (!controller_->discrete_update(ctx_, x, sides, tau_c_, tau_m_, xdot.data(), h, pending_.data()))
+    for (int i = 2 * n_; i < states_.size(); ++i) pending_[i] = h * xdot[i];
   held_ = was;
+  cache_valid_ = false;
+}
+
+void ClosedLoop::sample_commit(double* x) {
+  for (std::size_t i = 0; i < pending_.size(); ++i) x[i] += pending_[i];
+  pending_.clear();
   cache_valid_ = false;
 }
 

@@ -57,6 +57,14 @@ class Controller {
   virtual void signals(double* out) const = 0;
   // The network's estimate of the lumped uncertainty F_d, where the controller has one.
   virtual bool estimate(VecN& F_hat) const { return false; }
+  // Sampled-data mode: the increment of its own states over one period h, from the
+  // derivatives xdot at the sample (after command() and derivatives()), written into dx at
+  // its own indices. Return false to get explicit Euler on all of them.
+  virtual bool discrete_update(const LoopContext& c, const double* x, const int* sides,
+                               const VecN& tau_c, const VecN& tau_m, const double* xdot,
+                               double h, double* dx) const {
+    return false;
+  }
 };
 
 // Options of the loop that are not model parameters.
@@ -80,6 +88,7 @@ class ClosedLoop final : public solver::HybridSystem {
   void root_values(double t, const double* x, const int* sides, double* g) override;
   bool supports_sampling() const override { return true; }
   void sample(double t, double* x, const int* sides, double h) override;
+  void sample_commit(double* x) override;
   void set_held(bool on) override { held_ = on; }
 
   // --- recording
@@ -128,6 +137,7 @@ class ClosedLoop final : public solver::HybridSystem {
   bool held_ = false;
   VecN held_tau_c_, held_tau_m_;
   std::vector<double> held_signals_;
+  std::vector<double> pending_;      // z_{k+1} - z_k of the controller states
   bool have_held_ = false;
   // Cache of the last evaluation point: CVODES evaluates the quadrature integrands and the
   // root functions at the same (t, y) after each step; the controller runs once for both.

@@ -109,6 +109,7 @@ class CvodesRun {
   long warnings_ = 0;
   std::string last_warning_, last_error_;
   long bad_component_ = -1;
+  bool integrated_ = false;  // CVode has run since the last (re)initialisation
   double bad_time_ = 0.0;
 };
 
@@ -166,7 +167,10 @@ void CvodesRun::accumulate_stats() {
 }
 
 void CvodesRun::reinit(double t) {
-  accumulate_stats();
+  // CVodeReInit zeroes the integrator's counters but the linear solver's only at the next
+  // CVode call: accumulate once per integrated segment.
+  if (integrated_) accumulate_stats();
+  integrated_ = false;
   std::copy(rec_.x.begin(), rec_.x.end(), NV_DATA_S(y_));
   check(CVodeReInit(mem_, t, y_), "CVodeReInit");
   if (nq_ > 0) {
@@ -254,6 +258,7 @@ Summary CvodesRun::run() {
     }
     double tret = t;
     const int flag = CVode(mem_, t_target, y_, &tret, CV_NORMAL);
+    integrated_ = true;
     if (flag < 0) {
       double tc = t;
       CVodeGetCurrentTime(mem_, &tc);
@@ -284,11 +289,12 @@ Summary CvodesRun::run() {
     if (flag == CV_ROOT_RETURN) {
       check(CVodeGetRootInfo(mem_, rootsfound_.data()), "CVodeGetRootInfo");
       rec_.handle_roots(t, rootsfound_.data());
+      if (rec_.summary.status != Status::Ok) break;
+      if (t >= tf - 1e-14 * std::max(1.0, std::abs(tf))) { done = true; break; }  // a root at t_f
       // Restart even after a pure re-detection: the reinitialised root check deactivates a
       // root function that is exactly zero at the new initial point until it moves away,
       // instead of failing with "root found at and very near t" (SUNDIALS issue 722).
-      if (rec_.summary.status == Status::Ok) reinit(t);
-      if (rec_.summary.status != Status::Ok) break;
+      reinit(t);
     } else {
       // CV_SUCCESS at t_target or CV_TSTOP_RETURN at t_stop (handled at the loop's top).
       if (t >= t_out) rec_.emit_output(t);
@@ -309,8 +315,11 @@ Summary CvodesRun::run() {
       }
     }
   }
-  accumulate_stats();
-  if (sampled) sys_.set_held(true);
+  if (integrated_) accumulate_stats();
+  if (sampled) {
+    sys_.set_held(true);
+    if (rec_.summary.status == Status::Ok) sys_.sample_commit(rec_.x.data());  // z at t_f
+  }
   rec_.finish(t);
   rec_.summary.stats.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

@@ -58,6 +58,10 @@ bool Options::IsValid(std::string* error) const {
   if (zeno_events < 2) return fail("zeno_events must be at least 2");
   if (!(zeno_window > 0)) return fail("zeno_window must be positive");
   if (!(max_wall_seconds >= 0)) return fail("max_wall_seconds must be >= 0");
+  if (output_dt > 0 && (t_final - t0) / output_dt > 1e8)
+    return fail("output_dt gives more than 1e8 output rows");
+  if (mode != Mode::Continuous && (t_final - t0) / step > 1e9)
+    return fail("step gives more than 1e9 samples or steps");
   return true;
 }
 
@@ -75,7 +79,7 @@ void sides_from_state(HybridSystem& sys, double t, const double* x, std::vector<
     bool changed = false;
     for (std::size_t i = 0; i < nr; ++i) {
       if (specs[i].latched && sides[i] == specs[i].latch_side) continue;
-      const int s = g[i] >= 0.0 ? 1 : -1;
+      const int s = side_of(specs[i], g[i]);
       if (s != sides[i]) { sides[i] = s; changed = true; }
     }
     if (!changed) return;

@@ -45,7 +45,13 @@ struct RootSpec {
   // Pure restart roots (zero crossings of fractional-power arguments): the side is recorded
   // but no branch depends on it.
   bool restart_only = false;
+  // The side when g is exactly 0: the closed branch of the law (Theta and Xi take their inner
+  // branch for |x| <= eps, the ASO is frozen for ||zeta|| <= zeta0, MODEL.md §4, §6, §8).
+  int tie_side = +1;
 };
+
+// The side of a root whose value is g.
+inline int side_of(const RootSpec& r, double g) { return g > 0.0 ? 1 : (g < 0.0 ? -1 : r.tie_side); }
 
 // The system the solver integrates. All pointers are arrays of the declared sizes.
 class HybridSystem {
@@ -78,7 +84,11 @@ class HybridSystem {
   // While `held` is on, rhs() integrates the plant with the held input and zero controller
   // state derivatives, and quadrature_rhs() uses the held input.
   virtual bool supports_sampling() const { return false; }
+  // At sample t_k: the control u_k from (x_k, z_k), held until t_{k+1}; the controller's
+  // update z_{k+1} = z_k + h f(x_k, z_k) is kept pending, so that z stays z_k in between.
   virtual void sample(double t, double* x, const int* sides, double h) {}
+  // Write the pending controller update into x (called at the next sample, and at the end).
+  virtual void sample_commit(double* x) {}
   virtual void set_held(bool on) {}
 };
 

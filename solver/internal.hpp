@@ -43,10 +43,10 @@ class Recorder {
  private:
   // Switch side i to s as an event at t; records it. Returns false if the side already is s.
   bool switch_side(double t, std::size_t i, int s, bool located, int direction);
-  // Switch every side that disagrees with the sign of its root value (not those in skip;
-  // with keep_on_zero not those exactly on their surface), recording each switch as an
-  // unlocated event, except plant sides when silent_plant.
-  void settle(double t, const std::vector<char>* skip, bool keep_on_zero, bool silent_plant);
+  // Switch every side that disagrees with the sign of its root value (with keep_on_zero not
+  // those exactly on their surface; with skip_plant not the plant's), recording each switch
+  // as an unlocated event.
+  void settle(double t, bool keep_on_zero, bool skip_plant);
   void zeno_check(double t);
 
   HybridSystem& sys_;

@@ -39,8 +39,8 @@ void Recorder::resolve_zero_sides(double t0) {
       sys_.root_values(t0 + dt, xt.data(), trial.data(), gt.data());
       if ((gt[i] > 0.0 ? 1 : -1) == cand && gt[i] != 0.0) { sides[i] = cand; break; }
     }
-    // Neither side is consistent: the flow holds the surface (sticking, sliding). The side
-    // stays +1; Filippov sliding is a later extension.
+    // Neither side is consistent: the flow holds the surface (sticking, sliding) or does not
+    // leave it (a frozen ball): the tie side stays. Filippov sliding is a later extension.
   }
 }
 
@@ -64,11 +64,15 @@ bool Recorder::switch_side(double t, std::size_t i, int s, bool located, int dir
   if (opts_.record_event_states) e.x = x;
   summary.events.push_back(std::move(e));
   ++summary.stats.events_by_kind[sys_.roots()[i].kind];
+  if (static_cast<long>(summary.events.size()) >= opts_.max_events && summary.status == Status::Ok) {
+    summary.status = Status::EventLimit;
+    summary.message = "event limit of " + std::to_string(opts_.max_events) + " reached at t = " +
+                      std::to_string(t) + " (last: " + sys_.roots()[i].kind + ")";
+  }
   return true;
 }
 
-void Recorder::settle(double t, const std::vector<char>* skip, bool keep_on_zero,
-                      bool silent_plant) {
+void Recorder::settle(double t, bool keep_on_zero, bool skip_plant) {
   const auto& specs = sys_.roots();
   g_.resize(specs.size());
   // A root may depend on other sides (saturation on the Theta/Xi branches): iterate to the
@@ -77,14 +81,13 @@ void Recorder::settle(double t, const std::vector<char>* skip, bool keep_on_zero
     masked_roots(t, x.data(), g_.data());
     bool changed = false;
     for (std::size_t i = 0; i < specs.size(); ++i) {
-      if ((skip && (*skip)[i]) || (specs[i].latched && sides[i] == specs[i].latch_side)) continue;
-      if (held && !specs[i].plant) continue;
+      if (specs[i].latched && sides[i] == specs[i].latch_side) continue;
+      if ((held && !specs[i].plant) || (skip_plant && specs[i].plant)) continue;
       if (keep_on_zero && g_[i] == 0.0) continue;  // on the surface: keep the side it came from
-      const int s = g_[i] >= 0.0 ? 1 : -1;
+      const int s = side_of(specs[i], g_[i]);
       if (s == sides[i]) continue;
       changed = true;
-      if (silent_plant && specs[i].plant) sides[i] = s;
-      else switch_side(t, i, s, false, s);
+      switch_side(t, i, s, false, s);
     }
     if (!changed) return;
   }
@@ -101,21 +104,14 @@ void Recorder::zeno_check(double t) {
                       std::to_string(t) + " (last: " +
                       sys_.roots()[summary.events.back().root].kind + ")";
   }
-  if (static_cast<long>(summary.events.size()) >= opts_.max_events && summary.status == Status::Ok) {
-    summary.status = Status::EventLimit;
-    summary.message = "event limit of " + std::to_string(opts_.max_events) + " reached at t = " +
-                      std::to_string(t);
-  }
 }
 
 bool Recorder::handle_roots(double t, const int* found) {
   const auto& specs = sys_.roots();
   const std::vector<int> old_sides = sides;
-  std::vector<char> skip(specs.size(), 0);
   bool changed = false, terminal = false;
   for (std::size_t i = 0; i < specs.size(); ++i) {
     if (found[i] == 0) continue;
-    skip[i] = 1;
     const int d = found[i] > 0 ? 1 : -1;
     if (switch_side(t, i, d, true, d)) {
       changed = true;
@@ -124,12 +120,17 @@ bool Recorder::handle_roots(double t, const int* found) {
       ++summary.stats.ignored_redetections;  // the surface just handled, seen again
     }
   }
-  if (!changed) return false;
+  if (!changed) {
+    zeno_check(t);  // re-detections count towards a burst too: each one costs a restart
+    return false;
+  }
   if (obs_) {
     // Left limit: the state with the old modes.
     obs_->on_row(t, x.data(), q.data(), old_sides.data(), 1);
   }
-  settle(t, &skip, true, false);
+  // Every other side (and a found one, should another side's switch move its surface) is
+  // checked against the new mode.
+  settle(t, true, false);
   if (obs_) obs_->on_row(t, x.data(), q.data(), sides.data(), 2);
   zeno_check(t);
   if (terminal && summary.status == Status::Ok) {
@@ -145,13 +146,15 @@ void Recorder::do_sample(double t, double h) {
   const bool was_held = held;
   held = false;
   sys_.set_held(false);  // the branches come from the fresh control, not the held one
-  settle(t, nullptr, false, true);
+  sys_.sample_commit(x.data());  // the controller states reach their value at this sample
+  // Plant sides are CVODES' (monitored between samples), not re-derived here.
+  settle(t, false, true);
   held = was_held;
   sys_.set_held(was_held);
   sys_.sample(t, x.data(), sides.data(), h);
 }
 
-void Recorder::update_sides_fixed_step(double t) { settle(t, nullptr, false, false); }
+void Recorder::update_sides_fixed_step(double t) { settle(t, false, false); }
 
 double Recorder::next_output_time() const {
   if (opts_.output_dt <= 0) return opts_.t_final;

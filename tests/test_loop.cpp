@@ -32,11 +32,38 @@ TEST(Loop, StepReferenceStopsAtTheStepAndSwitchesBranches) {
   EXPECT_GT(r.metrics.iae[0], 0.01);
 }
 
-TEST(Loop, CoulombFrictionEventsAndDissipation) {
+TEST(Loop, StepAtFinalTimeEndsCleanly) {
+  // The ref_step root fires exactly at t_final: the run ends there, it does not fail.
+  auto sc = scenario({"reference.kind=\"step\"", "reference.initial=[0.5,1.5]",
+                      "reference.final=[0.8,1.2]", "reference.step_time=0.5",
+                      "solver.t_final=0.5"});
+  const auto r = data::simulate(sc);
+  ASSERT_TRUE(r.summary.ok()) << r.summary.message;
+  EXPECT_NEAR(r.summary.t_end, 0.5, 1e-15);
+}
+
+TEST(Loop, AsoStartingOnTheBallIsFrozen) {
+  // ||zeta(0)|| = zeta0 exactly: the closed ball of eq 25 freezes zeta from the start.
+  auto sc = data::load_scenario(std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/paper_case2_aso.toml",
+                                {"controller.aso.zeta_init=[0.005,0.0]", "solver.t_final=0.5"});
+  const auto r = data::simulate(sc);
+  ASSERT_TRUE(r.summary.ok()) << r.summary.message;
+  const auto* z = r.trajectory.find("zeta");
+  const auto* act = r.trajectory.find("aso_active");
+  for (std::size_t k = 0; k < r.trajectory.size(); ++k) {
+    EXPECT_EQ(z->data[2 * k], 0.005);
+    EXPECT_EQ(z->data[2 * k + 1], 0.0);
+    EXPECT_EQ(act->data[k], 0.0);
+  }
+}
+
+class Coulomb : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(Coulomb, FrictionEventsAndDissipation) {
   auto sc = scenario({"controller.kind=\"none\"", "disturbance.kind=\"none\"",
                       "plant.friction.coulomb=[0.4,0.3]", "plant.friction.viscous=[0.05,0.05]",
                       "plant.q0=[0.3,0.6]", "solver.t_final=8", "solver.rtol=1e-10",
-                      "solver.atol=1e-12"});
+                      "solver.atol=1e-12", std::string("solver.mode=\"") + GetParam() + "\""});
   const auto r = data::simulate(sc);
   ASSERT_TRUE(r.summary.ok()) << r.summary.message;
   const auto* E = r.trajectory.find("energy");
@@ -59,6 +86,9 @@ TEST(Loop, CoulombFrictionEventsAndDissipation) {
   EXPECT_GE(n, 4);
 }
 
+// Continuous and sampled-data modes (in sampled mode the plant's surfaces are still located).
+INSTANTIATE_TEST_SUITE_P(Modes, Coulomb, ::testing::Values("continuous", "sampled"));
+
 TEST(Loop, SampledModeHoldsTheTorqueBetweenSamples) {
   auto sc = scenario({"solver.mode=\"sampled\"", "solver.step=0.01", "solver.output_rate=1000",
                       "solver.t_final=0.5"});
@@ -78,4 +108,19 @@ TEST(Loop, SampledModeHoldsTheTorqueBetweenSamples) {
   }
   EXPECT_EQ(changes_inside, 0);
   EXPECT_GT(changes_at_samples, 10);
+  // The controller's states hold z_k through the period too (its update lands at t_{k+1}).
+  const auto* I = r.trajectory.find("I");
+  for (std::size_t k = 1; k < r.trajectory.size(); ++k) {
+    if (r.trajectory.kind[k] != 0 || r.trajectory.kind[k - 1] != 0) continue;
+    if (std::floor((t[k] - 1e-9) / 0.01) == std::floor((t[k - 1] - 1e-9) / 0.01))
+      EXPECT_EQ(I->data[2 * k], I->data[2 * k - 2]) << "t = " << t[k];
+  }
+}
+
+TEST(Loop, FixedStepEventBurstHitsTheEventLimit) {
+  auto sc = scenario({"solver.mode=\"rk4\"", "solver.max_events=5"});
+  const auto r = data::simulate(sc);
+  EXPECT_EQ(r.summary.status, solver::Status::EventLimit) << r.summary.message;
+  EXPECT_EQ(r.events.size(), 5u);
+  EXPECT_LT(r.summary.t_end, 10.0);
 }

@@ -59,10 +59,11 @@ class SampledP final : public HybridSystem {
   int quadrature_rhs(double, const double* x, const int*, double* q) override { q[0] = std::abs(x[0]); return 0; }
   void root_values(double, const double*, const int*, double*) override {}
   bool supports_sampling() const override { return true; }
-  void sample(double, double* x, const int*, double h) override { u_ = -k_ * x[0]; x[1] += h * x[0]; }
+  void sample(double, double* x, const int*, double h) override { u_ = -k_ * x[0]; pending_ = h * x[0]; }
+  void sample_commit(double* x) override { x[1] += pending_; pending_ = 0; }
   void set_held(bool on) override { held_ = on; }
   std::vector<RootSpec> specs_;
-  double k_, u_ = 0;
+  double k_, u_ = 0, pending_ = 0;
   bool held_ = false;
 };
 
