@@ -19,13 +19,13 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 
-# Version and git revision, recorded in every HDF5 file.
-execute_process(COMMAND git rev-parse --short=12 HEAD
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-  OUTPUT_VARIABLE SETTLE_GIT_REV OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT SETTLE_GIT_REV)
-  set(SETTLE_GIT_REV "unknown")
-endif()
+# Version and git revision, recorded in every HDF5 file; the revision is read at every build.
+set(SETTLE_REV_CPP ${CMAKE_BINARY_DIR}/generated/git_revision.cpp)
+add_custom_target(settle_git_revision
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${SETTLE_REV_CPP}
+          -DVERSION=${PROJECT_VERSION} -P ${CMAKE_SOURCE_DIR}/cmake/git_revision.cmake
+  BYPRODUCTS ${SETTLE_REV_CPP}
+  COMMENT "git revision")
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
@@ -55,10 +55,10 @@ target_link_libraries(settle_models PUBLIC settle_solver Eigen3::Eigen)
 add_library(settle_data STATIC
   data/scenario.cpp
   data/h5io.cpp
-  data/run.cpp)
+  data/run.cpp
+  ${SETTLE_REV_CPP})
+add_dependencies(settle_data settle_git_revision)
 target_include_directories(settle_data PUBLIC ${CMAKE_SOURCE_DIR} ${HDF5_C_INCLUDE_DIRS})
-target_compile_definitions(settle_data PRIVATE
-  SETTLE_VERSION="${PROJECT_VERSION}" SETTLE_GIT_REV="${SETTLE_GIT_REV}")
 target_link_libraries(settle_data PUBLIC settle_models tomlplusplus::tomlplusplus fmt::fmt ${HDF5_C_LIBRARIES})
 
 add_executable(settle app/main.cpp)

@@ -27,17 +27,9 @@
 
 #include "data/run.hpp"
 
-#ifndef SETTLE_VERSION
-#define SETTLE_VERSION "0.0.0"
-#endif
-#ifndef SETTLE_GIT_REV
-#define SETTLE_GIT_REV "unknown"
-#endif
-
 namespace settle::data {
 
-const char* const kVersion = SETTLE_VERSION;
-const char* const kGitRevision = SETTLE_GIT_REV;
+// kVersion and kGitRevision are generated at build time (cmake/git_revision.cmake).
 
 namespace {
 
