@@ -1,6 +1,7 @@
 // settle benchmarks (Google Benchmark). Speed targets live here, never in unit tests.
 //   BM_Rhs/Case2           one right-hand-side evaluation of Case 2 (21 nodes, 92 states)
-//   BM_Run/<case>/<mode>   a whole 10 s run (continuous at rtol 1e-8, sampled 1 ms, rk4 1 ms)
+//   BM_Run/<case>/<mode>   a whole 10 s run (continuous at rtol 1e-8, sampled 1 ms, rk4 1 ms);
+//                          Case 2 also at atol 1e-8 and with BDF + difference-quotient Jacobian
 #include <benchmark/benchmark.h>
 
 #include <string>
@@ -35,9 +36,11 @@ void BM_Rhs(benchmark::State& st) {
 }
 BENCHMARK(BM_Rhs)->Name("BM_Rhs/Case2");
 
-void BM_Run(benchmark::State& st, const char* scenario, const char* mode) {
-  const auto sc = data::load_scenario(path(scenario), {std::string("solver.mode=\"") + mode + "\"",
-                                                       "solver.output_rate=100"});
+void BM_Run(benchmark::State& st, const char* scenario, const char* mode,
+            const char* extra = nullptr) {
+  std::vector<std::string> ov = {std::string("solver.mode=\"") + mode + "\"", "solver.output_rate=100"};
+  if (extra) ov.push_back(extra);
+  const auto sc = data::load_scenario(path(scenario), ov);
   long steps = 0, rhs = 0, events = 0;
   for (auto _ : st) {
     auto r = data::simulate(sc);
@@ -56,6 +59,8 @@ BENCHMARK_CAPTURE(BM_Run, Case1/rk4, "paper_case1", "rk4")->Unit(benchmark::kMil
 BENCHMARK_CAPTURE(BM_Run, Case2/continuous, "paper_case2_aso", "continuous")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Run, Case2/sampled, "paper_case2_aso", "sampled")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Run, Case2/rk4, "paper_case2_aso", "rk4")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Run, Case2/continuous_atol1e-8, "paper_case2_aso", "continuous", "solver.atol=1e-8")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Run, Case2/continuous_bdf, "paper_case2_aso", "continuous", "solver.method=\"bdf\"")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Run, Case2noASO/continuous, "paper_case2_no_aso", "continuous")->Unit(benchmark::kMillisecond);
 
 }  // namespace
