@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -47,7 +48,10 @@ void print_summary(const RunResult& r) {
   fmt::print("\n");
   auto row = [&](const char* name, const std::vector<double>& v) {
     fmt::print("{:<26}", name);
-    for (double x : v) fmt::print("{:>16.9g}", x);
+    for (double x : v) {
+      if (std::isfinite(x)) fmt::print("{:>16.9g}", x);
+      else fmt::print("{:>16}", "n/a");  // a run that failed before its first step
+    }
     fmt::print("\n");
   };
   row("IAE      [rad s]", r.metrics.iae);
@@ -86,20 +90,30 @@ int main(int argc, char** argv) {
   double rtol = 0, atol = 0, step = 0, output_rate = -1, t_final = 0;
   sim->add_option("SCENARIO", scenario_path, "scenario TOML file")->required();
   sim->add_option("-o,--output", out_path, "write the run to this HDF5 file");
-  sim->add_option("--mode", mode, "continuous | sampled | rk4 | euler (overrides solver.mode)");
-  sim->add_option("--method", method, "bdf | adams (overrides solver.method)");
-  sim->add_option("--rtol", rtol, "relative tolerance (overrides solver.rtol)");
-  sim->add_option("--atol", atol, "absolute tolerance (overrides solver.atol)");
-  sim->add_option("--step", step, "sample period / fixed step [s] (overrides solver.step)");
-  sim->add_option("--output-rate", output_rate, "uniform output rate [Hz], 0 = events only");
-  sim->add_option("--t-final", t_final, "final time [s] (overrides solver.t_final)");
+  sim->add_option("--mode", mode, "continuous | sampled | rk4 | euler (overrides solver.mode)")
+      ->check(CLI::IsMember({"continuous", "sampled", "rk4", "euler"}));
+  sim->add_option("--method", method, "bdf | adams (overrides solver.method)")
+      ->check(CLI::IsMember({"bdf", "adams"}));
+  sim->add_option("--rtol", rtol, "relative tolerance (overrides solver.rtol)")->check(CLI::PositiveNumber);
+  sim->add_option("--atol", atol, "absolute tolerance (overrides solver.atol)")->check(CLI::PositiveNumber);
+  sim->add_option("--step", step, "sample period / fixed step [s] (overrides solver.step)")
+      ->check(CLI::PositiveNumber);
+  sim->add_option("--output-rate", output_rate, "uniform output rate [Hz], 0 = events only")
+      ->check(CLI::NonNegativeNumber);
+  sim->add_option("--t-final", t_final, "final time [s] (overrides solver.t_final)")
+      ->check(CLI::PositiveNumber);
   sim->add_option("--set", sets, "override any scenario key: --set controller.a3=[20,20]");
 
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;
+    // One line, like every other input error.
+    fmt::print(stderr, "settle: {} (see settle --help)\n", e.what());
+    return 2;
   }
 
   if (*sim) {
@@ -118,6 +132,21 @@ int main(int argc, char** argv) {
     } catch (const settle::data::InputError& e) {
       fmt::print(stderr, "settle: {}\n", e.what());
       return 2;
+    }
+    // Check the output path before spending a run on it.
+    if (!out_path.empty()) {
+      namespace fs = std::filesystem;
+      std::error_code ec;
+      const fs::path out(out_path);
+      const fs::path dir = out.has_parent_path() ? out.parent_path() : fs::path(".");
+      std::string why;
+      if (fs::is_directory(out, ec)) why = "is a directory";
+      else if (!fs::is_directory(dir, ec)) why = "its directory " + dir.string() + " does not exist";
+      else if (fs::exists(out, ec) && fs::equivalent(out, scenario_path, ec)) why = "is the scenario file itself";
+      if (!why.empty()) {
+        fmt::print(stderr, "settle: -o {}: cannot write the run there ({})\n", out_path, why);
+        return 2;
+      }
     }
     RunResult run;
     try {

@@ -191,7 +191,10 @@ class Writer : public Checked<std::runtime_error> {
     // Use file locks where the file system has them; do not fail where it has not.
     check(H5Pset_file_locking(fapl.get(), 1, 1), "H5Pset_file_locking");
 #endif
-    Handle file = open(H5Fcreate(tmp_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()),
+    // A stale temporary (a killed run) or a planted link is removed, never written through.
+    std::error_code rm_ec;
+    std::filesystem::remove(tmp_, rm_ec);
+    Handle file = open(H5Fcreate(tmp_.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get()),
                        H5Fclose, fmt::format("H5Fcreate({})", tmp_));
     close(fapl, "H5Pclose(file access)");
     hid_t f = file.get();
@@ -474,6 +477,7 @@ class Reader : public Checked<InputError> {
     namespace fs = std::filesystem;
     std::error_code ec;
     const fs::file_status st = fs::status(path_, ec);
+    if (ec && ec != std::errc::no_such_file_or_directory) fail(ec.message());
     if (!fs::exists(st)) fail("no such file");
     if (fs::is_directory(st)) fail("is a directory");
     const htri_t is_h5 = H5Fis_hdf5(path_.c_str());

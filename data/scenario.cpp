@@ -113,7 +113,7 @@ const std::vector<KeyInfo>& schema() {
       {"controller.a1", "array[n]", "[15, 15] (assumed, = a3)", "each >= 0", "power-law linear gain a1 (approach = \"power\")", "MODEL.md §5, eq 28"},
       {"controller.a2", "array[n]", "[1, 1] (assumed, = a4)", "each >= 0", "power-law power-term gain a2 (approach = \"power\")", "MODEL.md §5, eq 28"},
       {"controller.alpha2", "double", "0.5 (assumed)", "in (0, 1)", "power-law power α2 (approach = \"power\")", "MODEL.md §5, eq 28"},
-      {"controller.nn.nodes", "int", "21", ">= 2", "ARBFNN hidden nodes l", "MODEL.md §7, §9"},
+      {"controller.nn.nodes", "int", "21", "2..4096", "ARBFNN hidden nodes l", "MODEL.md §7, §9"},
       {"controller.nn.gamma_W", "array[n]", "[100, 50]; required if n != 2", "each > 0", "weight adaptation gain Γ_W, per output column", "MODEL.md §7, §9, eq 20"},
       {"controller.nn.gamma_c", "double", "10", "> 0", "centre adaptation gain Γ_c", "MODEL.md §7, §9, eq 37"},
       {"controller.nn.gamma_b", "double", "20", "> 0", "width adaptation gain Γ_b", "MODEL.md §7, §9, eq 37"},
@@ -135,9 +135,9 @@ const std::vector<KeyInfo>& schema() {
       {"solver.method", "string", "\"bdf\"", "\"bdf\", \"adams\"", "CVODES linear multistep method", "SOLVER.md item 5"},
       {"solver.rtol", "double", "1e-8", "> 0", "CVODES relative tolerance", "SOLVER.md"},
       {"solver.atol", "double", "1e-10", "> 0", "CVODES absolute tolerance", "SOLVER.md"},
-      {"solver.t_final", "double", "10 (assumed)", "> 0", "simulation horizon t_f [s]", "MODEL.md §2"},
-      {"solver.output_rate", "double", "1000", ">= 0", "uniform output rate [Hz]; 0 = event and end points only", "SOLVER.md item 7"},
-      {"solver.step", "double", "1e-3", "> 0", "sample period (sampled) or fixed step (euler, rk4) [s]", "SOLVER.md"},
+      {"solver.t_final", "double", "10 (assumed)", ">= 1e-9", "simulation horizon t_f [s]", "MODEL.md §2"},
+      {"solver.output_rate", "double", "1000", ">= 0, at most 1e8 rows over t_final", "uniform output rate [Hz]; 0 = event and end points only", "SOLVER.md item 7"},
+      {"solver.step", "double", "1e-3", "> 0, at most 1e9 steps over t_final (sampled, rk4, euler)", "sample period (sampled) or fixed step (euler, rk4) [s]", "SOLVER.md"},
       {"solver.max_step", "double", "0", ">= 0", "CVODES maximum step [s]; 0 = unlimited", "SOLVER.md"},
       {"solver.max_steps", "int", "50000000", "> 0", "total internal steps over the run", "SOLVER.md"},
       {"solver.max_events", "int", "200000", "> 0", "total located events over the run", "SOLVER.md item 3"},
@@ -247,9 +247,11 @@ std::string suggestion(std::string_view unknown, const std::vector<std::string>&
 std::string one_line(std::string_view s) {
   std::string out;
   for (char c : s) {
+    const auto u = static_cast<unsigned char>(c);
     if (c == '\n') out += "\\n";
     else if (c == '\r') out += "\\r";
     else if (c == '\t') out += "\\t";
+    else if (u < 0x20 || u == 0x7f) out += fmt::format("\\u{:04x}", u);  // no raw control bytes
     else out += c;
   }
   return out;
@@ -415,7 +417,8 @@ class Loader {
     }
     if (!n->is_integer()) fail(n, key, expected, describe(*n));
     const int64_t v = n->as_integer()->get();
-    if (v < lo || v > hi) fail(n, key, expected, fmt::format("{}", v));
+    if (v > hi) fail(n, key, fmt::format("an integer in {}..{}", lo, hi), fmt::format("{}", v));
+    if (v < lo) fail(n, key, expected, fmt::format("{}", v));
     return static_cast<long>(v);
   }
 
@@ -511,6 +514,10 @@ class Loader {
   void check_structure(const toml::table& t, const std::string& prefix, std::vector<Unknown>& out) const {
     for (auto&& [k, v] : t) {
       const std::string path = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+      // A quoted key with a dot ("plant.g" = ...) is one key named plant.g, not plant.g.
+      if (k.str().find('.') != std::string_view::npos)
+        fail(&v, path, fmt::format("an unquoted key such as {}", path),
+             fmt::format("the quoted key {}", quote(k.str())));
       if (is_leaf(path)) continue;
       if (is_table(path)) {
         if (!v.is_table()) fail(&v, path, "a table", describe(v));
@@ -699,7 +706,7 @@ Scenario Loader::run() {
     C.a2 = vec("controller.a2", rep(n_, 1.0), ge(0));
     C.alpha2 = number("controller.alpha2", d.alpha2, open01());
 
-    C.nodes = static_cast<int>(integer("controller.nn.nodes", d.nodes, 2, INT_MAX));
+    C.nodes = static_cast<int>(integer("controller.nn.nodes", d.nodes, 2, 4096));
     C.gamma_W = vec("controller.nn.gamma_W", two ? std::optional<VecN>(vec2(100.0, 50.0)) : std::nullopt, gt(0), no_default);
     C.gamma_c = number("controller.nn.gamma_c", d.gamma_c, gt(0));
     C.gamma_b = number("controller.nn.gamma_b", d.gamma_b, gt(0));
@@ -741,10 +748,18 @@ Scenario Loader::run() {
     }
     S.rtol = number("solver.rtol", d.rtol, gt(0));
     S.atol = number("solver.atol", d.atol, gt(0));
-    S.t_final = number("solver.t_final", d.t_final, gt(0));
+    S.t_final = number("solver.t_final", d.t_final, ge(1e-9));
     const double rate = number("solver.output_rate", d.output_dt > 0 ? 1.0 / d.output_dt : 0.0, ge(0));
     S.output_dt = rate > 0 ? 1.0 / rate : 0.0;
+    if (rate * S.t_final > 1e8)
+      fail(find("solver.output_rate"), "solver.output_rate",
+           fmt::format("a rate giving at most 1e8 output rows over t_final = {} s", num_text(S.t_final)),
+           num_text(rate));
     S.step = number("solver.step", d.step, gt(0));
+    if (S.mode != solver::Mode::Continuous && S.t_final / S.step > 1e9)
+      fail(find("solver.step"), "solver.step",
+           fmt::format("a step giving at most 1e9 steps over t_final = {} s", num_text(S.t_final)),
+           num_text(S.step));
     S.max_step = number("solver.max_step", d.max_step, ge(0));
     S.max_steps = integer("solver.max_steps", d.max_steps, 1, LONG_MAX);
     S.max_events = integer("solver.max_events", d.max_events, 1, LONG_MAX);
@@ -840,13 +855,21 @@ Scenario parse_scenario(const std::string& text, const std::string& path,
 
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
   std::error_code ec;
+  const std::string shown = one_line(path);
   if (std::filesystem::is_directory(path, ec))
-    throw InputError(fmt::format("{}: cannot read scenario file ({})", path, std::strerror(EISDIR)));
+    throw InputError(fmt::format("{}: cannot read scenario file ({})", shown, std::strerror(EISDIR)));
+  const auto st = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+    throw InputError(fmt::format("{}: cannot read scenario file (not a regular file)", shown));
+  constexpr std::uintmax_t kMaxBytes = 16u << 20;
+  const auto bytes = std::filesystem::file_size(path, ec);
+  if (!ec && bytes > kMaxBytes)
+    throw InputError(fmt::format("{}: cannot read scenario file (larger than 16 MiB)", shown));
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(fmt::format("{}: cannot read scenario file ({})", path, std::strerror(errno)));
+  if (!in) throw InputError(fmt::format("{}: cannot read scenario file ({})", shown, std::strerror(errno)));
   std::ostringstream ss;
   ss << in.rdbuf();
-  if (in.bad()) throw InputError(fmt::format("{}: cannot read scenario file ({})", path, std::strerror(errno)));
+  if (in.bad()) throw InputError(fmt::format("{}: cannot read scenario file ({})", shown, std::strerror(errno)));
   return parse_scenario(ss.str(), path, overrides);
 }
 

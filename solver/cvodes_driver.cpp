@@ -271,9 +271,11 @@ Summary CvodesRun::run() {
         rec_.summary.status = Status::SolverFailure;
         rec_.summary.message = failure_message(flag, tc);
       }
-      // Keep the last successful state.
+      // Keep the last successful state (y holds it at tc), and the quadratures there when
+      // CVODES can give them; otherwise those of the last return.
       std::copy(NV_DATA_S(y_), NV_DATA_S(y_) + nx_, rec_.x.begin());
-      if (nq_ > 0) { CVodeGetQuad(mem_, &tret, q_); std::copy(NV_DATA_S(q_), NV_DATA_S(q_) + nq_, rec_.q.begin()); }
+      if (nq_ > 0 && CVodeGetQuadDky(mem_, tc, 0, q_) == CV_SUCCESS)
+        std::copy(NV_DATA_S(q_), NV_DATA_S(q_) + nq_, rec_.q.begin());
       t = tc;
       break;
     }

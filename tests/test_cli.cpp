@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <algorithm>
 
 namespace fs = std::filesystem;
 
@@ -78,4 +79,50 @@ TEST(Cli, HelpAndUnknownFlags) {
   EXPECT_EQ(sh(bin() + " simulate --help").code, 0);
   EXPECT_EQ(sh(bin() + " simulate --frobnicate x").code, 2);
   EXPECT_EQ(sh(bin()).code, 2);
+}
+
+TEST(Cli, ErrorsAreOneLine) {
+  for (const std::string args : {" simulate --rtol abc x.toml", " simulate", " simulate --mode warp x.toml",
+                                 " frobnicate"}) {
+    const auto r = sh(bin() + args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.text;
+    EXPECT_EQ(std::count(r.text.begin(), r.text.end(), '\n'), 1) << args << ": " << r.text;
+    EXPECT_EQ(r.text.rfind("settle: ", 0), 0u) << args << ": " << r.text;
+  }
+}
+
+TEST(Cli, OutputPathIsCheckedBeforeTheRun) {
+  const auto d = tmpdir();
+  // the scenario itself, a directory, a missing directory: exit 2 at once, nothing touched
+  const auto copy = (d / "s.toml").string();
+  fs::copy_file(scen("paper_case1"), copy);
+  const auto before = fs::file_size(copy);
+  for (const std::string out : {copy, d.string(), (d / "nodir" / "x.h5").string()}) {
+    const auto r = sh(bin() + " simulate " + copy + " -o " + out);
+    EXPECT_EQ(r.code, 2) << out << ": " << r.text;
+    EXPECT_NE(r.text.find("cannot write the run there"), std::string::npos) << r.text;
+  }
+  EXPECT_EQ(fs::file_size(copy), before);
+  EXPECT_FALSE(fs::exists(d / "nodir"));
+  fs::remove_all(d);
+}
+
+TEST(Cli, PrintedMetricsAreTheFilesMetrics) {
+  const auto d = tmpdir();
+  const auto h5 = (d / "m.h5").string();
+  const auto r = sh(bin() + " simulate " + scen("paper_case1") + " --t-final 1 -o " + h5);
+  ASSERT_EQ(r.code, 0) << r.text;
+  // The IAE row as printed, against /metrics/IAE read back by h5py.
+  const auto py = sh(std::string(SETTLE_PYTHON3) + " -c \"import h5py; m = h5py.File('" + h5 +
+                     "')['metrics/IAE'][:]; print('%.9g %.9g' % tuple(m))\"");
+  ASSERT_EQ(py.code, 0) << py.text;
+  std::istringstream want(py.text);
+  std::string a, b;
+  want >> a >> b;
+  const auto line_start = r.text.find("IAE ");
+  ASSERT_NE(line_start, std::string::npos);
+  const std::string line = r.text.substr(line_start, r.text.find('\n', line_start) - line_start);
+  EXPECT_NE(line.find(a), std::string::npos) << line << " vs " << a;
+  EXPECT_NE(line.find(b), std::string::npos) << line << " vs " << b;
+  fs::remove_all(d);
 }

@@ -357,9 +357,9 @@ TEST(Errors, UnknownKeySuggestsNearest) {
 
 TEST(Errors, WrongType) {
   EXPECT_EQ(parse_error("[solver]\nt_final = \"10\"\n"),
-            "x.toml:2: solver.t_final: expected a number > 0 (got string \"10\")");
+            "x.toml:2: solver.t_final: expected a number >= 1e-09 (got string \"10\")");
   EXPECT_EQ(parse_error("[controller.nn]\nnodes = 21.0\n"),
-            "x.toml:2: controller.nn.nodes: expected an integer >= 2 (got float 21.0)");
+            "x.toml:2: controller.nn.nodes: expected an integer in 2..4096 (got float 21.0)");
   EXPECT_EQ(parse_error("[controller]\na3 = 15\n"),
             "x.toml:2: controller.a3: expected an array of 2 numbers (got integer 15)");
   EXPECT_EQ(parse_error("[controller]\np1 = [1, \"2\"]\n"),
@@ -541,3 +541,39 @@ TEST(Resolved, EveryResolvedKeyIsInTheSchemaAndTheDocs) {
 }
 
 }  // namespace
+
+// Found in review: quoted dotted keys, control bytes in messages, integer upper bounds,
+// output grids too fine, inputs that are not regular files.
+TEST(Errors, QuotedDottedKeyIsRejected) {
+  EXPECT_EQ(parse_error("\"plant.g\" = -5.0\n"),
+            "x.toml:1: plant.g: expected an unquoted key such as plant.g (got the quoted key \"plant.g\")");
+  EXPECT_EQ(parse_error("[plant]\n\"nominal.m1\" = 1.0\n"),
+            "x.toml:2: plant.nominal.m1: expected an unquoted key such as plant.nominal.m1 (got the quoted key \"nominal.m1\")");
+}
+
+TEST(Errors, ControlBytesAreEscapedInMessages) {
+  const std::string e = parse_error("[solver]\nmode = \"\\u001b[31mX\"\n");
+  EXPECT_EQ(e.find('\x1b'), std::string::npos) << e;
+  EXPECT_NE(e.find("\\u001b[31mX"), std::string::npos) << e;
+}
+
+TEST(Errors, IntegerAboveItsRangeNamesTheRange) {
+  EXPECT_EQ(parse_error("[controller.nn]\nnodes = 9999999999\n"),
+            "x.toml:2: controller.nn.nodes: expected an integer in 2..4096 (got 9999999999)");
+}
+
+TEST(Errors, OutputGridTooFineIsRejectedAtItsKey) {
+  EXPECT_EQ(parse_error("[solver]\noutput_rate = 1e10\n"),
+            "x.toml:2: solver.output_rate: expected a rate giving at most 1e8 output rows over t_final = 10.0 s (got 10000000000.0)");
+  EXPECT_EQ(parse_error("[solver]\nt_final = 1e-320\n"),
+            "x.toml:2: solver.t_final: expected a number >= 1e-09 (got 1e-320)");
+}
+
+TEST(Errors, NonRegularFileIsRejected) {
+  try {
+    settle::data::load_scenario("/dev/zero");
+    FAIL() << "no error";
+  } catch (const settle::data::InputError& e) {
+    EXPECT_STREQ(e.what(), "/dev/zero: cannot read scenario file (not a regular file)");
+  }
+}
