@@ -47,12 +47,13 @@ class TrajectoryRecorder final : public solver::Observer {
 
 }  // namespace
 
-RunResult simulate(const Scenario& sc) {
+RunResult simulate(const Scenario& sc, const std::vector<models::Threshold>& thresholds) {
   const auto wall0 = std::chrono::steady_clock::now();
   RunResult run;
   run.scenario = sc;
   models::LoopOptions lo;
   lo.power_zero_events = sc.power_zero_events;
+  lo.thresholds = thresholds;
   models::ClosedLoop loop(sc.plant, sc.reference, sc.disturbance,
                           models::make_controller(sc.controller, sc.plant.joints, lo), lo);
   TrajectoryRecorder rec(loop, run.trajectory);

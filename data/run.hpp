@@ -57,8 +57,9 @@ struct RunResult {
   double wall_seconds = 0.0;
 };
 
-// Simulate a validated scenario (mode, tolerances, etc. from scenario.solver).
-RunResult simulate(const Scenario& scenario);
+// Simulate a validated scenario (mode, tolerances, etc. from scenario.solver). Thresholds add
+// located levels (|e1_i| = tol for settling times, ...) as events of kind "threshold_<signal>".
+RunResult simulate(const Scenario& scenario, const std::vector<models::Threshold>& thresholds = {});
 
 // --- HDF5 (data/h5io.cpp; layout in docs/hdf5_layout.md) ----------------------------------
 // Write the run to `path`: written to a temporary name in the same directory and renamed

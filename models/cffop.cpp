@@ -80,6 +80,9 @@ class CffopFnitsmc final : public Controller {
       sg_Phi_ = sg.add("Phi", l_, 1, "", "hidden-layer outputs Phi(X) (eq 14)");
     }
     if (use_aso_) sg_aso_ = sg.add("aso_active", 1, 1, "", "1 while the ASO integrates, 0 once frozen in the zeta0 ball");
+    sg_sdot_ = sg.add("s_dot", n_, 1, "rad/s^2", "s' = e_s' - q'' + r1 Theta1 + r2 Theta2, exact from the right-hand side (eq 24)");
+    sg_V1_ = sg.add("V1", 1, 1, "", "V1 = 1/2 s^T s + 1/2 zeta^T zeta (Theorem 1; zeta = 0 without the ASO)");
+    sg_V1dot_ = sg.add("V1_dot", 1, 1, "", "V1' = s^T s' + zeta^T zeta', exact from the right-hand side (eq 32)");
     r_th1_ = static_cast<int>(roots.specs.size());
     // Inner branches hold for |x| <= eps: the tie side is -1.
     auto branch = [](const char* kind, int i, const char* what) {
@@ -183,6 +186,11 @@ class CffopFnitsmc final : public Controller {
     for (int i = 0; i < n; ++i)
       xdot[off_I_ + i] = p_.r1[i] * th1_[i] + p_.r2[i] * th2_[i];  // eq 22
     const double ns = s_.norm();
+    // s' and V1' exactly, from the true acceleration (eq 24, 32).
+    sdot_.resize(n);
+    for (int i = 0; i < n; ++i) sdot_[i] = esd_[i] - c.qdd[i] + xdot[off_I_ + i];
+    V1_ = 0.5 * s_.squaredNorm();
+    V1dot_ = s_.dot(sdot_);
     if (use_nn_) {
       const Eigen::Map<const Eigen::MatrixXd> W(x + off_W_, l_, n);
       Eigen::Map<Eigen::MatrixXd> dW(xdot + off_W_, l_, n);
@@ -212,6 +220,9 @@ class CffopFnitsmc final : public Controller {
                              p_.k3[i] * dtau[i] - inward * z[i];  // eq 25
         }
       }
+      const Eigen::Map<const Eigen::VectorXd> z(x + off_z_, n);
+      V1_ += 0.5 * z.squaredNorm();
+      for (int i = 0; i < n; ++i) V1dot_ += z[i] * xdot[off_z_ + i];
     }
   }
 
@@ -270,6 +281,15 @@ class CffopFnitsmc final : public Controller {
       for (int j = 0; j < l_; ++j) out[sg_Phi_ + j] = Phi_[j];
     }
     if (use_aso_) out[sg_aso_] = aso_active_ ? 1.0 : 0.0;
+    for (int i = 0; i < n_; ++i) out[sg_sdot_ + i] = sdot_[i];
+    out[sg_V1_] = V1_;
+    out[sg_V1dot_] = V1dot_;
+  }
+
+  bool tracked(const std::string& name, VecN& v) const override {
+    if (name == "s") { v = s_; return true; }
+    if (name == "e2") { v = e2_; return true; }
+    return false;
   }
 
   bool estimate(VecN& F_hat) const override {
@@ -286,10 +306,12 @@ class CffopFnitsmc final : public Controller {
   double last_inward_ = 0.0;  // the ASO's inward coefficient at the last derivatives()
   int off_I_ = 0, off_W_ = 0, off_c_ = 0, off_b_ = 0, off_z_ = 0, own_end_ = 0;
   int sg_e2_ = 0, sg_s_ = 0, sg_th1_ = 0, sg_th2_ = 0, sg_xi_ = 0, sg_eq_ = 0, sg_nn_ = 0,
-      sg_ac1_ = 0, sg_a2_ = 0, sg_Fhat_ = 0, sg_Phi_ = 0, sg_aso_ = 0;
+      sg_ac1_ = 0, sg_a2_ = 0, sg_Fhat_ = 0, sg_Phi_ = 0, sg_aso_ = 0, sg_sdot_ = 0, sg_V1_ = 0,
+      sg_V1dot_ = 0;
+  double V1_ = 0.0, V1dot_ = 0.0;
   int r_th1_ = 0, r_th2_ = 0, r_xi_ = 0, r_aso_ = -1, r_zero_ = 0;
   // Workspace from the last command().
-  VecN e1_, e1d_, e2_, esd_, s_, th1_, th2_, xi_, v_, tau_eq_, tau_ac1_, tau_nn_, tau_a2_, Fhat_;
+  VecN e1_, e1d_, e2_, esd_, s_, th1_, th2_, xi_, v_, tau_eq_, tau_ac1_, tau_nn_, tau_a2_, Fhat_, sdot_;
   Eigen::VectorXd Phi_, X_;
 };
 

@@ -68,6 +68,17 @@ ClosedLoop::ClosedLoop(const PlantParams& plant, const ReferenceParams& ref,
     root_ref_ = roots_.add(r);
   }
   controller_->declare(states_, signals_, roots_);
+  root_thr_ = static_cast<int>(roots_.specs.size());
+  for (const auto& th : opts_.thresholds) {
+    if (th.signal != "e1" && th.signal != "e2" && th.signal != "s")
+      throw std::invalid_argument("threshold signal must be e1, e2 or s (got " + th.signal + ")");
+    if (th.component < 0 || th.component >= n_ || !(th.level > 0))
+      throw std::invalid_argument("threshold on " + th.signal + " needs a joint index and a level > 0");
+    solver::RootSpec r{"threshold_" + th.signal, th.component,
+                       "|" + th.signal + "| - " + std::to_string(th.level) + " (verification level)"};
+    r.plant = th.signal == "e1";  // e1 is the plant's and the reference's: located between samples
+    roots_.add(r);
+  }
   if (const Block* b = signals_.find("F_hat")) sig_Fhat_ = b->offset;
   held_signals_.assign(signals_.size(), 0.0);
   tau_c_.setZero(n_);
@@ -146,6 +157,7 @@ void ClosedLoop::evaluate(double t, const double* x, const int* sides, bool want
   cache_sides_.assign(sides, sides + nr);
   if (!want_derivs) return;
   plant_acceleration(t, ctx_.q, ctx_.qd, tau_m_, sides, qdd_);
+  ctx_.qdd = qdd_;
   for (int i = 0; i < n_; ++i) {
     xdot[off_q_ + i] = ctx_.qd[i];
     xdot[off_qd_ + i] = qdd_[i];
@@ -187,6 +199,14 @@ void ClosedLoop::root_values(double t, const double* x, const int* sides, double
     if (root_coulomb_[i] >= 0) g[root_coulomb_[i]] = ctx_.qd[i];
   }
   if (root_ref_ >= 0) g[root_ref_] = t - reference_.step_time();
+  VecN v;
+  for (std::size_t k = 0; k < opts_.thresholds.size(); ++k) {
+    const auto& th = opts_.thresholds[k];
+    double val = 0.0;
+    if (th.signal == "e1") val = ctx_.qr[th.component] - ctx_.q[th.component];
+    else if (controller_->tracked(th.signal, v)) val = v[th.component];
+    g[root_thr_ + static_cast<int>(k)] = std::abs(val) - th.level;
+  }
   controller_->root_values(ctx_, x, sides, g);
 }
 

@@ -23,6 +23,7 @@ struct LoopContext {
   VecN qr, qr_d, qr_dd;       // reference and its exact derivatives (eq 46)
   MatN M_hat;                 // nominal inertia M-hat(q) = -B^{-1}
   VecN N_hat;                 // nominal N-hat(q, q') = C-hat q' + G-hat + f-hat_d q' + f-hat_s
+  VecN qdd;                   // the true acceleration: valid in derivatives() only
 };
 
 // Root declarations go through this: the controller gets back its first root index.
@@ -57,6 +58,8 @@ class Controller {
   virtual void signals(double* out) const = 0;
   // The network's estimate of the lumped uncertainty F_d, where the controller has one.
   virtual bool estimate(VecN& F_hat) const { return false; }
+  // The value of one of its vector signals ("e2", "s") after command(), for thresholds.
+  virtual bool tracked(const std::string& name, VecN& v) const { return false; }
   // Sampled-data mode: the increment of its own states over one period h, from the
   // derivatives xdot at the sample (after command() and derivatives()), written into dx at
   // its own indices. Return false to get explicit Euler on all of them.
@@ -70,6 +73,7 @@ class Controller {
 // Options of the loop that are not model parameters.
 struct LoopOptions {
   bool power_zero_events = false;  // restart at zero crossings of fractional-power arguments
+  std::vector<Threshold> thresholds;
 };
 
 class ClosedLoop final : public solver::HybridSystem {
@@ -128,6 +132,7 @@ class ClosedLoop final : public solver::HybridSystem {
   int root_sat_ = 0;                 // 2 per joint: upper, lower
   int root_ref_ = -1;                // step reference: t - step_time
   std::vector<int> root_coulomb_;    // per joint, -1 when no Coulomb friction
+  int root_thr_ = -1;                // first threshold root
   // Evaluation workspace (no allocation in the right-hand side).
   LoopContext ctx_;
   VecN tau_c_, tau_m_, tau_d_, qdd_;

@@ -102,4 +102,12 @@ struct ApproachParams {
   double band = 0.0;           // terminal root |s| = band; 0 = none
 };
 
+// A level the verifier asks to be located: the root |signal_i| - level (SOLVER.md item 2),
+// e.g. the settling band of e1. Signals: "e1" (the loop's), "e2" and "s" (the controller's).
+struct Threshold {
+  std::string signal;
+  int component = 0;
+  double level = 0.0;
+};
+
 }  // namespace settle::models

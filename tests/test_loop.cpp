@@ -124,3 +124,68 @@ TEST(Loop, FixedStepEventBurstHitsTheEventLimit) {
   EXPECT_EQ(r.events.size(), 5u);
   EXPECT_LT(r.summary.t_end, 10.0);
 }
+
+TEST(Loop, ExactSurfaceRateMatchesTheTrajectory) {
+  // s' and V1' come from the right-hand side; check them against central differences of the
+  // recorded trajectory (an independent derivative), away from events and from the zero
+  // crossings of e1, e2 and s, where the fractional powers make s' non-smooth.
+  auto sc = data::load_scenario(std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/paper_case2_aso.toml",
+                                {"solver.t_final=0.6", "solver.output_rate=20000", "solver.rtol=1e-11",
+                                 "solver.atol=1e-13"});
+  const auto r = data::simulate(sc);
+  ASSERT_TRUE(r.summary.ok()) << r.summary.message;
+  const auto& tr = r.trajectory;
+  const auto *s = tr.find("s"), *sd = tr.find("s_dot"), *V = tr.find("V1"), *Vd = tr.find("V1_dot");
+  const auto *e1 = tr.find("e1"), *e2 = tr.find("e2");
+  ASSERT_TRUE(s && sd && V && Vd && e1 && e2);
+  auto sign_change = [&](const data::Channel* c, std::size_t a, std::size_t b) {
+    for (int i = 0; i < 2; ++i)
+      if ((c->data[2 * a + i] > 0) != (c->data[2 * b + i] > 0)) return true;
+    return false;
+  };
+  int checked = 0;
+  for (std::size_t k = 2; k + 2 < tr.size(); ++k) {
+    bool clean = true;
+    for (std::size_t j = k - 2; j <= k + 2; ++j) clean = clean && tr.kind[j] == 0;
+    if (!clean || sign_change(e1, k - 2, k + 2) || sign_change(e2, k - 2, k + 2) ||
+        sign_change(s, k - 2, k + 2))
+      continue;
+    const double h = tr.t[k + 1] - tr.t[k];
+    for (int i = 0; i < 2; ++i) {
+      const double fd = (s->data[2 * (k + 1) + i] - s->data[2 * (k - 1) + i]) / (2 * h);
+      EXPECT_NEAR(fd, sd->data[2 * k + i], 1e-3 * (1 + std::abs(fd))) << "t = " << tr.t[k];
+    }
+    const double fdV = (V->data[k + 1] - V->data[k - 1]) / (2 * h);
+    EXPECT_NEAR(fdV, Vd->data[k], 1e-3 * (1 + std::abs(fdV))) << "t = " << tr.t[k];
+    ++checked;
+  }
+  EXPECT_GT(checked, 10000);
+}
+
+TEST(Loop, ThresholdLevelsAreLocated) {
+  // A verifier's settling band |e1_0| = 1e-3 and |s_1| = 1e-2: every crossing is a located
+  // event sitting on the level, and the last downward crossing of e1 is a settling time.
+  auto sc = scenario({"solver.t_final=3", "solver.rtol=1e-10", "solver.atol=1e-12"});
+  const auto r = data::simulate(sc, {{"e1", 0, 1e-3}, {"s", 1, 1e-2}});
+  ASSERT_TRUE(r.summary.ok()) << r.summary.message;
+  const auto& tr = r.trajectory;
+  int e1_hits = 0, s_hits = 0;
+  for (std::size_t k = 0; k < tr.size(); ++k) {
+    if (tr.kind[k] != 1) continue;
+    for (const auto& e : r.events) {
+      if (e.t != tr.t[k] || !e.located) continue;
+      if (e.kind == "threshold_e1") {
+        EXPECT_NEAR(std::abs(tr.find("e1")->data[2 * k]), 1e-3, 1e-12);
+        ++e1_hits;
+      } else if (e.kind == "threshold_s") {
+        EXPECT_NEAR(std::abs(tr.find("s")->data[2 * k + 1]), 1e-2, 1e-11);
+        ++s_hits;
+      }
+    }
+  }
+  EXPECT_GE(e1_hits, 1);
+  EXPECT_GE(s_hits, 1);
+  // Adding levels does not change the trajectory beyond the tolerance.
+  const auto plain = data::simulate(sc);
+  EXPECT_NEAR(r.metrics.iae[0], plain.metrics.iae[0], 1e-7 * plain.metrics.iae[0]);
+}
