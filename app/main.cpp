@@ -6,6 +6,7 @@
 #include <fmt/core.h>
 #include <fmt/format.h>
 
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -76,12 +77,27 @@ void print_summary(const RunResult& r) {
   fmt::print("wall time  {:.3f} s (integration {:.3f} s)\n", r.wall_seconds, st.wall_seconds);
 }
 
+// SIGINT / SIGTERM: the integrator stops at its next step, the run so far is kept (and
+// written, marked incomplete), and settle exits 128 + signal.
+extern "C" void on_stop_signal(int sig) { settle::solver::request_stop(sig); }
+
+void install_signal_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"settle: high-accuracy offline verification of finite-time sliding-mode controllers"};
   app.footer(
-      "Exit codes: 0 ok, 1 other error (e.g. output not writable), 2 bad input, 3 solver failure.");
+      "Exit codes: 0 ok, 1 other error (e.g. output not writable), 2 bad input, 3 solver failure,\n"
+      "130 / 143 interrupted by SIGINT / SIGTERM (the run so far is kept and written, marked\n"
+      "incomplete).");
   app.require_subcommand(1);
 
   auto* sim = app.add_subcommand("simulate", "Simulate a scenario, print its summary, optionally write HDF5");
@@ -149,6 +165,7 @@ int main(int argc, char** argv) {
       }
     }
     RunResult run;
+    install_signal_handlers();
     try {
       run = settle::data::simulate(sc);
     } catch (const std::invalid_argument& e) {
@@ -167,6 +184,15 @@ int main(int argc, char** argv) {
         fmt::print(stderr, "settle: {}\n", e.what());
         return 1;
       }
+    }
+    if (const int sig = settle::solver::stop_requested(); sig > 0) {
+      // Interrupted during the run (the file holds what was done) or while writing (the file
+      // was completed first).
+      fmt::print(stderr, "settle: {}\n", run.summary.status == settle::solver::Status::Interrupted
+                                              ? run.summary.message
+                                              : "interrupted by signal " + std::to_string(sig) +
+                                                    " after the run completed");
+      return 128 + sig;
     }
     if (!run.summary.ok()) {
       fmt::print(stderr, "settle: solver failure: {}\n", run.summary.message);

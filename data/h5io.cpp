@@ -281,6 +281,9 @@ class Writer : public Checked<std::runtime_error> {
         {"method", solver::to_string(o.method)},
         {"status", solver::to_string(s.status)},
         {"status_message", s.message},
+        // "true" when the run reached t_final (or its terminal root); a failed or interrupted
+        // run keeps its trajectory up to t_end and says so here.
+        {"complete", s.ok() ? "true" : "false"},
         {"created_utc", iso8601_utc_now()},
     };
     for (const auto& [name, value] : strings) attr_string(f, name, value, "/");

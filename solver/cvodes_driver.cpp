@@ -69,6 +69,7 @@ class CvodesRun {
   }
 
   int rhs(double t, N_Vector y, N_Vector yd) {
+    if (stop_requested()) return -1;  // unrecoverable: CVode returns at once
     const double* x = NV_DATA_S(y);
     double* xd = NV_DATA_S(yd);
     const int r = sys_.rhs(t, x, rec_.sides.data(), xd);
@@ -262,7 +263,11 @@ Summary CvodesRun::run() {
     if (flag < 0) {
       double tc = t;
       CVodeGetCurrentTime(mem_, &tc);
-      if (flag == CV_TOO_MUCH_WORK) {
+      if (stop_requested()) {
+        rec_.summary.status = Status::Interrupted;
+        rec_.summary.message = "interrupted by signal " + std::to_string(stop_requested()) +
+                               " at t = " + std::to_string(tc) + " s";
+      } else if (flag == CV_TOO_MUCH_WORK) {
         rec_.summary.status = Status::StepLimit;
         rec_.summary.message = "step limit of " + std::to_string(opts_.max_steps) +
                                " steps reached at t = " + std::to_string(tc) + " s (" +
@@ -303,6 +308,11 @@ Summary CvodesRun::run() {
       if (t >= tf - 1e-14 * std::max(1.0, std::abs(tf))) done = true;
     }
     // Limits.
+    if (stop_requested() && rec_.summary.status == Status::Ok) {
+      rec_.summary.status = Status::Interrupted;
+      rec_.summary.message = "interrupted by signal " + std::to_string(stop_requested()) +
+                             " at t = " + std::to_string(t) + " s";
+    }
     long steps_now = 0;
     CVodeGetNumSteps(mem_, &steps_now);
     if (rec_.summary.stats.steps + steps_now > opts_.max_steps) {

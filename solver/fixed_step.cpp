@@ -87,6 +87,11 @@ class FixedStep {
       unpack();
       rec_.update_sides_fixed_step(t);
       rec_.emit_output(t);
+      if (stop_requested()) {
+        rec_.summary.status = Status::Interrupted;
+        rec_.summary.message = "interrupted by signal " + std::to_string(stop_requested()) +
+                               " at t = " + std::to_string(t) + " s";
+      }
       if (opts_.max_wall_seconds > 0 &&
           std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() >
               opts_.max_wall_seconds) {

@@ -1,10 +1,20 @@
 // settle/solver: options, names, the side fixed point and the run summary.
 #include "solver/hybrid.hpp"
 
+#include <atomic>
 #include <cmath>
 #include <sstream>
 
 namespace settle::solver {
+
+namespace {
+std::atomic<int> g_stop{0};
+static_assert(std::atomic<int>::is_always_lock_free, "the stop flag is set from a signal handler");
+}  // namespace
+
+void request_stop(int signal_number) { g_stop.store(signal_number == 0 ? -1 : signal_number); }
+int stop_requested() { return g_stop.load(std::memory_order_relaxed); }
+void clear_stop_request() { g_stop.store(0); }
 
 const char* to_string(Method m) { return m == Method::BDF ? "bdf" : "adams"; }
 
@@ -40,6 +50,7 @@ const char* to_string(Status s) {
     case Status::EventLimit: return "event_limit";
     case Status::StepLimit: return "step_limit";
     case Status::WallLimit: return "wall_limit";
+    case Status::Interrupted: return "interrupted";
   }
   return "?";
 }

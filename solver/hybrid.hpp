@@ -132,8 +132,16 @@ struct Options {
   bool IsValid(std::string* error) const;
 };
 
-enum class Status { Ok, Terminated, SolverFailure, Zeno, EventLimit, StepLimit, WallLimit };
+enum class Status { Ok, Terminated, SolverFailure, Zeno, EventLimit, StepLimit, WallLimit,
+                    Interrupted };
 const char* to_string(Status s);
+
+// Ask every running integration to stop at its next right-hand side or step (from a signal
+// handler: only an atomic store). The run ends with Status::Interrupted, keeping what it had.
+void request_stop(int signal_number);
+// The signal number asked for, 0 when none.
+int stop_requested();
+void clear_stop_request();
 
 struct Statistics {
   long steps = 0;

@@ -126,3 +126,53 @@ TEST(Cli, PrintedMetricsAreTheFilesMetrics) {
   EXPECT_NE(line.find(b), std::string::npos) << line << " vs " << b;
   fs::remove_all(d);
 }
+
+namespace {
+// Run settle in the background, send `sig` after `delay` seconds, return its exit code.
+int run_and_signal(const std::string& args, const char* sig, double delay) {
+  const std::string cmd = "sh -c '" + bin() + " " + args + " >/dev/null 2>&1 & p=$!; sleep " +
+                          std::to_string(delay) + "; kill -" + sig + " $p; wait $p; echo rc=$?'";
+  const auto r = sh(cmd);
+  const auto at = r.text.rfind("rc=");
+  return at == std::string::npos ? -1 : std::stoi(r.text.substr(at + 3));
+}
+std::string h5_attr(const std::string& file, const std::string& attr) {
+  const auto r = sh(std::string(SETTLE_PYTHON3) + " -c \"import h5py; print(h5py.File('" + file +
+                    "').attrs['" + attr + "'])\"");
+  return r.code == 0 ? r.text.substr(0, r.text.find('\n')) : "error: " + r.text;
+}
+}  // namespace
+
+TEST(Cli, SigintAndSigtermStopCleanlyAndKeepTheRunSoFar) {
+  const auto d = tmpdir();
+  for (auto [sig, code] : {std::pair{"INT", 130}, std::pair{"TERM", 143}}) {
+    const auto h5 = (d / (std::string(sig) + ".h5")).string();
+    // Case 2 at atol 1e-10 takes about 2 s here; the signal comes after 0.5 s.
+    const int rc = run_and_signal("simulate " + scen("paper_case2_aso") + " --output-rate 100 -o " + h5, sig, 0.5);
+    EXPECT_EQ(rc, code) << sig;
+    ASSERT_TRUE(fs::exists(h5)) << sig;
+    EXPECT_EQ(h5_attr(h5, "status"), "interrupted");
+    EXPECT_EQ(h5_attr(h5, "complete"), "false");
+    const double t_end = std::stod(h5_attr(h5, "t_end"));
+    EXPECT_GT(t_end, 0.0);
+    EXPECT_LT(t_end, 10.0);
+    const auto py = sh(std::string(SETTLE_PYTHON3) + " " + SETTLE_SOURCE_DIR + "/tests/h5py_read.py " + h5);
+    EXPECT_EQ(py.code, 0) << py.text;
+  }
+  fs::remove_all(d);
+}
+
+TEST(Cli, KillNineNeverLeavesAHalfWrittenFile) {
+  const auto d = tmpdir();
+  const auto h5 = (d / "keep.h5").string();
+  { std::ofstream(h5) << "precious"; }
+  for (double delay : {0.05, 0.4, 1.2}) {
+    run_and_signal("simulate " + scen("paper_case1") + " --t-final 3 -o " + h5, "KILL", delay);
+    // Either the earlier file, untouched, or a complete new run: never anything in between.
+    std::ifstream in(h5);
+    std::string s;
+    in >> s;
+    if (s != "precious") EXPECT_EQ(h5_attr(h5, "complete"), "true") << "after kill at " << delay;
+  }
+  fs::remove_all(d);
+}

@@ -189,3 +189,21 @@ TEST(Loop, ThresholdLevelsAreLocated) {
   const auto plain = data::simulate(sc);
   EXPECT_NEAR(r.metrics.iae[0], plain.metrics.iae[0], 1e-7 * plain.metrics.iae[0]);
 }
+
+TEST(Loop, RunsAreBitIdentical) {
+  // The same scenario twice: every dataset equal to the bit (wall times aside).
+  for (const char* mode : {"continuous", "sampled", "rk4"}) {
+    auto sc = data::load_scenario(std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/paper_case2_aso.toml",
+                                  {"solver.t_final=1", std::string("solver.mode=\"") + mode + "\""});
+    const auto a = data::simulate(sc), b = data::simulate(sc);
+    ASSERT_EQ(a.trajectory.t, b.trajectory.t) << mode;
+    ASSERT_EQ(a.trajectory.kind, b.trajectory.kind);
+    for (std::size_t c = 0; c < a.trajectory.states.size(); ++c)
+      EXPECT_EQ(a.trajectory.states[c].data, b.trajectory.states[c].data) << a.trajectory.states[c].name;
+    for (std::size_t c = 0; c < a.trajectory.signals.size(); ++c)
+      EXPECT_EQ(a.trajectory.signals[c].data, b.trajectory.signals[c].data) << a.trajectory.signals[c].name;
+    EXPECT_EQ(a.summary.quad_end, b.summary.quad_end);
+    ASSERT_EQ(a.events.size(), b.events.size());
+    for (std::size_t k = 0; k < a.events.size(); ++k) EXPECT_EQ(a.events[k].t, b.events[k].t);
+  }
+}
