@@ -18,3 +18,4 @@ settle_test(test_models SOURCES test_functions.cpp test_arm.cpp LIBS settle_mode
 settle_test(test_solver SOURCES test_approach.cpp test_solver.cpp LIBS settle_models)
 settle_test(test_data SOURCES test_scenario.cpp test_h5io.cpp LIBS settle_data)
 settle_test(test_paper SOURCES test_paper.cpp test_cli.cpp test_loop.cpp LIBS settle_data)
+settle_test(test_bad_input SOURCES test_bad_input.cpp LIBS settle_data)
