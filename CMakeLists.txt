@@ -11,6 +11,21 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O2")
 
 option(SETTLE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SETTLE_BUILD_BENCH "Build the Google Benchmark suite" ON)
+option(SETTLE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SETTLE_FUZZ "Build the libFuzzer targets (clang only)" OFF)
+
+if(SETTLE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -O1 -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(SETTLE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SETTLE_FUZZ needs clang (CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(SUNDIALS REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -60,6 +75,10 @@ add_library(settle_data STATIC
 add_dependencies(settle_data settle_git_revision)
 target_include_directories(settle_data PUBLIC ${CMAKE_SOURCE_DIR} ${HDF5_C_INCLUDE_DIRS})
 target_link_libraries(settle_data PUBLIC settle_models tomlplusplus::tomlplusplus fmt::fmt ${HDF5_C_LIBRARIES})
+
+if(SETTLE_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 add_executable(settle app/main.cpp)
 target_link_libraries(settle PRIVATE settle_data CLI11::CLI11 fmt::fmt)

@@ -30,7 +30,7 @@ std::string flag_name(int flag) {
 class CvodesRun {
  public:
   CvodesRun(HybridSystem& sys, const Options& opts, Observer* obs)
-      : sys_(sys), opts_(opts), obs_(obs), rec_(sys, opts, obs) {}
+      : sys_(sys), opts_(opts), rec_(sys, opts, obs) {}
 
   ~CvodesRun() {
     if (mem_) CVodeFree(&mem_);
@@ -97,7 +97,6 @@ class CvodesRun {
 
   HybridSystem& sys_;
   Options opts_;
-  Observer* obs_;
   Recorder rec_;
   std::size_t nx_ = 0, nq_ = 0, nr_ = 0;
   SUNContext ctx_ = nullptr;

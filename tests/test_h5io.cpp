@@ -271,6 +271,7 @@ TEST_F(H5IoTest, RoundTripIsExact) {
       {"method", settle::solver::to_string(run.scenario.solver.method)},
       {"status", settle::solver::to_string(run.summary.status)},
       {"status_message", run.summary.message},
+      {"complete", run.summary.ok() ? "true" : "false"},
   };
   for (const auto& [k, v] : expect_attrs) {
     ASSERT_TRUE(r.attributes.count(k)) << k;
