@@ -21,15 +21,6 @@ namespace {
 
 using settle::data::RunResult;
 
-std::string join_joint(const std::vector<double>& v, const char* f = "{:.6g}") {
-  std::string s;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    if (i) s += "  ";
-    s += fmt::format(fmt::runtime(f), v[i]);
-  }
-  return s;
-}
-
 void print_summary(const RunResult& r) {
   const auto& sc = r.scenario;
   const auto& st = r.summary.stats;
@@ -118,7 +109,9 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   sim->add_option("--t-final", t_final, "final time [s] (overrides solver.t_final)")
       ->check(CLI::PositiveNumber);
-  sim->add_option("--set", sets, "override any scenario key: --set controller.a3=[20,20]");
+  sim->add_option("--set", sets,
+                  "override any scenario key, value in TOML syntax: --set controller.a3=[20,20] "
+                  "(the flags above win over a --set of the same key)");
 
   try {
     app.parse(argc, argv);
@@ -133,7 +126,8 @@ int main(int argc, char** argv) {
   }
 
   if (*sim) {
-    // Flags become overrides, so that one validator checks everything.
+    // Flags become overrides, so that one validator checks everything. They come after the
+    // --set values, so a flag wins over a --set of the same key.
     std::vector<std::string> ov = sets;
     if (!mode.empty()) ov.push_back("solver.mode=\"" + mode + "\"");
     if (!method.empty()) ov.push_back("solver.method=\"" + method + "\"");

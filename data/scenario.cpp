@@ -1,5 +1,6 @@
 // settle/data: the scenario loader and validator (scenario.hpp; every key is documented in
-// docs/scenario_keys.md, generated from the schema table below).
+// docs/scenario_keys.md, kept by hand in step with the schema table below: a test checks that
+// every schema key appears there).
 //
 // Pipeline: parse the TOML text (syntax errors carry file:line:col) -> apply the --set
 // overrides (each value parsed as TOML and inserted into the tree, its nodes tagged with the
@@ -36,7 +37,8 @@ namespace {
 using models::VecN;
 
 // ---------------------------------------------------------------------------------------
-// The schema. One row per dotted key; schema_keys() and docs/scenario_keys.md come from it.
+// The schema. One row per dotted key; schema_keys() comes from it, docs/scenario_keys.md
+// follows it.
 // Keys "disturbance.terms.X" are the keys inside each [[disturbance.terms]] table.
 struct KeyInfo {
   const char* key;
