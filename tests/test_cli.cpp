@@ -176,3 +176,32 @@ TEST(Cli, KillNineNeverLeavesAHalfWrittenFile) {
   }
   fs::remove_all(d);
 }
+
+TEST(Cli, FiguresRenderFromARealRun) {
+  const auto d = tmpdir();
+  const auto h5 = (d / "c2.h5").string();
+  ASSERT_EQ(sh(bin() + " simulate " + scen("paper_case2_aso") + " --t-final 1 -o " + h5).code, 0);
+  const auto figs = d / "figs";
+  const auto r = sh(std::string(SETTLE_PYTHON3) + " " + SETTLE_SOURCE_DIR + "/tools/plot_run.py " + h5 +
+                    " " + figs.string());
+  ASSERT_EQ(r.code, 0) << r.text;
+  for (const char* stem : {"tracking", "torque", "aso", "network", "lyapunov"}) {
+    const auto png = figs / (std::string(stem) + ".png"), svg = figs / (std::string(stem) + ".svg");
+    ASSERT_TRUE(fs::exists(png) && fs::exists(svg)) << stem;
+    EXPECT_GT(fs::file_size(png), 10000u) << stem;
+    std::ifstream p(png, std::ios::binary);
+    char magic[8] = {};
+    p.read(magic, 8);
+    EXPECT_EQ(std::string(magic + 1, 3), "PNG") << stem;
+    std::ifstream s(svg);
+    const std::string text((std::istreambuf_iterator<char>(s)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("<svg"), std::string::npos) << stem;
+    EXPECT_NE(text.find("time t [s]"), std::string::npos) << stem;  // labelled time axis
+  }
+  // Not a settle file: a one-line error, exit 2.
+  { std::ofstream(d / "x.h5") << "text"; }
+  const auto bad = sh(std::string(SETTLE_PYTHON3) + " " + SETTLE_SOURCE_DIR + "/tools/plot_run.py " +
+                      (d / "x.h5").string() + " " + figs.string());
+  EXPECT_EQ(bad.code, 2) << bad.text;
+  fs::remove_all(d);
+}
