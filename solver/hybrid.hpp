@@ -39,7 +39,8 @@ struct RootSpec {
   int latch_side = -1;
   // A terminal root stops the run when it fires (e.g. a reaching band for Theorem 2).
   bool terminal = false;
-  // Monitored in sampled-data mode too (plant surfaces, e.g. Coulomb friction). Controller
+  // Monitored between samples in sampled-data mode too: surfaces that do not depend on the
+  // held control (Coulomb friction, a reference step, a level of e1). The controller's own
   // surfaces are evaluated at the samples instead.
   bool plant = false;
   // Pure restart roots (zero crossings of fractional-power arguments): the side is recorded
