@@ -50,7 +50,7 @@ void print_summary(const RunResult& r) {
   row("ITAE     [rad s^2]", r.metrics.itae);
   row("ISV tau_m [N^2 m^2 s]", r.metrics.isv_m);
   row("ISV tau_c [N^2 m^2 s]", r.metrics.isv_c);
-  row("peak |tau_c| [N m]", r.metrics.peak_tau_c);
+  row("peak |tau_c| rows [N m]", r.metrics.peak_tau_c);  // over output rows and events
   row("time saturated [frac]", r.metrics.saturated_fraction);
   std::size_t located = 0;
   for (const auto& e : r.events) located += e.located ? 1 : 0;
