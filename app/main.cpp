@@ -26,10 +26,7 @@ void print_summary(const RunResult& r) {
   const auto& st = r.summary.stats;
   fmt::print("scenario   {} ({})\n", sc.name, sc.source_path);
   fmt::print("controller {}   mode {}   method {}   rtol {:g}   atol {:g}\n",
-             sc.controller.kind == settle::models::ControllerKind::None ? "none"
-             : sc.controller.kind == settle::models::ControllerKind::CffopFnitsmc ? "cffop_fnitsmc"
-             : sc.controller.kind == settle::models::ControllerKind::CffopFnitsmcNn ? "cffop_fnitsmc_nn"
-                                                                                 : "cffop_fnitsmc_nn_aso",
+             settle::models::to_string(sc.controller.kind),
              settle::solver::to_string(sc.solver.mode), settle::solver::to_string(sc.solver.method),
              sc.solver.rtol, sc.solver.atol);
   fmt::print("status     {}  (t = {:.9g} of {:g} s)\n", settle::solver::to_string(r.summary.status),

@@ -13,7 +13,7 @@ namespace {
 // tau_c = 0: the open-loop arm (energy tests, free response).
 class NoController final : public Controller {
  public:
-  std::string name() const override { return "none"; }
+  std::string name() const override { return to_string(ControllerKind::None); }
   void declare(Layout&, Layout&, RootTable&) override {}
   void initial_state(double*) const override {}
   void command(const LoopContext& c, const double*, const int*, VecN& tau_c) override {
@@ -49,13 +49,7 @@ class CffopFnitsmc final : public Controller {
     X_.setZero(4 * n);
   }
 
-  std::string name() const override {
-    switch (p_.kind) {
-      case ControllerKind::CffopFnitsmcNn: return "cffop_fnitsmc_nn";
-      case ControllerKind::CffopFnitsmcNnAso: return "cffop_fnitsmc_nn_aso";
-      default: return "cffop_fnitsmc";
-    }
-  }
+  std::string name() const override { return to_string(p_.kind); }
 
   void declare(Layout& st, Layout& sg, RootTable& roots) override {
     off_I_ = st.add("I", n_, 1, "rad/s", "FNITSM integral term I (eq 22)");

@@ -96,7 +96,7 @@ void ClosedLoop::initial_state(double t0, double* x) const {
   controller_->initial_state(x);
 }
 
-double ClosedLoop::coulomb_sign(int i, const int* sides, const VecN& qd) const {
+double ClosedLoop::coulomb_sign(int i, const int* sides) const {
   if (root_coulomb_[i] < 0) return 0.0;
   return sides[root_coulomb_[i]] > 0 ? 1.0 : -1.0;
 }
@@ -111,7 +111,7 @@ void ClosedLoop::plant_acceleration(double t, const VecN& q, const VecN& qd, con
   disturbance_.eval(t, tau_d);
   for (int i = 0; i < n_; ++i) {
     rhs[i] = tau_m[i] - G[i] - plant_.friction.viscous[i] * qd[i] -
-             plant_.friction.coulomb[i] * coulomb_sign(i, sides, qd) - tau_d[i];
+             plant_.friction.coulomb[i] * coulomb_sign(i, sides) - tau_d[i];
   }
   rhs.noalias() -= C * qd;
   qdd = M.llt().solve(rhs);  // eq 6
@@ -120,12 +120,34 @@ void ClosedLoop::plant_acceleration(double t, const VecN& q, const VecN& qd, con
 void ClosedLoop::evaluate(double t, const double* x, const int* sides, bool want_derivs,
                           double* xdot) {
   const std::size_t nx = static_cast<std::size_t>(states_.size()), nr = roots_.specs.size();
-  if (cache_valid_ && cache_t_ == t && cache_held_ == held_ && (!want_derivs || cache_derivs_) &&
-      std::equal(x, x + nx, cache_x_.begin()) && std::equal(sides, sides + nr, cache_sides_.begin())) {
+  const bool same_point = cache_valid_ && cache_t_ == t && cache_held_ == held_ &&
+                          std::equal(x, x + nx, cache_x_.begin()) &&
+                          std::equal(sides, sides + nr, cache_sides_.begin());
+  if (same_point && (!want_derivs || cache_derivs_)) {
     if (want_derivs) std::copy(cache_xdot_.begin(), cache_xdot_.end(), xdot);
     return;
   }
-  cache_valid_ = false;
+  // A point whose command is cached (root values, then the right-hand side at the same
+  // point, as the fixed-step stages do) only needs its derivatives.
+  if (!same_point) evaluate_command(t, x, sides);
+  if (!want_derivs) return;
+  plant_acceleration(t, ctx_.q, ctx_.qd, tau_m_, sides, qdd_);
+  ctx_.qdd = qdd_;
+  for (int i = 0; i < n_; ++i) {
+    xdot[off_q_ + i] = ctx_.qd[i];
+    xdot[off_qd_ + i] = qdd_[i];
+  }
+  if (held_) {
+    for (int i = 2 * n_; i < states_.size(); ++i) xdot[i] = 0.0;
+  } else {
+    controller_->derivatives(ctx_, x, sides, tau_c_, tau_m_, xdot);
+  }
+  cache_derivs_ = true;
+  cache_xdot_.assign(xdot, xdot + nx);
+}
+
+void ClosedLoop::evaluate_command(double t, const double* x, const int* sides) {
+  const std::size_t nx = static_cast<std::size_t>(states_.size()), nr = roots_.specs.size();
   ctx_.t = t;
   ctx_.n = n_;
   ctx_.q = Eigen::Map<const Eigen::VectorXd>(x + off_q_, n_);
@@ -137,7 +159,7 @@ void ClosedLoop::evaluate(double t, const double* x, const int* sides, bool want
   ctx_.N_hat.noalias() = C_ * ctx_.qd;
   for (int i = 0; i < n_; ++i) {
     ctx_.N_hat[i] += G_[i] + plant_.friction_nominal.viscous[i] * ctx_.qd[i] +
-                     plant_.friction_nominal.coulomb[i] * coulomb_sign(i, sides, ctx_.qd);
+                     plant_.friction_nominal.coulomb[i] * coulomb_sign(i, sides);
   }
   if (held_) {
     tau_c_ = held_tau_c_;
@@ -152,22 +174,9 @@ void ClosedLoop::evaluate(double t, const double* x, const int* sides, bool want
   cache_valid_ = true;
   cache_t_ = t;
   cache_held_ = held_;
-  cache_derivs_ = want_derivs;
+  cache_derivs_ = false;
   cache_x_.assign(x, x + nx);
   cache_sides_.assign(sides, sides + nr);
-  if (!want_derivs) return;
-  plant_acceleration(t, ctx_.q, ctx_.qd, tau_m_, sides, qdd_);
-  ctx_.qdd = qdd_;
-  for (int i = 0; i < n_; ++i) {
-    xdot[off_q_ + i] = ctx_.qd[i];
-    xdot[off_qd_ + i] = qdd_[i];
-  }
-  if (held_) {
-    for (int i = 2 * n_; i < states_.size(); ++i) xdot[i] = 0.0;
-  } else {
-    controller_->derivatives(ctx_, x, sides, tau_c_, tau_m_, xdot);
-  }
-  cache_xdot_.assign(xdot, xdot + nx);
 }
 
 int ClosedLoop::rhs(double t, const double* x, const int* sides, double* xdot) {

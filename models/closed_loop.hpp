@@ -106,15 +106,17 @@ class ClosedLoop final : public solver::HybridSystem {
   const PlantParams& plant() const { return plant_; }
   // Total mechanical energy 1/2 q'^T M q' + P(q) of the true plant.
   double energy(const double* x) const;
-  // The true plant's acceleration for an applied torque (used by tests and F_d).
-  void plant_acceleration(double t, const VecN& q, const VecN& qd, const VecN& tau_m,
-                          const int* sides, VecN& qdd) const;
 
  private:
-  // Evaluate everything at (t, x, sides): context, tau_c, tau_m, q''. Controller
-  // derivatives only when want_derivs.
+  // Evaluate everything at (t, x, sides): context, tau_c, tau_m, and with want_derivs q''
+  // and every state derivative. Cached: a repeated point costs nothing.
   void evaluate(double t, const double* x, const int* sides, bool want_derivs, double* xdot);
-  double coulomb_sign(int i, const int* sides, const VecN& qd) const;
+  // The context, tau_c and tau_m at (t, x, sides), recorded as the cached point.
+  void evaluate_command(double t, const double* x, const int* sides);
+  // The true plant's acceleration for an applied torque (eq 6).
+  void plant_acceleration(double t, const VecN& q, const VecN& qd, const VecN& tau_m,
+                          const int* sides, VecN& qdd) const;
+  double coulomb_sign(int i, const int* sides) const;
 
   PlantParams plant_;
   int n_;

@@ -60,6 +60,16 @@ struct DisturbanceParams {
 };
 
 enum class ControllerKind { None, CffopFnitsmc, CffopFnitsmcNn, CffopFnitsmcNnAso };
+// The controller's name as scenarios write it (controller.kind).
+inline const char* to_string(ControllerKind k) {
+  switch (k) {
+    case ControllerKind::None: return "none";
+    case ControllerKind::CffopFnitsmc: return "cffop_fnitsmc";
+    case ControllerKind::CffopFnitsmcNn: return "cffop_fnitsmc_nn";
+    case ControllerKind::CffopFnitsmcNnAso: return "cffop_fnitsmc_nn_aso";
+  }
+  return "?";
+}
 enum class XiForm { Paper, Continuous };
 enum class ApproachLaw { Cffop, Power };
 

@@ -65,11 +65,7 @@ Disturbance::Disturbance(const DisturbanceParams& p, int joints) : n_(joints) {
 
 void Disturbance::eval(double t, VecN& tau_d) const {
   tau_d.setZero(n_);
-  for (const auto& s : terms_) {
-    // cos(2t) is written as sin(2t + pi/2); evaluate that case exactly.
-    const double ph = s.omega * t + s.phase;
-    tau_d[s.joint] += s.amplitude * (s.phase == std::numbers::pi / 2 ? std::cos(s.omega * t) : std::sin(ph));
-  }
+  for (const auto& s : terms_) tau_d[s.joint] += s.amplitude * std::sin(s.omega * t + s.phase);
 }
 
 }  // namespace settle::models

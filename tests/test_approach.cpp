@@ -133,7 +133,9 @@ TEST(Saturation, ExitTimeMatchesAnalyticCrossing) {
   // Events in order: xi at s = eps (t = 1.5), sat exit at s*, band.
   int found = 0;
   for (const auto& e : sum.events) {
-    if (e.root == sys.root_xi()) EXPECT_NEAR(e.t, 2.0 - p.eps, 1e-11);
+    if (e.root == sys.root_xi()) {
+      EXPECT_NEAR(e.t, 2.0 - p.eps, 1e-11);
+    }
     if (e.root == sys.root_sat_upper() + 1) {  // the lower edge u + u_max rises through 0
       ++found;
       EXPECT_EQ(e.direction, +1);

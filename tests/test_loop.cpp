@@ -112,8 +112,9 @@ TEST(Loop, SampledModeHoldsTheTorqueBetweenSamples) {
   const auto* I = r.trajectory.find("I");
   for (std::size_t k = 1; k < r.trajectory.size(); ++k) {
     if (r.trajectory.kind[k] != 0 || r.trajectory.kind[k - 1] != 0) continue;
-    if (std::floor((t[k] - 1e-9) / 0.01) == std::floor((t[k - 1] - 1e-9) / 0.01))
+    if (std::floor((t[k] - 1e-9) / 0.01) == std::floor((t[k - 1] - 1e-9) / 0.01)) {
       EXPECT_EQ(I->data[2 * k], I->data[2 * k - 2]) << "t = " << t[k];
+    }
   }
 }
 
