@@ -10,8 +10,8 @@
 using namespace settle;
 
 namespace {
-data::Scenario scenario(std::vector<std::string> ov) {
-  return data::load_scenario(std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/paper_case1.toml", ov);
+data::Scenario scenario(std::vector<std::string> ov, const std::string& name = "paper_case1") {
+  return data::load_scenario(std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/" + name + ".toml", ov);
 }
 }  // namespace
 
@@ -44,8 +44,7 @@ TEST(Loop, StepAtFinalTimeEndsCleanly) {
 
 TEST(Loop, AsoStartingOnTheBallIsFrozen) {
   // ||zeta(0)|| = zeta0 exactly: the closed ball of eq 25 freezes zeta from the start.
-  auto sc = data::load_scenario(std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/paper_case2_aso.toml",
-                                {"controller.aso.zeta_init=[0.005,0.0]", "solver.t_final=0.5"});
+  auto sc = scenario({"controller.aso.zeta_init=[0.005,0.0]", "solver.t_final=0.5"}, "paper_case2_aso");
   const auto r = data::simulate(sc);
   ASSERT_TRUE(r.summary.ok()) << r.summary.message;
   const auto* z = r.trajectory.find("zeta");
@@ -130,9 +129,8 @@ TEST(Loop, ExactSurfaceRateMatchesTheTrajectory) {
   // s' and V1' come from the right-hand side; check them against central differences of the
   // recorded trajectory (an independent derivative), away from events and from the zero
   // crossings of e1, e2 and s, where the fractional powers make s' non-smooth.
-  auto sc = data::load_scenario(std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/paper_case2_aso.toml",
-                                {"solver.t_final=0.6", "solver.output_rate=20000", "solver.rtol=1e-11",
-                                 "solver.atol=1e-13"});
+  auto sc = scenario({"solver.t_final=0.6", "solver.output_rate=20000", "solver.rtol=1e-11",
+                                 "solver.atol=1e-13"}, "paper_case2_aso");
   const auto r = data::simulate(sc);
   ASSERT_TRUE(r.summary.ok()) << r.summary.message;
   const auto& tr = r.trajectory;
@@ -194,8 +192,7 @@ TEST(Loop, ThresholdLevelsAreLocated) {
 TEST(Loop, RunsAreBitIdentical) {
   // The same scenario twice: every dataset equal to the bit (wall times aside).
   for (const char* mode : {"continuous", "sampled", "rk4"}) {
-    auto sc = data::load_scenario(std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/paper_case2_aso.toml",
-                                  {"solver.t_final=1", std::string("solver.mode=\"") + mode + "\""});
+    auto sc = scenario({"solver.t_final=1", std::string("solver.mode=\"") + mode + "\""}, "paper_case2_aso");
     const auto a = data::simulate(sc), b = data::simulate(sc);
     ASSERT_EQ(a.trajectory.t, b.trajectory.t) << mode;
     ASSERT_EQ(a.trajectory.kind, b.trajectory.kind);
