@@ -1,7 +1,8 @@
 // settle: command-line front end.
 //
 // Exit codes: 0 ok, 2 bad input (scenario, --set values, flags), 3 solver failure (the run
-// did not reach t_final), 1 any other error (e.g. the output file cannot be written).
+// did not reach t_final), 1 any other error (e.g. the output file cannot be written), 4 verify
+// --strict found a failing check.
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 #include <fmt/format.h>
@@ -14,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "app/verify_cmd.hpp"
 #include "data/run.hpp"
 #include "data/scenario.hpp"
 
@@ -25,30 +27,37 @@ void print_summary(const RunResult& r) {
   const auto& sc = r.scenario;
   const auto& st = r.summary.stats;
   fmt::print("scenario   {} ({})\n", sc.name, sc.source_path);
-  fmt::print("controller {}   mode {}   method {}   rtol {:g}   atol {:g}\n",
-             settle::models::to_string(sc.controller.kind),
+  const bool approach = sc.model == settle::data::Model::ApproachLaw;
+  fmt::print("{} {}   mode {}   method {}   rtol {:g}   atol {:g}\n",
+             approach ? "model     " : "controller",
+             approach ? "approach_law (s' = -rho1 s - rho2 Xi(s), eq 44)" : settle::models::to_string(sc.controller.kind),
              settle::solver::to_string(sc.solver.mode), settle::solver::to_string(sc.solver.method),
              sc.solver.rtol, sc.solver.atol);
   fmt::print("status     {}  (t = {:.9g} of {:g} s)\n", settle::solver::to_string(r.summary.status),
              r.summary.t_end, sc.solver.t_final);
   if (!r.summary.message.empty()) fmt::print("           {}\n", r.summary.message);
-  fmt::print("\nper joint                 ");
-  for (std::size_t i = 0; i < r.metrics.iae.size(); ++i) fmt::print("{:>16}", fmt::format("joint {}", i + 1));
-  fmt::print("\n");
-  auto row = [&](const char* name, const std::vector<double>& v) {
-    fmt::print("{:<26}", name);
-    for (double x : v) {
-      if (std::isfinite(x)) fmt::print("{:>16.9g}", x);
-      else fmt::print("{:>16}", "n/a");  // a run that failed before its first step
-    }
+  if (approach) {
+    fmt::print("\nintegral of |s|  {:.9g} s   s(t_end) = {:.9g}\n", r.metrics.iae.at(0),
+               r.trajectory.states.at(0).data.empty() ? 0.0 : r.trajectory.states.at(0).data.back());
+  } else {
+    fmt::print("\nper joint                 ");
+    for (std::size_t i = 0; i < r.metrics.iae.size(); ++i) fmt::print("{:>16}", fmt::format("joint {}", i + 1));
     fmt::print("\n");
-  };
-  row("IAE      [rad s]", r.metrics.iae);
-  row("ITAE     [rad s^2]", r.metrics.itae);
-  row("ISV tau_m [N^2 m^2 s]", r.metrics.isv_m);
-  row("ISV tau_c [N^2 m^2 s]", r.metrics.isv_c);
-  row("peak |tau_c| rows [N m]", r.metrics.peak_tau_c);  // over output rows and events
-  row("time saturated [frac]", r.metrics.saturated_fraction);
+    auto row = [&](const char* name, const std::vector<double>& v) {
+      fmt::print("{:<26}", name);
+      for (double x : v) {
+        if (std::isfinite(x)) fmt::print("{:>16.9g}", x);
+        else fmt::print("{:>16}", "n/a");  // a run that failed before its first step
+      }
+      fmt::print("\n");
+    };
+    row("IAE      [rad s]", r.metrics.iae);
+    row("ITAE     [rad s^2]", r.metrics.itae);
+    row("ISV tau_m [N^2 m^2 s]", r.metrics.isv_m);
+    row("ISV tau_c [N^2 m^2 s]", r.metrics.isv_c);
+    row("peak |tau_c| rows [N m]", r.metrics.peak_tau_c);  // over output rows and events
+    row("time saturated [frac]", r.metrics.saturated_fraction);
+  }
   std::size_t located = 0;
   for (const auto& e : r.events) located += e.located ? 1 : 0;
   fmt::print("\nevents     {} located, {} unlocated (branch changes without a located crossing)\n",
@@ -84,8 +93,8 @@ int main(int argc, char** argv) {
   CLI::App app{"settle: high-accuracy offline verification of finite-time sliding-mode controllers"};
   app.footer(
       "Exit codes: 0 ok, 1 other error (e.g. output not writable), 2 bad input, 3 solver failure,\n"
-      "130 / 143 interrupted by SIGINT / SIGTERM (the run so far is kept and written, marked\n"
-      "incomplete).");
+      "4 verify --strict found a failing check, 130 / 143 interrupted by SIGINT / SIGTERM (simulate\n"
+      "keeps the run so far, written and marked incomplete; verify writes no report).");
   app.require_subcommand(1);
 
   auto* sim = app.add_subcommand("simulate", "Simulate a scenario, print its summary, optionally write HDF5");
@@ -110,6 +119,17 @@ int main(int argc, char** argv) {
                   "override any scenario key, value in TOML syntax: --set controller.a3=[20,20] "
                   "(the flags above win over a --set of the same key)");
 
+  auto* ver = app.add_subcommand(
+      "verify", "Check the design's claims on a scenario or a saved run; write report.json/.md/.html and figures");
+  settle::app::VerifyArgs va;
+  ver->add_option("INPUT", va.input, "scenario TOML file, or a run file written by settle simulate -o")->required();
+  ver->add_option("--report-dir", va.report_dir, "directory for the reports and figures (default verify_<scenario name>)");
+  ver->add_flag("--strict", va.strict, "exit 4 when any check fails");
+  ver->add_option("--tol", va.tolerances, "a check tolerance, key=value (e.g. tracking.e1=0.005); keys in docs/verify.md");
+  ver->add_option("--set", va.overrides, "override a scenario key, as for simulate (scenarios only)");
+  ver->add_flag("!--no-figures", va.figures, "do not render figures");
+  ver->add_flag("-q,--quiet", va.quiet, "no progress lines");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -122,6 +142,10 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  if (*ver) {
+    install_signal_handlers();
+    return settle::app::run_verify(va);
+  }
   if (*sim) {
     // Flags become overrides, so that one validator checks everything. They come after the
     // --set values, so a flag wins over a --set of the same key.

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "data/run.hpp"
+#include "models/approach_law.hpp"
 #include "models/closed_loop.hpp"
 
 namespace settle::data {
@@ -45,10 +46,56 @@ class TrajectoryRecorder final : public solver::Observer {
   std::vector<double> sig_;
 };
 
+// The scalar approach-law system: the state s and the applied law s' at every row.
+class ApproachRecorder final : public solver::Observer {
+ public:
+  ApproachRecorder(models::ApproachLawSystem& sys, Trajectory& tr) : sys_(sys), tr_(tr) {
+    tr_.states.push_back({"s", 1, 1, "", "sliding variable s of s' = sat(-rho1 s - rho2 Xi(s)) (eq 44)", {}});
+    tr_.signals.push_back({"s_dot", 1, 1, "1/s", "applied approach law s' (eq 44, after the output limit)", {}});
+  }
+  void on_row(double t, const double* x, const double*, const int* sides, int kind) override {
+    tr_.t.push_back(t);
+    tr_.kind.push_back(static_cast<std::int8_t>(kind));
+    tr_.states[0].data.push_back(x[0]);
+    double sd = 0.0;
+    sys_.rhs(t, x, sides, &sd);
+    tr_.signals[0].data.push_back(sd);
+  }
+
+ private:
+  models::ApproachLawSystem& sys_;
+  Trajectory& tr_;
+};
+
+void record_events(const solver::Summary& summary, const std::vector<solver::RootSpec>& specs,
+                   std::vector<EventRow>& out) {
+  for (const auto& e : summary.events)
+    out.push_back({e.t, specs[e.root].kind, specs[e.root].component, e.direction, e.located});
+}
+
+RunResult simulate_approach(const Scenario& sc) {
+  RunResult run;
+  run.scenario = sc;
+  models::ApproachLawSystem sys(sc.approach);
+  ApproachRecorder rec(sys, run.trajectory);
+  run.summary = solver::integrate(sys, sc.solver, &rec);
+  run.quadrature_names = {"IAE_s"};
+  record_events(run.summary, sys.roots(), run.events);
+  run.metrics.iae.push_back(run.summary.quad_end.empty() ? 0.0 : run.summary.quad_end[0]);
+  return run;
+}
+
 }  // namespace
 
 RunResult simulate(const Scenario& sc, const std::vector<models::Threshold>& thresholds) {
   const auto wall0 = std::chrono::steady_clock::now();
+  if (sc.model == Model::ApproachLaw) {
+    if (!thresholds.empty())
+      throw std::invalid_argument("thresholds are defined for the closed loop only");
+    RunResult run = simulate_approach(sc);
+    run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    return run;
+  }
   RunResult run;
   run.scenario = sc;
   models::LoopOptions lo;
@@ -60,9 +107,7 @@ RunResult simulate(const Scenario& sc, const std::vector<models::Threshold>& thr
   run.summary = solver::integrate(loop, sc.solver, &rec);
   run.quadrature_names = loop.quadrature_names();
 
-  const auto& specs = loop.roots();
-  for (const auto& e : run.summary.events)
-    run.events.push_back({e.t, specs[e.root].kind, specs[e.root].component, e.direction, e.located});
+  record_events(run.summary, loop.roots(), run.events);
 
   const int n = sc.plant.joints;
   const auto& q = run.summary.quad_end;

@@ -55,7 +55,7 @@ const std::vector<KeyInfo>& schema() {
       {"scenario.name", "string", "file name without extension", "", "scenario name, used in reports and output files", "-"},
       {"scenario.description", "string", "\"\"", "", "free-text description", "-"},
       // plant
-      {"plant.model", "string", "\"two_link\"", "\"two_link\"", "plant model", "MODEL.md §1"},
+      {"plant.model", "string", "\"two_link\"", "\"two_link\", \"approach_law\"", "plant model: the two-link arm, or the scalar approach-law system s' = sat(−ρ1 s − ρ2 Ξ(s)) of the [approach] table (then no other plant, reference, disturbance or controller key may be given)", "MODEL.md §1, §11, §12"},
       {"plant.joints", "int", "2", "1..8; two_link requires 2", "number of joints n (length of every per-joint array)", "MODEL.md §1"},
       {"plant.g", "double", "9.8", "> 0", "gravity [m/s^2]; sets both the nominal and the true g", "MODEL.md §1"},
       {"plant.nominal.m1", "double", "0.5", "> 0", "nominal mass of link 1 m̂1 [kg] (controllers)", "MODEL.md §1"},
@@ -132,6 +132,16 @@ const std::vector<KeyInfo>& schema() {
       {"controller.aso.alpha1", "double", "0.8", "in (0, 1)", "ASO power α1 (also the power of τ_a2)", "MODEL.md §8, §9, eq 25, 29"},
       {"controller.aso.beta1", "double", "1.5", "> 1", "ASO power β1", "MODEL.md §8, §9, eq 25"},
       {"controller.aso.zeta0", "double", "0.005", "> 0", "radius of the ASO ball ‖ζ‖ ≤ ζ0 where ζ freezes", "MODEL.md §8, §9, eq 25"},
+      // approach-law system (plant.model = "approach_law")
+      {"approach.rho1", "double", "1 (Figure 3)", ">= 0", "linear gain ρ1 of s' = −ρ1 s − ρ2 Ξ(s)", "MODEL.md §11, §12, eq 44"},
+      {"approach.rho2", "double", "1 (Figure 3)", "> 0", "power-term gain ρ2", "MODEL.md §11, §12, eq 44"},
+      {"approach.eps", "double", "0.5 (Figure 3)", "> 0", "Ξ branch threshold ε3", "MODEL.md §12, eq 44"},
+      {"approach.alpha", "double", "2 (Figure 3)", ">= 1", "Ξ outer power α3", "MODEL.md §12, eq 44"},
+      {"approach.beta", "double", "0.5 (Figure 3)", "in (0, 1)", "Ξ inner power β2", "MODEL.md §12, eq 44"},
+      {"approach.xi_form", "string", "\"paper\"", "\"paper\", \"continuous\"", "Ξ as printed or continuous (as controller.xi_form)", "MODEL.md §6"},
+      {"approach.s0", "double", "2 (assumed)", "finite", "initial value s(0)", "MODEL.md §12"},
+      {"approach.u_max", "double", "0", ">= 0", "output limit |u| <= u_max; 0 = none", "MODEL.md §12"},
+      {"approach.band", "double", "0", ">= 0", "stop when |s| reaches this band (a terminal root); 0 = run to t_final", "MODEL.md §11"},
       // solver
       {"solver.mode", "string", "\"continuous\"", "\"continuous\", \"sampled\", \"rk4\", \"euler\"", "integration mode", "SOLVER.md"},
       {"solver.method", "string", "\"bdf\"", "\"bdf\", \"adams\"", "CVODES linear multistep method", "SOLVER.md item 5"},
@@ -339,6 +349,9 @@ class Loader {
       : root_(root), path_(std::move(path)), override_sources_(std::move(override_sources)) {}
 
   Scenario run();
+  void read_arm(Scenario& sc);
+  void read_approach(Scenario& sc);
+  void read_solver(Scenario& sc);
 
   // --- locations and errors -----------------------------------------------------------
   std::string where(const toml::source_region& src) const {
@@ -606,7 +619,50 @@ Scenario Loader::run() {
   sc.description = str("scenario.description", "");
 
   // --- plant (MODEL.md §1-2) -------------------------------------------------------------
-  choice("plant.model", "two_link", {"two_link"});
+  if (choice("plant.model", "two_link", {"two_link", "approach_law"}) == 1) {
+    read_approach(sc);
+  } else {
+    read_arm(sc);
+  }
+  read_solver(sc);
+
+  std::ostringstream os;
+  os << "# settle: fully resolved scenario (every key, defaults filled in, overrides applied)\n"
+     << resolved_ << "\n";
+  sc.resolved_toml = os.str();
+  return sc;
+}
+
+void Loader::read_approach(Scenario& sc) {
+  sc.model = Model::ApproachLaw;
+  // The arm's sections do not apply: a key given there is a mistake, not a silent no-op.
+  for (const auto& k : leaf_keys()) {
+    if (k == "plant.model" || k.rfind("scenario.", 0) == 0 || k.rfind("solver.", 0) == 0 ||
+        k.rfind("approach.", 0) == 0)
+      continue;
+    if (const toml::node* n = find(k))
+      fail_at(where(n->source()), k,
+              "not used by plant.model = \"approach_law\" (it reads only [scenario], [approach] and [solver])");
+  }
+  auto& A = sc.approach;
+  const models::ApproachParams d;
+  A.rho1 = number("approach.rho1", d.rho1, ge(0));
+  A.rho2 = number("approach.rho2", d.rho2, gt(0));
+  A.eps = number("approach.eps", d.eps, gt(0));
+  A.alpha = number("approach.alpha", d.alpha, ge(1));
+  A.beta = number("approach.beta", d.beta, open01());
+  A.xi_form = static_cast<models::XiForm>(choice("approach.xi_form", "paper", {"paper", "continuous"}));
+  A.s0 = number("approach.s0", d.s0, any());
+  A.u_max = number("approach.u_max", 0.0, ge(0));
+  A.band = number("approach.band", 0.0, ge(0));
+}
+
+void Loader::read_arm(Scenario& sc) {
+  sc.model = Model::TwoLink;
+  for (const auto& k : leaf_keys())
+    if (k.rfind("approach.", 0) == 0)
+      if (const toml::node* n = find(k))
+        fail_at(where(n->source()), k, "not used by plant.model = \"two_link\" ([approach] needs plant.model = \"approach_law\")");
   const long joints = integer("plant.joints", 2, 1, models::kMaxJoints);
   if (joints != 2) fail(find("plant.joints"), "plant.joints", "2 for plant.model = \"two_link\"", fmt::format("{}", joints));
   n_ = static_cast<int>(joints);
@@ -733,7 +789,9 @@ Scenario Loader::run() {
     C.zeta0 = number("controller.aso.zeta0", d.zeta0, gt(0));
     C.zeta_init = vec("controller.aso.zeta_init", rep(n_, C.zeta0), any());
   }
+}
 
+void Loader::read_solver(Scenario& sc) {
   // --- solver (SOLVER.md) ----------------------------------------------------------------
   {
     auto& S = sc.solver;
@@ -772,12 +830,6 @@ Scenario Loader::run() {
     std::string err;
     if (!S.IsValid(&err)) throw InputError(fmt::format("{}: solver: invalid options: {}", path_, one_line(err)));
   }
-
-  std::ostringstream os;
-  os << "# settle: fully resolved scenario (every key, defaults filled in, overrides applied)\n"
-     << resolved_ << "\n";
-  sc.resolved_toml = os.str();
-  return sc;
 }
 
 std::string trim(std::string_view s) {
@@ -873,6 +925,10 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
   ss << in.rdbuf();
   if (in.bad()) throw InputError(fmt::format("{}: cannot read scenario file ({})", shown, std::strerror(errno)));
   return parse_scenario(ss.str(), path, overrides);
+}
+
+std::string suggest_key(std::string_view unknown, const std::vector<std::string>& candidates) {
+  return suggestion(unknown, candidates);
 }
 
 std::vector<std::pair<std::string, std::string>> schema_keys() {

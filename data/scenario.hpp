@@ -8,6 +8,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -22,10 +23,15 @@ class InputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// What is simulated: the two-link arm in closed loop, or the scalar approach-law system.
+enum class Model { TwoLink, ApproachLaw };
+
 struct Scenario {
   std::string name;
   std::string description;
-  models::PlantParams plant;
+  Model model = Model::TwoLink;
+  models::ApproachParams approach;   // plant.model = "approach_law" only
+  models::PlantParams plant;         // the rest: plant.model = "two_link" only
   models::ReferenceParams reference;
   models::DisturbanceParams disturbance;
   models::CffopParams controller;
@@ -43,6 +49,10 @@ Scenario load_scenario(const std::string& path,
 // Same, from text (path is used in messages only).
 Scenario parse_scenario(const std::string& text, const std::string& path,
                         const std::vector<std::string>& overrides = {});
+
+// "did you mean X?" (or "X or Y"), naming the candidates nearest to an unknown dotted key
+// (same leaf in another table first, then edit distance); "" when none is close.
+std::string suggest_key(std::string_view unknown, const std::vector<std::string>& candidates);
 
 // Every valid dotted key of the schema, with its one-line documentation.
 std::vector<std::pair<std::string, std::string>> schema_keys();

@@ -80,4 +80,35 @@ double cffop_travel_time(const ApproachParams& p, double a, double b) {
   return T;
 }
 
+double approach_reaching_time(const ApproachParams& p) {
+  const double a = std::abs(p.s0);
+  if (!(p.u_max > 0)) return cffop_travel_time(p, a, 0.0);
+  // s' = -sign(s) min(f(|s|), u_max) with f(x) = rho1 x + rho2 Xi(x): |s| falls monotonically,
+  // so T = integral_0^a dx / min(f(x), u_max). f increases on each branch (it jumps at eps in
+  // the paper form), so each branch splits once into a nominal and a saturated piece.
+  const ApproachLawSystem sys(p);
+  auto f = [&](double x, bool outer) { return -sys.law(x, outer); };
+  double T = 0.0;
+  auto piece = [&](double lo, double hi, bool outer) {
+    if (!(hi > lo)) return;
+    double c;  // f < u_max on (lo, c), f >= u_max on [c, hi]
+    if (f(hi, outer) <= p.u_max) c = hi;
+    else if (f(lo, outer) >= p.u_max) c = lo;
+    else {
+      double l = lo, h = hi;
+      for (int k = 0; k < 200 && h - l > 0; ++k) {
+        const double m = 0.5 * (l + h);
+        if (m <= l || m >= h) break;
+        (f(m, outer) < p.u_max ? l : h) = m;
+      }
+      c = 0.5 * (l + h);
+    }
+    if (c > lo) T += cffop_travel_time(p, c, lo);
+    T += (hi - c) / p.u_max;
+  };
+  piece(0.0, std::min(a, p.eps), false);
+  piece(p.eps, a, true);
+  return T;
+}
+
 }  // namespace settle::models

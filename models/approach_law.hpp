@@ -24,6 +24,7 @@ class ApproachLawSystem final : public solver::HybridSystem {
 
   // The unsaturated law -rho1 s - rho2 Xi(s) with the Xi branch given.
   double law(double s, bool outer) const;
+  const ApproachParams& params() const { return p_; }
   int root_xi() const { return 0; }
   int root_band() const { return root_band_; }
   int root_sat_upper() const { return root_sat_; }
@@ -37,5 +38,9 @@ class ApproachLawSystem final : public solver::HybridSystem {
 // Exact time for the unsaturated nominal law to take |s| from a down to b (a >= b >= 0):
 // T = integral_b^a d sigma / (rho1 sigma + rho2 Xi(sigma)), in closed form on each branch.
 double cffop_travel_time(const ApproachParams& p, double a, double b);
+
+// Exact reaching time of s' = sat(-rho1 s - rho2 Xi(s)) from s0 to 0, with the output limit
+// u_max when it is > 0: the integral of 1 / min(rho1 x + rho2 Xi(x), u_max) over (0, |s0|).
+double approach_reaching_time(const ApproachParams& p);
 
 }  // namespace settle::models

@@ -129,6 +129,8 @@ class CffopFnitsmc final : public Controller {
     e2_ = e1d_ + p_.p1.cwiseProduct(e1_);
     esd_ = c.qr_dd + p_.p1.cwiseProduct(e1d_);             // e_s' = q_r'' + p1 e1'
     s_ = e2_ + Eigen::Map<const Eigen::VectorXd>(x + off_I_, n);  // eq 22
+    V1_cmd_ = 0.5 * s_.squaredNorm();                      // Theorem 1's V1 at this point
+    if (use_aso_) V1_cmd_ += 0.5 * Eigen::Map<const Eigen::VectorXd>(x + off_z_, n).squaredNorm();
     th1_.resize(n); th2_.resize(n); xi_.setZero(n); v_.resize(n);
     for (int i = 0; i < n; ++i) {
       th1_[i] = theta(e1_[i], p_.omega1, p_.sigma1, p_.eps1[i], sides[r_th1_ + i] > 0);
@@ -283,6 +285,7 @@ class CffopFnitsmc final : public Controller {
   bool tracked(const std::string& name, VecN& v) const override {
     if (name == "s") { v = s_; return true; }
     if (name == "e2") { v = e2_; return true; }
+    if (name == "V1") { v.setConstant(1, V1_cmd_); return true; }
     return false;
   }
 
@@ -302,7 +305,7 @@ class CffopFnitsmc final : public Controller {
   int sg_e2_ = 0, sg_s_ = 0, sg_th1_ = 0, sg_th2_ = 0, sg_xi_ = 0, sg_eq_ = 0, sg_nn_ = 0,
       sg_ac1_ = 0, sg_a2_ = 0, sg_Fhat_ = 0, sg_Phi_ = 0, sg_aso_ = 0, sg_sdot_ = 0, sg_V1_ = 0,
       sg_V1dot_ = 0;
-  double V1_ = 0.0, V1dot_ = 0.0;
+  double V1_ = 0.0, V1dot_ = 0.0, V1_cmd_ = 0.0;
   int r_th1_ = 0, r_th2_ = 0, r_xi_ = 0, r_aso_ = -1, r_zero_ = 0;
   // Workspace from the last command().
   VecN e1_, e1d_, e2_, esd_, s_, th1_, th2_, xi_, v_, tau_eq_, tau_ac1_, tau_nn_, tau_a2_, Fhat_, sdot_;

@@ -70,10 +70,11 @@ ClosedLoop::ClosedLoop(const PlantParams& plant, const ReferenceParams& ref,
   controller_->declare(states_, signals_, roots_);
   root_thr_ = static_cast<int>(roots_.specs.size());
   for (const auto& th : opts_.thresholds) {
-    if (th.signal != "e1" && th.signal != "e2" && th.signal != "s")
-      throw std::invalid_argument("threshold signal must be e1, e2 or s (got " + th.signal + ")");
-    if (th.component < 0 || th.component >= n_ || !(th.level > 0))
-      throw std::invalid_argument("threshold on " + th.signal + " needs a joint index and a level > 0");
+    const bool scalar = th.signal == "V1";
+    if (th.signal != "e1" && th.signal != "e2" && th.signal != "s" && !scalar)
+      throw std::invalid_argument("threshold signal must be e1, e2, s or V1 (got " + th.signal + ")");
+    if (th.component < 0 || th.component >= (scalar ? 1 : n_) || !(th.level > 0))
+      throw std::invalid_argument("threshold on " + th.signal + " needs a component index and a level > 0");
     solver::RootSpec r{"threshold_" + th.signal, th.component,
                        "|" + th.signal + "| - " + std::to_string(th.level) + " (verification level)"};
     r.plant = th.signal == "e1";  // e1 is the plant's and the reference's: located between samples

@@ -58,7 +58,7 @@ class Controller {
   virtual void signals(double* out) const = 0;
   // The network's estimate of the lumped uncertainty F_d, where the controller has one.
   virtual bool estimate(VecN& F_hat) const { return false; }
-  // The value of one of its vector signals ("e2", "s") after command(), for thresholds.
+  // The value of one of its vector signals ("e2", "s", "V1") after command(), for thresholds.
   virtual bool tracked(const std::string& name, VecN& v) const { return false; }
   // Sampled-data mode: the increment of its own states over one period h, from the
   // derivatives xdot at the sample (after command() and derivatives()), written into dx at

@@ -113,7 +113,8 @@ struct ApproachParams {
 };
 
 // A level the verifier asks to be located: the root |signal_i| - level (SOLVER.md item 2),
-// e.g. the settling band of e1. Signals: "e1" (the loop's), "e2" and "s" (the controller's).
+// e.g. the settling band of e1. Signals: "e1" (the loop's), "e2" and "s" (the controller's),
+// "V1" (the controller's Lyapunov function of Theorem 1, component 0).
 struct Threshold {
   std::string signal;
   int component = 0;
