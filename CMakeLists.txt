@@ -33,6 +33,8 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
 
 # Version and git revision, recorded in every HDF5 file; the revision is read at every build.
 set(SETTLE_REV_CPP ${CMAKE_BINARY_DIR}/generated/git_revision.cpp)
@@ -76,12 +78,22 @@ add_dependencies(settle_data settle_git_revision)
 target_include_directories(settle_data PUBLIC ${CMAKE_SOURCE_DIR} ${HDF5_C_INCLUDE_DIRS})
 target_link_libraries(settle_data PUBLIC settle_models tomlplusplus::tomlplusplus fmt::fmt ${HDF5_C_LIBRARIES})
 
+# verify/: the design-claim checks and their reports (settle verify).
+add_library(settle_verify STATIC
+  verify/verify.cpp
+  verify/view.cpp
+  verify/report.cpp)
+target_include_directories(settle_verify PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(settle_verify PUBLIC settle_data nlohmann_json::nlohmann_json Threads::Threads)
+
 if(SETTLE_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-add_executable(settle app/main.cpp)
-target_link_libraries(settle PRIVATE settle_data CLI11::CLI11 fmt::fmt)
+add_executable(settle app/main.cpp app/verify_cmd.cpp)
+target_link_libraries(settle PRIVATE settle_verify CLI11::CLI11 fmt::fmt)
+# Where settle finds its figure script (tools/plot_run.py); SETTLE_PLOT_SCRIPT overrides it.
+target_compile_definitions(settle PRIVATE SETTLE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 if(SETTLE_BUILD_TESTS)
   enable_testing()

@@ -2,6 +2,8 @@
 // bad input.
 #include <gtest/gtest.h>
 
+#include "cli_helpers.hpp"
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -12,18 +14,9 @@
 namespace fs = std::filesystem;
 
 namespace {
-struct Out { int code; std::string text; };
-Out sh(const std::string& cmd) {
-  const std::string full = cmd + " 2>&1";
-  FILE* p = popen(full.c_str(), "r");
-  std::string text;
-  char buf[4096];
-  while (p && fgets(buf, sizeof buf, p)) text += buf;
-  const int st = p ? pclose(p) : -1;
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, text};
-}
-std::string bin() { return SETTLE_BINARY; }
-std::string scen(const char* n) { return std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/" + n + ".toml"; }
+using settle_test::bin;
+using settle_test::scen;
+using settle_test::sh;
 fs::path tmpdir() {
   auto d = fs::temp_directory_path() / ("settle_cli_" + std::to_string(::getpid()));
   fs::create_directories(d);

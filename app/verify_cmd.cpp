@@ -1,0 +1,189 @@
+// settle verify: run every check on a scenario or a saved run, write the reports and figures.
+#include "app/verify_cmd.hpp"
+
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "data/run.hpp"
+#include "solver/hybrid.hpp"
+#include "verify/verify.hpp"
+
+namespace settle::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// Run argv (no shell), capturing stdout and stderr together. Returns the exit status, or -1
+// when the program could not be started.
+int run_capture(const std::vector<std::string>& argv, std::string* out) {
+  int pipefd[2];
+  if (pipe(pipefd) != 0) return -1;
+  const pid_t pid = fork();
+  if (pid < 0) {
+    close(pipefd[0]);
+    close(pipefd[1]);
+    return -1;
+  }
+  if (pid == 0) {
+    dup2(pipefd[1], STDOUT_FILENO);
+    dup2(pipefd[1], STDERR_FILENO);
+    close(pipefd[0]);
+    close(pipefd[1]);
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  close(pipefd[1]);
+  char buf[4096];
+  ssize_t n;
+  while ((n = read(pipefd[0], buf, sizeof buf)) != 0) {
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    out->append(buf, static_cast<std::size_t>(n));
+  }
+  close(pipefd[0]);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+const std::map<std::string, std::string>& captions() {
+  static const std::map<std::string, std::string> c = {
+      {"tracking", "Joint errors e1 and sliding variables s with the settling bands and the located settling times."},
+      {"torque", "Commanded torque τ_c and applied torque τ_m with the ±τ_max limits."},
+      {"aso", "Compensator state ‖ζ‖ against the ζ0 ball, and when the compensator acts."},
+      {"network", "ARBFNN widths b̂, largest hidden output Φ, and the estimate F̂ against the true lumped uncertainty F_d."},
+      {"lyapunov", "V1 with the Theorem 1 bound curve and the reaching bands."},
+  };
+  return c;
+}
+
+std::string env_or(const char* name, const std::string& fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::string(v) : fallback;
+}
+
+// Render the figures from the run file; returns (name, caption) of each figure written and a
+// note when figures could not be made.
+std::vector<std::pair<std::string, std::string>> render_figures(const std::string& run_file, const std::string& dir,
+                                                                const nlohmann::json& plot, std::string* note) {
+  std::vector<std::pair<std::string, std::string>> figs;
+  const std::string python = env_or("SETTLE_PYTHON3", fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3");
+  const std::string script = env_or("SETTLE_PLOT_SCRIPT", std::string(SETTLE_SOURCE_DIR) + "/tools/plot_run.py");
+  const fs::path plot_json = fs::path(dir) / ".plot_input.json";
+  {
+    std::ofstream f(plot_json);
+    f << nlohmann::json{{"plot", plot}}.dump() << "\n";
+  }
+  std::string out;
+  const int rc = run_capture({python, script, run_file, dir, "--report", plot_json.string()}, &out);
+  std::error_code ec;
+  fs::remove(plot_json, ec);
+  if (rc != 0) {
+    const auto nl = out.find_last_not_of('\n');
+    std::string last = nl == std::string::npos ? out : out.substr(0, nl + 1);
+    if (const auto p = last.rfind('\n'); p != std::string::npos) last = last.substr(p + 1);
+    *note = fmt::format("Figures were not rendered: {} {} exited with {}{}", python, script, rc, last.empty() ? "" : " (" + last + ")");
+    return figs;
+  }
+  // The script prints "wrote DIR/NAME.png" for every figure.
+  std::size_t pos = 0;
+  while ((pos = out.find("wrote ", pos)) != std::string::npos) {
+    const auto end = out.find('\n', pos);
+    const std::string path = out.substr(pos + 6, end == std::string::npos ? std::string::npos : end - pos - 6);
+    pos = end == std::string::npos ? out.size() : end;
+    const fs::path p(path);
+    if (p.extension() != ".png") continue;
+    const std::string name = p.stem().string();
+    if (!fs::exists(fs::path(dir) / (name + ".svg"))) continue;
+    const auto c = captions().find(name);
+    figs.emplace_back(name, c == captions().end() ? name : c->second);
+  }
+  return figs;
+}
+
+}  // namespace
+
+int run_verify(const VerifyArgs& a) {
+  verify::Tolerances tol;
+  verify::Input input;
+  try {
+    for (const auto& kv : a.tolerances) tol.set(kv);
+    input = verify::load_input(a.input, a.overrides);
+  } catch (const data::InputError& e) {
+    fmt::print(stderr, "settle: {}\n", e.what());
+    return 2;
+  }
+  const std::string dir = a.report_dir.empty() ? "verify_" + input.scenario.name : a.report_dir;
+  {
+    std::error_code ec;
+    if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
+      fmt::print(stderr, "settle: --report-dir {}: exists and is not a directory\n", dir);
+      return 2;
+    }
+    fs::create_directories(dir, ec);
+    if (ec || access(dir.c_str(), W_OK) != 0) {
+      fmt::print(stderr, "settle: --report-dir {}: cannot create or write the directory ({})\n", dir,
+                 ec ? ec.message() : std::strerror(errno));
+      return 2;
+    }
+  }
+  verify::Report report;
+  try {
+    report = verify::verify(input, tol, [&](const std::string& s) {
+      if (!a.quiet) fmt::print(stderr, "{}\n", s);
+    });
+  } catch (const std::invalid_argument& e) {
+    fmt::print(stderr, "settle: {}: {}\n", a.input, e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "settle: verification failed: {}\n", e.what());
+    return 3;
+  }
+  if (report.interrupted) {
+    const int sig = solver::stop_requested();
+    fmt::print(stderr, "settle: interrupted by signal {} during verification; no report written\n", sig);
+    return 128 + (sig > 0 ? sig : 2);
+  }
+  std::string run_file = a.input;
+  std::vector<std::pair<std::string, std::string>> figures;
+  std::string note;
+  try {
+    if (input.kind == verify::Input::Kind::Scenario) {
+      run_file = (fs::path(dir) / "run.h5").string();
+      data::write_hdf5(report.located, run_file);
+    }
+    if (a.figures) figures = render_figures(run_file, dir, report.plot, &note);
+    else note = "Figures were not requested (--no-figures).";
+    if (!note.empty() && a.figures) fmt::print(stderr, "settle: warning: {}\n", note);
+    verify::write_reports(report, dir, figures, note);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "settle: {}\n", e.what());
+    return 1;
+  }
+  fmt::print("{}", verify::terminal_table(report));
+  fmt::print("wrote {}/report.json, report.md, report.html{}{}\n", dir,
+             input.kind == verify::Input::Kind::Scenario ? ", run.h5" : "",
+             figures.empty() ? "" : fmt::format(" and {} figures", figures.size()));
+  if (const int sig = solver::stop_requested(); sig > 0) return 128 + sig;
+  if (a.strict && report.count(verify::Status::Fail) > 0) return 4;
+  return 0;
+}
+
+}  // namespace settle::app

@@ -1,0 +1,1111 @@
+// settle/verify: the checks (issue 3). Each check is one function of the runs it needs.
+#include "verify/verify.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <limits>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <unsupported/Eigen/FFT>
+
+#include "models/approach_law.hpp"
+#include "models/functions.hpp"
+#include "verify/view.hpp"
+
+namespace settle::verify {
+
+using json = nlohmann::json;
+
+const char* to_string(Status s) {
+  switch (s) {
+    case Status::Pass: return "pass";
+    case Status::Fail: return "fail";
+    case Status::Warn: return "warn";
+    case Status::NA: return "n/a";
+  }
+  return "?";
+}
+
+int Report::count(Status s) const {
+  return static_cast<int>(std::count_if(checks.begin(), checks.end(), [&](const CheckResult& c) { return c.status == s; }));
+}
+
+// ---------------------------------------------------------------------------------------
+// Tolerances
+const std::vector<TolInfo>& tolerance_schema() {
+  static const std::vector<TolInfo> rows = {
+      {"params.identity_rel", 1e-9, "relative tolerance of the identities (σ1 = σ2/(2 − σ2))"},
+      {"switching.jump", 1e-12, "largest analytic jump of Θ or Ξ at |·| = ε counted as continuous"},
+      {"switching.tau_jump", 1e-6, "largest jump of τ_c (s' for the approach law) at a located Ξ event counted as continuous [N m]"},
+      {"reaching.band", 1e-4, "V1 band whose entry is the measured reaching time of Theorem 1"},
+      {"reaching.theta", 0.5, "θ in (0, 1) of the practical bound for η > 0 (MODEL.md §11)"},
+      {"lyapunov.eta", 1e-12, "largest sup(V̇1 + κ V1^λ) accepted (Theorem 1 claims 0; the default absorbs the round-off of V̇1)"},
+      {"tracking.e1", 0.01, "settling band of |e1,i| [rad]"},
+      {"tracking.s", 0.05, "settling band of |s_i| [rad/s]"},
+      {"tracking.hold", 1.0, "a level must be held at least this long before the end of the run (at most 10 % of the run) [s]"},
+      {"approach.rel", 1e-6, "relative tolerance of the simulated reaching time against the exact quadrature"},
+      {"approach.band", 1e-9, "|s| band located by a root before the exact nominal tail is added"},
+      {"aso.sat_after_freeze", 0.0, "saturated time accepted after the ASO froze [s]"},
+      {"nn.phi_min", 1e-6, "the network counts as dead once max Φ stays below this"},
+      {"nn.window", 1.0, "window of the relative RMS error of F̂ against F_d [s]"},
+      {"nn.rel_rms", 1.0, "largest relative RMS error of F̂ in the last window (1: no better than F̂ = 0)"},
+      {"chattering.f_hz", 200.0, "frequency above which τ_m power counts as chattering [Hz]"},
+      {"chattering.hf_max", 0.01, "largest fraction of τ_m power (mean removed) above chattering.f_hz"},
+      {"saturation.max_fraction", 0.01, "largest fraction of time a joint may saturate"},
+      {"numerics.factor", 100.0, "tolerance tightening of the self-convergence rerun (fixed-step modes: step / 10)"},
+      {"numerics.digits", 6.0, "significant digits the report prints; not converged to them is a warning"},
+      {"numerics.fail_rel", 1e-3, "relative metric difference to the rerun that fails the check"},
+      {"gap.step", 1e-3, "step of the rk4 and sampled-data comparison runs [s]"},
+      {"gap.rel", 0.01, "largest relative metric difference of the 1 ms runs accepted"},
+      {"gap.part", 1e-4, "|Δe1| at which two trajectories count as parted [rad]"},
+  };
+  return rows;
+}
+
+Tolerances::Tolerances() {
+  for (const auto& r : tolerance_schema()) values_[r.key] = r.value;
+}
+
+
+void Tolerances::set(const std::string& kv) {
+  const auto eq = kv.find('=');
+  if (eq == std::string::npos)
+    throw data::InputError(fmt::format("--tol {}: expected key=value, e.g. tracking.e1=0.005", kv));
+  const std::string key = kv.substr(0, eq), text = kv.substr(eq + 1);
+  if (!values_.count(key)) {
+    std::vector<std::string> keys;
+    for (const auto& r : tolerance_schema()) keys.emplace_back(r.key);
+    const std::string s = data::suggest_key(key, keys);
+    throw data::InputError(fmt::format("--tol {}: unknown key ({}; keys in docs/verify.md)", key, s.empty() ? "no similar key" : s));
+  }
+  double v = 0.0;
+  std::size_t used = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || !std::isfinite(v))
+    throw data::InputError(fmt::format("--tol {}: expected a finite number (got \"{}\")", key, text));
+  const bool may_be_zero = key == "lyapunov.eta" || key == "aso.sat_after_freeze" || key == "switching.jump" ||
+                           key == "switching.tau_jump";
+  if (key == "reaching.theta" && !(v > 0 && v < 1))
+    throw data::InputError(fmt::format("--tol {}: expected a number in (0, 1) (got {})", key, text));
+  if (key == "lyapunov.eta") {
+    // any finite number
+  } else if (may_be_zero ? v < 0 : !(v > 0)) {
+    throw data::InputError(fmt::format("--tol {}: expected a number {} 0 (got {})", key, may_be_zero ? ">=" : ">", text));
+  }
+  if (key == "numerics.factor" && !(v > 1))
+    throw data::InputError(fmt::format("--tol {}: expected a number > 1 (got {})", key, text));
+  if (key == "numerics.digits" && !(v >= 1 && v <= 16))
+    throw data::InputError(fmt::format("--tol {}: expected a number in [1, 16] (got {})", key, text));
+  values_[key] = v;
+}
+
+double Tolerances::operator[](const std::string& key) const { return values_.at(key); }
+
+// ---------------------------------------------------------------------------------------
+// Input
+Input load_input(const std::string& path, const std::vector<std::string>& overrides) {
+  Input in;
+  in.path = path;
+  char sig[8] = {0};
+  {
+    std::ifstream f(path, std::ios::binary);
+    if (f) f.read(sig, 8);
+  }
+  const bool hdf5 = std::string(sig, 8) == std::string("\x89HDF\r\n\x1a\n", 8);
+  if (!hdf5) {
+    in.kind = Input::Kind::Scenario;
+    in.scenario = data::load_scenario(path, overrides);
+    return in;
+  }
+  if (!overrides.empty())
+    throw data::InputError(fmt::format("{}: --set applies to scenarios, not to a saved run (verify the scenario instead)", path));
+  in.kind = Input::Kind::RunFile;
+  in.loaded = data::read_hdf5(path);
+  const auto it = in.loaded->attributes.find("scenario_toml");
+  if (it == in.loaded->attributes.end())
+    throw data::InputError(fmt::format("{}: not a settle run file (no scenario_toml attribute)", path));
+  in.scenario = data::parse_scenario(it->second, path + " (attribute scenario_toml)");
+  in.scenario.source_path = path;
+  return in;
+}
+
+namespace {
+
+std::string g6(double x) { return std::isfinite(x) ? fmt::format("{:.6g}", x) : std::string(std::isnan(x) ? "nan" : (x > 0 ? "inf" : "-inf")); }
+std::string sec(double x) { return g6(x) + " s"; }
+Quantity q(double v, std::string text) { return {v, std::move(text)}; }
+json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+json vec_json(const models::VecN& v) {
+  json a = json::array();
+  for (int i = 0; i < v.size(); ++i) a.push_back(num(v[i]));
+  return a;
+}
+
+CheckResult na(std::string id, std::string title, std::string why) {
+  CheckResult c;
+  c.id = std::move(id);
+  c.title = std::move(title);
+  c.status = Status::NA;
+  c.explanation = std::move(why);
+  return c;
+}
+
+// One simulation run by verify, with what it was for.
+struct Sim {
+  std::string purpose;
+  data::RunResult run;
+  bool ok() const { return run.summary.ok(); }
+};
+
+json sim_json(const Sim& s) {
+  const auto& o = s.run.scenario.solver;
+  return {{"purpose", s.purpose},
+          {"mode", solver::to_string(o.mode)},
+          {"method", solver::to_string(o.method)},
+          {"rtol", o.rtol},
+          {"atol", o.atol},
+          {"step", o.step},
+          {"t_final", o.t_final},
+          {"status", solver::to_string(s.run.summary.status)},
+          {"message", s.run.summary.message},
+          {"t_end", s.run.summary.t_end},
+          {"steps", s.run.summary.stats.steps},
+          {"events", s.run.events.size()},
+          {"wall_seconds", s.run.wall_seconds}};
+}
+
+struct Setup {
+  const data::Scenario& sc;
+  const Tolerances& tol;
+  bool arm = true;
+  int n = 0;
+  models::ControllerKind kind = models::ControllerKind::None;
+  bool has_s = false, has_xi = false, has_nn = false, has_aso = false;
+  double kappa = 0, lambda = 0;  // Theorem 1 (ASO only)
+  Setup(const data::Scenario& s, const Tolerances& t) : sc(s), tol(t) {
+    arm = sc.model == data::Model::TwoLink;
+    if (!arm) return;
+    n = sc.plant.joints;
+    kind = sc.controller.kind;
+    has_s = kind != models::ControllerKind::None;
+    has_xi = has_s && sc.controller.approach == models::ApproachLaw::Cffop;
+    has_nn = kind == models::ControllerKind::CffopFnitsmcNn || kind == models::ControllerKind::CffopFnitsmcNnAso;
+    has_aso = kind == models::ControllerKind::CffopFnitsmcNnAso;
+    if (has_aso) {
+      const auto& C = sc.controller;
+      lambda = 0.5 * (C.alpha1 + 1.0);
+      kappa = std::pow(2.0, lambda) * std::min(C.K2.minCoeff(), C.k1.minCoeff());
+    }
+  }
+  std::string controller() const { return arm ? models::to_string(kind) : "approach_law"; }
+};
+
+// ---------------------------------------------------------------------------------------
+// params.conditions
+CheckResult check_params(const Setup& S) {
+  const std::string id = "params.conditions", title = "the paper's parameter conditions";
+  struct Cond { std::string what; bool holds; std::string value; };
+  std::vector<Cond> cs;
+  auto all_of = [&](const std::string& what, const models::VecN& v, auto pred, const char* name) {
+    bool ok = true;
+    std::string vals;
+    for (int i = 0; i < v.size(); ++i) {
+      ok = ok && pred(v[i]);
+      vals += (i ? ", " : "") + g6(v[i]);
+    }
+    cs.push_back({what, ok, fmt::format("{} = [{}]", name, vals)});
+  };
+  auto pos = [](double x) { return x > 0; };
+  auto nonneg = [](double x) { return x >= 0; };
+  if (!S.arm) {
+    const auto& A = S.sc.approach;
+    cs.push_back({"ρ1 ≥ 0", A.rho1 >= 0, "ρ1 = " + g6(A.rho1)});
+    cs.push_back({"ρ2 > 0", A.rho2 > 0, "ρ2 = " + g6(A.rho2)});
+    cs.push_back({"0 < β < 1", A.beta > 0 && A.beta < 1, "β = " + g6(A.beta)});
+    cs.push_back({"α ≥ 1", A.alpha >= 1, "α = " + g6(A.alpha)});
+    cs.push_back({"ε > 0", A.eps > 0, "ε = " + g6(A.eps)});
+  } else {
+    if (!S.has_s) return na(id, title, "controller.kind = \"none\" has no design parameters to check");
+    const auto& C = S.sc.controller;
+    const double ident = C.sigma2 / (2.0 - C.sigma2);
+    const double rel = std::abs(C.sigma1 - ident) / std::abs(ident);
+    cs.push_back({"σ1 = σ2/(2 − σ2) (eq 22)", rel <= S.tol["params.identity_rel"],
+                  fmt::format("σ1 = {:.10g}, σ2/(2 − σ2) = {:.10g} (relative difference {:.3g})", C.sigma1, ident, rel)});
+    cs.push_back({"0 < σ2 < 1", C.sigma2 > 0 && C.sigma2 < 1, "σ2 = " + g6(C.sigma2)});
+    cs.push_back({"ω1 ≥ 1, ω2 ≥ 1", C.omega1 >= 1 && C.omega2 >= 1, fmt::format("ω1 = {}, ω2 = {}", g6(C.omega1), g6(C.omega2))});
+    all_of("p1 > 0", C.p1, pos, "p1");
+    all_of("r1 ≥ 0", C.r1, nonneg, "r1");
+    all_of("r2 ≥ 0", C.r2, nonneg, "r2");
+    all_of("ε1 > 0", C.eps1, pos, "ε1");
+    all_of("ε2 > 0", C.eps2, pos, "ε2");
+    if (S.has_xi) {
+      cs.push_back({"0 < β < 1 (β3)", C.beta3 > 0 && C.beta3 < 1, "β3 = " + g6(C.beta3)});
+      cs.push_back({"α ≥ 1 (α4)", C.alpha4 >= 1, "α4 = " + g6(C.alpha4)});
+      all_of("ε4 > 0", C.eps4, pos, "ε4");
+      all_of("a3 > 0", C.a3, pos, "a3");
+      all_of("a4 > 0", C.a4, pos, "a4");
+    } else {
+      cs.push_back({"0 < α2 < 1", C.alpha2 > 0 && C.alpha2 < 1, "α2 = " + g6(C.alpha2)});
+      all_of("a1 > 0", C.a1, pos, "a1");
+      all_of("a2 > 0", C.a2, pos, "a2");
+    }
+    if (S.has_nn) {
+      all_of("Γ_W > 0", C.gamma_W, pos, "Γ_W");
+      cs.push_back({"Γ_c > 0, Γ_b > 0", C.gamma_c > 0 && C.gamma_b > 0, fmt::format("Γ_c = {}, Γ_b = {}", g6(C.gamma_c), g6(C.gamma_b))});
+      cs.push_back({"b̂(0) > 0", C.b0 > 0, "b0 = " + g6(C.b0)});
+    }
+    if (S.has_aso) {
+      cs.push_back({"0 < α1 < 1", C.alpha1 > 0 && C.alpha1 < 1, "α1 = " + g6(C.alpha1)});
+      cs.push_back({"β1 > 1", C.beta1 > 1, "β1 = " + g6(C.beta1)});
+      bool ok = true;
+      std::string vals;
+      for (int i = 0; i < C.K1.size(); ++i) {
+        ok = ok && C.K1[i] > C.k3[i];
+        vals += fmt::format("{}K1[{}] = {} vs k3[{}] = {}", i ? ", " : "", i + 1, g6(C.K1[i]), i + 1, g6(C.k3[i]));
+      }
+      cs.push_back({"K1 > k3 (componentwise)", ok, vals});
+      all_of("k1 > 0", C.k1, pos, "k1");
+      all_of("k2 > 0", C.k2, pos, "k2");
+      all_of("k3 > 0", C.k3, pos, "k3");
+      all_of("K2 > 0", C.K2, pos, "K2");
+      cs.push_back({"ζ0 > 0", C.zeta0 > 0, "ζ0 = " + g6(C.zeta0)});
+    }
+  }
+  CheckResult c;
+  c.id = id;
+  c.title = title;
+  int held = 0;
+  const Cond* first_bad = nullptr;
+  json list = json::array();
+  for (const auto& x : cs) {
+    held += x.holds ? 1 : 0;
+    if (!x.holds && !first_bad) first_bad = &x;
+    list.push_back({{"condition", x.what}, {"holds", x.holds}, {"values", x.value}});
+  }
+  c.details["conditions"] = list;
+  c.inputs["identity_rel"] = S.tol["params.identity_rel"];
+  c.measured = q(held, fmt::format("{} of {} hold", held, cs.size()));
+  c.bound = q(static_cast<double>(cs.size()), fmt::format("all {}", cs.size()));
+  c.status = first_bad ? Status::Fail : Status::Pass;
+  if (first_bad) {
+    c.evidence = fmt::format("{} fails: {}", first_bad->what, first_bad->value);
+    c.explanation = fmt::format("{} of the {} conditions the paper states for {} do not hold.", cs.size() - held, cs.size(), S.controller());
+  } else {
+    c.evidence = fmt::format("{} conditions checked", cs.size());
+    c.explanation = fmt::format("Every condition the paper states for {} holds for these parameters.", S.controller());
+  }
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------
+// switching.continuity
+CheckResult check_switching(const Setup& S, const View& v) {
+  const std::string id = "switching.continuity", title = "continuity of Θ and Ξ at |·| = ε";
+  if (S.arm && !S.has_s) return na(id, title, "controller.kind = \"none\" has no switching functions");
+  CheckResult c;
+  c.id = id;
+  c.title = title;
+  // Analytic jumps: both branches evaluated at |x| = ε with the model's own functions.
+  double worst = 0.0;
+  std::string worst_what;
+  json jumps = json::array();
+  auto note = [&](const std::string& what, int comp, double inner, double outer) {
+    const double j = std::abs(outer - inner);
+    jumps.push_back({{"function", what}, {"component", comp}, {"inner", inner}, {"outer", outer}, {"jump", j}});
+    if (j > worst) {
+      worst = j;
+      worst_what = fmt::format("{}[{}]: inner branch {} vs outer {} at |·| = ε", what, comp + 1, g6(inner), g6(outer));
+    }
+  };
+  std::string channel = "tau_c";
+  if (!S.arm) {
+    const auto& A = S.sc.approach;
+    note("Ξ", 0, models::xi(A.eps, A.alpha, A.beta, A.eps, false, A.xi_form), models::xi(A.eps, A.alpha, A.beta, A.eps, true, A.xi_form));
+    c.inputs = {{"eps", A.eps}, {"alpha", A.alpha}, {"beta", A.beta}, {"xi_form", A.xi_form == models::XiForm::Paper ? "paper" : "continuous"}};
+    channel = "s_dot";
+  } else {
+    const auto& C = S.sc.controller;
+    for (int i = 0; i < S.n; ++i) {
+      note("Θ(e1)", i, models::theta(C.eps1[i], C.omega1, C.sigma1, C.eps1[i], false), models::theta(C.eps1[i], C.omega1, C.sigma1, C.eps1[i], true));
+      note("Θ(e2)", i, models::theta(C.eps2[i], C.omega2, C.sigma2, C.eps2[i], false), models::theta(C.eps2[i], C.omega2, C.sigma2, C.eps2[i], true));
+      if (S.has_xi)
+        note("Ξ(s)", i, models::xi(C.eps4[i], C.alpha4, C.beta3, C.eps4[i], false, C.xi_form),
+             models::xi(C.eps4[i], C.alpha4, C.beta3, C.eps4[i], true, C.xi_form));
+    }
+    c.inputs = {{"xi_form", C.xi_form == models::XiForm::Paper ? "paper" : "continuous"},
+                {"eps1", vec_json(C.eps1)}, {"eps2", vec_json(C.eps2)}, {"eps4", vec_json(C.eps4)},
+                {"beta3", C.beta3}, {"alpha4", C.alpha4}};
+  }
+  c.inputs["jump_tolerance"] = S.tol["switching.jump"];
+  c.inputs["tau_jump_tolerance"] = S.tol["switching.tau_jump"];
+  c.details["analytic_jumps"] = jumps;
+  // Measured: the jump of tau_c between the left and right limits of every located event.
+  const data::Channel* ch = v.get(channel);
+  double big = 0.0, big_t = 0.0, xi_big = 0.0, xi_t = 0.0;
+  std::string big_kind;
+  int big_comp = -1, xi_comp = -1;
+  std::size_t xi_rows = 0;
+  if (ch) {
+    const auto& ev = *v.events;
+    for (std::size_t k = 0; k + 1 < v.rows(); ++k) {
+      if ((*v.kind)[k] != 1 || (*v.kind)[k + 1] != 2 || (*v.t)[k] != (*v.t)[k + 1]) continue;
+      const double t = (*v.t)[k];
+      double j = 0.0;
+      int jc = 0;
+      for (int i = 0; i < ch->width(); ++i) {
+        const double d = std::abs(View::at(*ch, k + 1, i) - View::at(*ch, k, i));
+        if (d > j) { j = d; jc = i; }
+      }
+      auto lo = std::lower_bound(ev.begin(), ev.end(), t, [](const data::EventRow& e, double x) { return e.t < x; });
+      bool is_xi = false;
+      std::string kinds;
+      for (auto it = lo; it != ev.end() && it->t == t; ++it) {
+        is_xi = is_xi || it->kind == "xi";
+        kinds += (kinds.empty() ? "" : "+") + it->kind;
+      }
+      if (j > big) { big = j; big_t = t; big_kind = kinds; big_comp = jc; }
+      if (is_xi) {
+        ++xi_rows;
+        if (j >= xi_big) { xi_big = j; xi_t = t; xi_comp = jc; }
+      }
+    }
+  }
+  const std::string unit = S.arm ? "N m" : "1/s";
+  c.details["largest_jump_at_any_event"] = {{"value", big}, {"t", num(big_t)}, {"events", big_kind}, {"component", big_comp + 1}};
+  c.details["largest_jump_at_xi_events"] = {{"value", xi_big}, {"t", num(xi_t)}, {"component", xi_comp + 1}, {"xi_events", xi_rows}};
+  c.details["channel"] = channel;
+  const bool analytic_ok = worst <= S.tol["switching.jump"];
+  const bool measured_ok = xi_big <= S.tol["switching.tau_jump"];
+  c.measured = q(worst, fmt::format("jump {}; {} {} at Ξ events", g6(worst), channel, g6(xi_big) + " " + unit));
+  c.bound = q(S.tol["switching.jump"], fmt::format("≤ {}; ≤ {} {}", g6(S.tol["switching.jump"]), g6(S.tol["switching.tau_jump"]), unit));
+  const std::string seen = big > 0 ? fmt::format("largest {} jump at any event {} {} at t = {} ({}, component {})", channel, g6(big), unit,
+                                                 g6(big_t), big_kind, big_comp + 1)
+                                   : fmt::format("no {} jump at any located event", channel);
+  if (analytic_ok && measured_ok) {
+    c.status = Status::Pass;
+    c.evidence = xi_rows ? fmt::format("{} Ξ events, {} jump at most {} {}; {}", xi_rows, channel, g6(xi_big), unit, seen)
+                         : "no Ξ event in this run; " + seen;
+    c.explanation = "Θ and Ξ take the same value on both branches at |·| = ε, and no located Ξ switch moved the command.";
+  } else {
+    c.status = Status::Fail;
+    c.evidence = !analytic_ok ? worst_what + (xi_rows ? fmt::format("; {} jumps by {} {} at t = {} (component {})", channel, g6(xi_big), unit, g6(xi_t), xi_comp + 1) : "")
+                              : fmt::format("{} jumps by {} {} at a Ξ event at t = {}", channel, g6(xi_big), unit, g6(xi_t));
+    c.explanation = !analytic_ok
+                        ? "The law as configured is discontinuous at |s| = ε (the printed Ξ, MODEL.md §6), so the paper's 'continuous' claim does not hold for it."
+                        : "The command jumps at located Ξ switches although the functions are continuous.";
+  }
+  return c;
+}
+
+// Theorem 1 quantities along a run: sup(V1' + kappa V1^lambda) and where.
+struct Eta {
+  double eta = -std::numeric_limits<double>::infinity(), t = 0.0;
+  std::size_t violated = 0, rows = 0;
+};
+Eta lyapunov_eta(const Setup& S, const View& v) {
+  Eta e;
+  const data::Channel *V = v.get("V1"), *Vd = v.get("V1_dot");
+  if (!V || !Vd) return e;
+  for (std::size_t k = 0; k < v.rows(); ++k) {
+    const double f = View::at(*Vd, k) + S.kappa * std::pow(std::max(0.0, View::at(*V, k)), S.lambda);
+    ++e.rows;
+    if (f > 0) ++e.violated;
+    if (f > e.eta) { e.eta = f; e.t = (*v.t)[k]; }
+  }
+  return e;
+}
+
+CheckResult check_lyapunov(const Setup& S, const View& v, const Eta& e) {
+  const std::string id = "lyapunov.inequality", title = "V̇1 ≤ −κ V1^λ along the run (Theorem 1)";
+  if (!S.has_aso)
+    return na(id, title, fmt::format("Theorem 1 is stated for the ASO controller (eq 49); {} has no ζ, k1 or K2", S.controller()));
+  if (!e.rows) return na(id, title, "the run has no V1 / V1_dot rows");
+  CheckResult c;
+  c.id = id;
+  c.title = title;
+  c.inputs = {{"kappa", S.kappa}, {"lambda", S.lambda}, {"eta_accepted", S.tol["lyapunov.eta"]},
+              {"kappa_formula", "min(2^λ min K2, 2^λ min k1), λ = (α1 + 1)/2 (eq 36)"}};
+  const double frac = static_cast<double>(e.violated) / static_cast<double>(e.rows);
+  c.details = {{"eta", e.eta}, {"t_eta", e.t}, {"rows", e.rows}, {"rows_violated", e.violated}, {"fraction_violated", frac},
+               {"note", "the supremum is taken over the output rows and event limits; V̇1 is the exact right-hand side"}};
+  c.measured = q(e.eta, "η = " + g6(e.eta));
+  c.bound = q(S.tol["lyapunov.eta"], "≤ " + g6(S.tol["lyapunov.eta"]));
+  c.evidence = fmt::format("sup(V̇1 + κV1^λ) = {} at t = {}; violated on {:.1f} % of {} rows", g6(e.eta), sec(e.t), 100 * frac, e.rows);
+  if (e.eta <= S.tol["lyapunov.eta"]) {
+    c.status = Status::Pass;
+    c.explanation = "V̇1 + κV1^λ stays at or below the accepted η at every recorded point, as Theorem 1 claims.";
+  } else {
+    c.status = Status::Fail;
+    c.explanation = "V̇1 exceeds −κV1^λ (with κ, λ of eq 36), so only the practical form V̇1 ≤ −κV1^λ + η with η > 0 holds on this run.";
+  }
+  return c;
+}
+
+CheckResult check_theorem1(const Setup& S, const View& located, const Eta& e, const Sim* practical, double band_p,
+                           json& plot) {
+  const std::string id = "reaching.theorem1", title = "reaching time of V1 against eq 36";
+  if (!S.has_aso)
+    return na(id, title, fmt::format("Theorem 1 is stated for the ASO controller (eq 49); {} has no ζ, k1 or K2", S.controller()));
+  const data::Channel* V = located.get("V1");
+  if (!V || !located.rows() || !e.rows) return na(id, title, "the run has no V1 rows");
+  CheckResult c;
+  c.id = id;
+  c.title = title;
+  const double V0 = View::at(*V, 0), lam = S.lambda, kap = S.kappa, theta = S.tol["reaching.theta"];
+  const double band = S.tol["reaching.band"];
+  const double T36 = std::pow(V0, 1 - lam) / (kap * (1 - lam));
+  const double Tp = std::pow(V0, 1 - lam) / (theta * kap * (1 - lam));
+  const auto t_band = settled_after(located, "threshold_V1", 0, V0 <= band);
+  c.inputs = {{"V1_0", V0}, {"kappa", kap}, {"lambda", lam}, {"band", band}, {"theta", theta}, {"eta", e.eta}};
+  c.details = {{"bound_eq36", T36}, {"t_band", t_band ? json(*t_band) : json(nullptr)}, {"practical_band", num(band_p)},
+               {"bound_practical", Tp}, {"floor_half_zeta0_sq", 0.5 * S.sc.controller.zeta0 * S.sc.controller.zeta0}};
+  plot["theorem1"] = {{"t0", located.t0}, {"V1_0", V0}, {"kappa", kap}, {"lambda", lam}, {"eta", num(e.eta)},
+                      {"theta", theta}, {"band", band}, {"practical_band", num(band_p)}};
+  const double span_end = located.t_end;
+  if (e.eta <= S.tol["lyapunov.eta"]) {
+    c.measured = q(t_band ? *t_band : NAN, t_band ? "V1 ≤ band from " + sec(*t_band) : "band not reached");
+    c.bound = q(T36, "T ≤ " + sec(T36) + " (eq 36)");
+    if (t_band && *t_band <= T36) {
+      c.status = Status::Pass;
+      c.evidence = fmt::format("V1(0) = {}; V1 stays ≤ {} from t = {} (ratio to the bound {:.3g})", g6(V0), g6(band), sec(*t_band), (*t_band - located.t0) / T36);
+      c.explanation = "V̇1 ≤ −κV1^λ holds on this run (η at most lyapunov.eta), so eq 36 applies, and V1 entered the band within its bound.";
+    } else if (!t_band && span_end < located.t0 + T36) {
+      c.status = Status::NA;
+      c.evidence = fmt::format("run ends at {} before the bound {}", sec(span_end), sec(T36));
+      c.explanation = "V1 has not entered the band by the end of the run, which is shorter than the bound: nothing can be concluded.";
+    } else {
+      c.status = Status::Fail;
+      c.evidence = t_band ? fmt::format("V1 ≤ {} only from t = {} > bound {}", g6(band), sec(*t_band), sec(T36))
+                          : fmt::format("V1 ends at {} > band {}", g6(View::at(*V, located.rows() - 1)), g6(band));
+      c.explanation = "V1 did not enter the band within the time eq 36 guarantees.";
+    }
+    return c;
+  }
+  // eta > 0: eq 36 does not apply; the practical bound (MODEL.md §11).
+  std::optional<double> tp;
+  std::string prac_status = "not run";
+  if (practical) {
+    prac_status = solver::to_string(practical->run.summary.status);
+    if (practical->ok()) {
+      const View pv = make_view(practical->run);
+      const data::Channel* pV = pv.get("V1");
+      tp = settled_after(pv, "threshold_V1", 0, pV && View::at(*pV, 0) <= band_p);
+    }
+  }
+  c.details["t_practical"] = tp ? json(*tp) : json(nullptr);
+  c.details["practical_run"] = prac_status;
+  c.measured = q(tp ? *tp : NAN, tp ? fmt::format("V1 ≤ {} from {}", g6(band_p), sec(*tp)) : "practical band not reached");
+  c.bound = q(Tp, fmt::format("T ≤ {} (θ = {}); eq 36: {}", sec(Tp), g6(theta), sec(T36)));
+  const std::string banded = t_band ? fmt::format("; V1 ≤ {} from {}", g6(band), sec(*t_band)) : fmt::format("; V1 never stays ≤ {}", g6(band));
+  if (tp && *tp - located.t0 <= Tp) {
+    c.status = Status::Warn;
+    c.evidence = fmt::format("η = {} > 0: V1^λ ≤ η/((1−θ)κ) ⇔ V1 ≤ {} reached at {} (ratio {:.3g}){}", g6(e.eta), g6(band_p), sec(*tp),
+                             (*tp - located.t0) / Tp, banded);
+    c.explanation = "V̇1 ≤ −κV1^λ fails (η > 0), so the printed bound eq 36 does not apply; the practical bound for η > 0 holds.";
+  } else if (!tp && (!practical || !practical->ok())) {
+    c.status = Status::NA;
+    c.evidence = "the run locating the practical band " + prac_status;
+    c.explanation = "The practical band could not be located, so the bound could not be checked.";
+  } else if (!tp && span_end < located.t0 + Tp) {
+    c.status = Status::NA;
+    c.evidence = fmt::format("practical band {} not reached by the end {} < bound {}", g6(band_p), sec(span_end), sec(Tp));
+    c.explanation = "The run is shorter than the practical bound and V1 has not settled in its band: nothing can be concluded.";
+  } else {
+    c.status = Status::Fail;
+    c.evidence = tp ? fmt::format("η = {}: V1 ≤ {} only from {} > bound {}", g6(e.eta), g6(band_p), sec(*tp), sec(Tp))
+                    : fmt::format("η = {}: V1 never stays ≤ {}", g6(e.eta), g6(band_p));
+    c.explanation = "V1 did not reach the practical band within the practical bound.";
+  }
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------
+// tracking.settling
+CheckResult check_settling(const Setup& S, const View& v, json& plot) {
+  const std::string id = "tracking.settling", title = "settling of e1 and s (root-located)";
+  if (!S.arm) return na(id, title, "the approach-law system has no joint errors (see approach.theorem2)");
+  CheckResult c;
+  c.id = id;
+  c.title = title;
+  const double e1tol = S.tol["tracking.e1"], stol = S.tol["tracking.s"];
+  const double span = v.t_end - v.t0;
+  const double hold = std::min(S.tol["tracking.hold"], 0.1 * span);
+  c.inputs = {{"e1_tol", e1tol}, {"s_tol", stol}, {"hold", hold}};
+  json per = json::array();
+  bool all = true;
+  double worst = v.t0;
+  std::string bad;
+  json pe1 = json::array(), ps = json::array();
+  auto one = [&](const std::string& sig, int i, double level, json& plot_list) {
+    const data::Channel* ch = v.get(sig);
+    if (!ch || !v.rows()) return;
+    const bool in0 = std::abs(View::at(*ch, 0, i)) <= level;
+    const auto t = settled_after(v, "threshold_" + sig, i, in0);
+    const bool ok = t && v.t_end - *t >= hold;
+    per.push_back({{"signal", sig}, {"joint", i + 1}, {"level", level}, {"settled_at", t ? json(*t) : json(nullptr)}, {"holds", ok}});
+    plot_list.push_back(t ? json(*t) : json(nullptr));
+    if (t) worst = std::max(worst, *t);
+    if (!ok && bad.empty())
+      bad = t ? fmt::format("|{}_{}| ≤ {} only from {} (held {} < {})", sig, i + 1, g6(level), sec(*t), sec(v.t_end - *t), sec(hold))
+              : fmt::format("|{}_{}| = {} > {} at the end (t = {})", sig, i + 1, g6(std::abs(View::at(*ch, v.rows() - 1, i))), g6(level), sec(v.t_end));
+    all = all && ok;
+  };
+  for (int i = 0; i < S.n; ++i) one("e1", i, e1tol, pe1);
+  if (S.has_s)
+    for (int i = 0; i < S.n; ++i) one("s", i, stol, ps);
+  c.details["levels"] = per;
+  plot["e1_tol"] = json::array();
+  for (int i = 0; i < S.n; ++i) plot["e1_tol"].push_back(e1tol);
+  plot["settling"] = {{"e1", pe1}, {"s", ps}};
+  if (S.has_s) {
+    plot["s_tol"] = json::array();
+    for (int i = 0; i < S.n; ++i) plot["s_tol"].push_back(stol);
+  }
+  c.measured = q(all ? worst : NAN, all ? "settled by " + sec(worst) : "not settled");
+  c.bound = q(v.t_end - hold, fmt::format("by {} (held ≥ {})", sec(v.t_end - hold), sec(hold)));
+  if (all) {
+    c.status = Status::Pass;
+    std::string list;
+    for (const auto& p : per) list += fmt::format("{}{}_{} {}", list.empty() ? "" : ", ", p["signal"].get<std::string>(), p["joint"].get<int>(), sec(p["settled_at"].get<double>()));
+    c.evidence = list;
+    c.explanation = fmt::format("Every joint's |e1|{} stays inside its band from the located crossing time on.", S.has_s ? " and |s|" : "");
+  } else {
+    c.status = Status::Fail;
+    c.evidence = bad;
+    c.explanation = "At least one error does not settle into its band and stay there long enough before the end of the run.";
+  }
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------
+// approach.theorem2
+CheckResult check_theorem2(const Setup& S, const Sim* reach, double band) {
+  const std::string id = "approach.theorem2", title = "reaching time of eq 44 against the exact quadrature";
+  if (S.arm) return na(id, title, "applies to approach-law scenarios (plant.model = \"approach_law\")");
+  CheckResult c;
+  c.id = id;
+  c.title = title;
+  const auto& A = S.sc.approach;
+  const double T = models::approach_reaching_time(A);
+  const double rel = S.tol["approach.rel"];
+  c.inputs = {{"s0", A.s0}, {"rho1", A.rho1}, {"rho2", A.rho2}, {"eps", A.eps}, {"alpha", A.alpha}, {"beta", A.beta},
+              {"u_max", A.u_max}, {"band", band}, {"rel", rel}};
+  c.bound = q(T, "T = " + fmt::format("{:.12g}", T) + " s (exact)");
+  if (!reach || !reach->ok() || reach->run.summary.status != solver::Status::Terminated) {
+    c.status = Status::Fail;
+    c.measured = q(NAN, "band not reached");
+    c.evidence = reach ? fmt::format("the run stopped with {} at t = {}{}", solver::to_string(reach->run.summary.status),
+                                     sec(reach->run.summary.t_end), reach->run.summary.message.empty() ? "" : ": " + reach->run.summary.message)
+                       : "no run";
+    c.explanation = "The simulation did not reach the band |s| = δ, so no reaching time was measured.";
+    return c;
+  }
+  const double t_band = reach->run.summary.t_end - reach->run.scenario.solver.t0;
+  const double tail = models::cffop_travel_time(A, band, 0.0);
+  const double Ts = t_band + tail;
+  const double err = std::abs(Ts - T) / T;
+  c.details = {{"t_band", t_band}, {"tail", tail}, {"T_simulated", Ts}, {"T_exact", T}, {"relative_error", err},
+               {"note", "the band |s| = δ is located by a root; the exact tail of the nominal law below δ is added (MODEL.md §11)"}};
+  c.measured = q(Ts, fmt::format("{:.12g} s (rel. error {:.2g})", Ts, err));
+  c.evidence = fmt::format("|s| = {} located at {:.12g} s, + exact tail {} s", g6(band), t_band, g6(tail));
+  if (err <= rel) {
+    c.status = Status::Pass;
+    c.explanation = fmt::format("The simulated reaching time matches the exact quadrature to {:.2g} relative (tolerance {}).", err, g6(rel));
+  } else {
+    c.status = Status::Fail;
+    c.explanation = fmt::format("The simulated reaching time misses the exact quadrature by {:.2g} relative, more than {} allows.", err, g6(rel));
+  }
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------
+// aso.activity
+CheckResult check_aso(const Setup& S, const View& v, json& plot) {
+  const std::string id = "aso.activity", title = "when the saturation compensator acts";
+  if (!S.has_aso) return na(id, title, fmt::format("{} has no saturation compensator (ASO)", S.controller()));
+  const data::Channel* z = v.get("zeta");
+  if (!z || !v.rows()) return na(id, title, "the run has no ζ rows");
+  CheckResult c;
+  c.id = id;
+  c.title = title;
+  const auto& C = S.sc.controller;
+  double z0 = 0;
+  for (int i = 0; i < S.n; ++i) z0 += View::at(*z, 0, i) * View::at(*z, 0, i);
+  z0 = std::sqrt(z0);
+  std::optional<double> freeze = z0 <= C.zeta0 ? std::optional<double>(v.t0) : std::nullopt;
+  for (const auto& e : *v.events)
+    if (!freeze && e.kind == "aso_ball" && e.direction < 0) freeze = e.t;
+  plot["zeta0"] = C.zeta0;
+  plot["aso_freeze_time"] = freeze ? json(*freeze) : json(nullptr);
+  json per = json::array();
+  double after_max = 0, total_max = 0, deepest = 0, deep_t = 0;
+  int after_joint = -1, deep_joint = -1;
+  double quad_err = 0;
+  const double span = v.t_end - v.t0;
+  for (int i = 0; i < S.n; ++i) {
+    const auto iv = saturation_intervals(v, i, S.sc.plant.tau_max[i]);
+    double total = 0, after = 0;
+    for (const auto& [a, b] : iv) {
+      total += b - a;
+      if (freeze) after += std::max(0.0, b - std::max(a, *freeze));
+    }
+    const double quad = i < static_cast<int>(v.metrics->saturated_fraction.size()) ? v.metrics->saturated_fraction[i] * span : NAN;
+    quad_err = std::max(quad_err, std::abs(quad - total));
+    per.push_back({{"joint", i + 1}, {"saturated_time", total}, {"saturated_after_freeze", after}, {"intervals", iv.size()},
+                   {"saturated_time_quadrature", num(quad)}});
+    if (after > after_max) { after_max = after; after_joint = i; }
+    total_max = std::max(total_max, total);
+  }
+  if (const data::Channel* tc = v.get("tau_c"))
+    for (std::size_t k = 0; k < v.rows(); ++k)
+      for (int i = 0; i < S.n; ++i) {
+        const double d = std::abs(View::at(*tc, k, i)) - S.sc.plant.tau_max[i];
+        if (d > deepest) { deepest = d; deep_t = (*v.t)[k]; deep_joint = i; }
+      }
+  c.inputs = {{"zeta0", C.zeta0}, {"zeta_init_norm", z0}, {"sat_after_freeze_accepted", S.tol["aso.sat_after_freeze"]}};
+  c.details = {{"active_interval", {v.t0, freeze ? *freeze : v.t_end}},
+               {"frozen_from", freeze ? json(*freeze) : json(nullptr)},
+               {"joints", per},
+               {"deepest_saturation", deepest}, {"deepest_at", num(deep_t)}, {"deepest_joint", deep_joint + 1},
+               {"event_vs_quadrature_saturated_time", quad_err},
+               {"note", "saturated intervals come from the located sat_upper/sat_lower events; the quadrature T_sat agrees to event_vs_quadrature_saturated_time"}};
+  c.measured = q(after_max, freeze ? fmt::format("froze at {}; saturated {} after", sec(*freeze), sec(after_max)) : "never froze");
+  c.bound = q(S.tol["aso.sat_after_freeze"], "saturated ≤ " + sec(S.tol["aso.sat_after_freeze"]) + " after freezing");
+  const std::string depth = deepest > 0 ? fmt::format("; deepest saturation {} N m above τ_max (joint {}, t = {})", g6(deepest), deep_joint + 1, sec(deep_t))
+                                        : "; the actuator never saturated";
+  if (after_max <= S.tol["aso.sat_after_freeze"]) {
+    c.status = Status::Pass;
+    c.evidence = (freeze ? fmt::format("active on [{}, {}], frozen after", g6(v.t0), sec(*freeze)) : fmt::format("active on the whole run [{}, {}]", g6(v.t0), sec(v.t_end))) + depth;
+    c.explanation = freeze ? "The compensator froze only after the actuator had left saturation." : "The compensator never froze, so it acted during all saturation.";
+  } else {
+    c.status = Status::Fail;
+    c.evidence = fmt::format("froze at t = {}; joint {} stayed saturated {} afterwards", sec(*freeze), after_joint + 1, sec(after_max)) + depth;
+    c.explanation = "The compensator froze in its ζ0 ball while the actuator was still saturated, so it compensated nothing during that saturation.";
+  }
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------
+// nn.health
+CheckResult check_nn(const Setup& S, const View& v) {
+  const std::string id = "nn.health", title = "ARBFNN widths, outputs and estimate";
+  if (!S.has_nn) return na(id, title, fmt::format("{} has no network", S.controller()));
+  const data::Channel *b = v.get("b_hat"), *phi = v.get("Phi"), *Fd = v.get("F_d"), *Fh = v.get("F_hat");
+  if (!b || !phi || !v.rows()) return na(id, title, "the run has no b_hat / Phi rows");
+  CheckResult c;
+  c.id = id;
+  c.title = title;
+  const double pmin = S.tol["nn.phi_min"], W = S.tol["nn.window"], rmax = S.tol["nn.rel_rms"];
+  c.inputs = {{"phi_min", pmin}, {"window", W}, {"rel_rms_max", rmax}};
+  double bmin = std::numeric_limits<double>::infinity(), bmin_t = 0;
+  for (std::size_t k = 0; k < v.rows(); ++k)
+    for (int x = 0; x < b->width(); ++x)
+      if (View::at(*b, k, x) < bmin) { bmin = View::at(*b, k, x); bmin_t = (*v.t)[k]; }
+  auto maxphi = [&](std::size_t k) {
+    double m = 0;
+    for (int x = 0; x < phi->width(); ++x) m = std::max(m, View::at(*phi, k, x));
+    return m;
+  };
+  // The time from which max Phi stays below the threshold.
+  std::optional<double> dead;
+  for (std::size_t k = v.rows(); k-- > 0;) {
+    if (maxphi(k) >= pmin) break;
+    dead = (*v.t)[k];
+  }
+  json windows = json::array();
+  double last_rel = NAN;
+  if (Fd && Fh) {
+    const double t0 = v.t0;
+    double num2 = 0, den2 = 0, w0 = t0;
+    auto flush = [&](double w1) {
+      if (den2 > 0 || num2 > 0) {
+        last_rel = den2 > 0 ? std::sqrt(num2 / den2) : INFINITY;
+        windows.push_back({{"from", w0}, {"to", w1}, {"relative_rms_error", num(last_rel)}});
+      }
+      num2 = den2 = 0;
+    };
+    for (std::size_t k = 0; k < v.rows(); ++k) {
+      if ((*v.kind)[k] != 0) continue;
+      const double t = (*v.t)[k];
+      while (t >= w0 + W) { flush(w0 + W); w0 += W; }
+      for (int i = 0; i < Fd->width(); ++i) {
+        const double d = View::at(*Fh, k, i) - View::at(*Fd, k, i);
+        num2 += d * d;
+        den2 += View::at(*Fd, k, i) * View::at(*Fd, k, i);
+      }
+    }
+    flush(v.t_end);
+  }
+  c.details = {{"min_width", bmin}, {"min_width_at", bmin_t}, {"max_phi_at_end", maxphi(v.rows() - 1)},
+               {"phi_below_threshold_from", dead ? json(*dead) : json(nullptr)}, {"windows", windows},
+               {"note", "windows use the uniform output rows; error = RMS(F̂ − F_d) / RMS(F_d) over both joints"}};
+  c.measured = q(dead ? *dead : NAN, dead ? "Φ < " + g6(pmin) + " from " + sec(*dead) : fmt::format("alive; last-window error {}", g6(last_rel)));
+  c.bound = q(rmax, fmt::format("max Φ ≥ {}; error ≤ {}", g6(pmin), g6(rmax)));
+  c.evidence = fmt::format("min b̂ = {} at {}; max Φ at the end {}; relative RMS error of F̂ in the last window {}", g6(bmin), sec(bmin_t),
+                           g6(maxphi(v.rows() - 1)), g6(last_rel));
+  if (dead) {
+    c.status = Status::Fail;
+    c.explanation = fmt::format("The widths collapsed and every hidden output stayed below {} from t = {} on, so the network estimates nothing after that.", g6(pmin), sec(*dead));
+  } else if (!(last_rel <= rmax)) {
+    c.status = Status::Warn;
+    c.explanation = "The network is alive, but its estimate of F_d in the last window is no better than the accepted error.";
+  } else {
+    c.status = Status::Pass;
+    c.explanation = "The network stays alive and its estimate tracks the true lumped uncertainty F_d within the accepted error.";
+  }
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------
+// chattering
+CheckResult check_chattering(const Setup& S, const View& v, double output_dt) {
+  const std::string id = "chattering", title = "total variation and high-frequency power of the applied input";
+  const std::string name = S.arm ? "tau_m" : "s_dot";
+  const data::Channel* u = v.get(name);
+  if (!u || !v.rows()) return na(id, title, "the run has no " + name + " rows");
+  if (!(output_dt > 0)) return na(id, title, "the run has no uniform output rows (solver.output_rate = 0)");
+  const double fs = 1.0 / output_dt, fc = S.tol["chattering.f_hz"];
+  if (fc >= 0.5 * fs)
+    return na(id, title, fmt::format("chattering.f_hz = {} Hz is not below the Nyquist frequency {} Hz of the output rows", g6(fc), g6(0.5 * fs)));
+  CheckResult c;
+  c.id = id;
+  c.title = title;
+  const double span = v.t_end - v.t0;
+  json per = json::array();
+  double worst = 0;
+  int worst_i = 0;
+  for (int i = 0; i < u->width(); ++i) {
+    double tv = 0;
+    for (std::size_t k = 0; k + 1 < v.rows(); ++k) tv += std::abs(View::at(*u, k + 1, i) - View::at(*u, k, i));
+    std::vector<double> x;
+    for (std::size_t k = 0; k < v.rows(); ++k)
+      if ((*v.kind)[k] == 0 || (*v.kind)[k] == 3) x.push_back(View::at(*u, k, i));
+    double hf = NAN;
+    if (x.size() >= 16) {
+      if (x.size() % 2) x.pop_back();
+      double mean = 0;
+      for (double y : x) mean += y;
+      mean /= static_cast<double>(x.size());
+      // Mean removed, Hann window: the run is not periodic, and the leakage of its ends
+      // would otherwise read as high-frequency power.
+      const double N1 = static_cast<double>(x.size() - 1);
+      for (std::size_t k = 0; k < x.size(); ++k) x[k] = (x[k] - mean) * 0.5 * (1.0 - std::cos(2.0 * M_PI * static_cast<double>(k) / N1));
+      Eigen::FFT<double> fft;
+      std::vector<std::complex<double>> X;
+      fft.fwd(X, x);
+      double total = 0, high = 0;
+      const std::size_t N = x.size();
+      for (std::size_t k = 1; k <= N / 2; ++k) {
+        const double p = std::norm(X[k]) * (k == N / 2 ? 1.0 : 2.0);
+        total += p;
+        if (static_cast<double>(k) * fs / static_cast<double>(N) > fc) high += p;
+      }
+      hf = total > 0 ? high / total : 0.0;
+    }
+    per.push_back({{"component", i + 1}, {"total_variation_per_second", span > 0 ? tv / span : 0.0}, {"hf_power_fraction", num(hf)}});
+    if (hf > worst || std::isnan(hf)) { worst = hf; worst_i = i; }
+  }
+  c.inputs = {{"signal", name}, {"f_hz", fc}, {"hf_max", S.tol["chattering.hf_max"]}, {"sample_rate_hz", fs}};
+  c.details = {{"components", per}, {"note", "total variation over every recorded row (a lower bound of the true variation); spectrum of the uniform rows, mean removed, Hann window"}};
+  c.measured = q(worst, fmt::format("{} of the power above {} Hz", g6(worst), g6(fc)));
+  c.bound = q(S.tol["chattering.hf_max"], "≤ " + g6(S.tol["chattering.hf_max"]));
+  std::string tvs;
+  for (const auto& p : per) tvs += fmt::format("{}TV/s[{}] = {}", tvs.empty() ? "" : ", ", p["component"].get<int>(), g6(p["total_variation_per_second"].get<double>()));
+  c.evidence = fmt::format("component {}: {:.3g} % of the {} power above {} Hz; {}", worst_i + 1, 100 * worst, name, g6(fc), tvs);
+  if (std::isnan(worst)) {
+    c.status = Status::NA;
+    c.explanation = "Too few uniform output rows for a spectrum.";
+  } else if (worst <= S.tol["chattering.hf_max"]) {
+    c.status = Status::Pass;
+    c.explanation = fmt::format("Almost all of the input's power lies below {} Hz: no chattering at the recorded resolution.", g6(fc));
+  } else {
+    c.status = Status::Fail;
+    c.explanation = fmt::format("More of the input's power lies above {} Hz than accepted: the input chatters.", g6(fc));
+  }
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------
+// saturation
+CheckResult check_saturation(const Setup& S, const View& v) {
+  const std::string id = "saturation", title = "time in saturation and its depth";
+  if (!S.arm) return na(id, title, "the approach-law scenario has no actuator limit per joint");
+  CheckResult c;
+  c.id = id;
+  c.title = title;
+  const double maxf = S.tol["saturation.max_fraction"];
+  c.inputs = {{"max_fraction", maxf}, {"tau_max", vec_json(S.sc.plant.tau_max)}};
+  json per = json::array();
+  double worst = 0;
+  int wj = 0;
+  const data::Channel* tc = v.get("tau_c");
+  for (int i = 0; i < S.n; ++i) {
+    const double f = i < static_cast<int>(v.metrics->saturated_fraction.size()) ? v.metrics->saturated_fraction[i] : NAN;
+    double deep = 0, deep_t = 0;
+    if (tc)
+      for (std::size_t k = 0; k < v.rows(); ++k) {
+        const double d = std::abs(View::at(*tc, k, i)) - S.sc.plant.tau_max[i];
+        if (d > deep) { deep = d; deep_t = (*v.t)[k]; }
+      }
+    per.push_back({{"joint", i + 1}, {"fraction", num(f)}, {"deepest", deep}, {"deepest_at", deep_t}});
+    if (f > worst) { worst = f; wj = i; }
+  }
+  c.details = {{"joints", per}, {"note", "fractions from the error-controlled quadrature T_sat; depth max(|τ_c| − τ_max) over the recorded rows"}};
+  c.measured = q(worst, fmt::format("{:.4g} % (joint {})", 100 * worst, wj + 1));
+  c.bound = q(maxf, fmt::format("≤ {:.4g} %", 100 * maxf));
+  std::string ev;
+  for (const auto& p : per)
+    ev += fmt::format("{}joint {}: {:.4g} % saturated, deepest {} N m above τ_max at {}", ev.empty() ? "" : "; ", p["joint"].get<int>(),
+                      100 * p["fraction"].get<double>(), g6(p["deepest"].get<double>()), sec(p["deepest_at"].get<double>()));
+  c.evidence = ev;
+  if (worst <= maxf) {
+    c.status = Status::Pass;
+    c.explanation = "Every joint stays within the accepted fraction of time in saturation.";
+  } else {
+    c.status = Status::Fail;
+    c.explanation = "At least one joint saturates for longer than the accepted fraction of the run.";
+  }
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------
+// Metric and trajectory differences between two runs.
+struct Diff {
+  double e_max = 0, e_t = NAN, part_t = NAN, metric_rel = 0;
+  std::string metric_worst;
+  json metrics = json::array();
+};
+// Metrics are compared relative to max(|reference|, floor): values at the integrator's
+// absolute accuracy (10 atol over the span) carry no relative information.
+Diff compare(const Setup& S, const View& a, const View& ref, double part) {
+  Diff d;
+  const double floor = 10.0 * S.sc.solver.atol * std::max(1.0, ref.t_end - ref.t0);
+  const std::string name = S.arm ? "e1" : "s";
+  const data::Channel *ca = a.get(name), *cb = ref.get(name);
+  if (ca && cb) {
+    for (const auto& [i, j] : common_rows(a, ref)) {
+      for (int c = 0; c < ca->width(); ++c) {
+        const double x = std::abs(View::at(*ca, i, c) - View::at(*cb, j, c));
+        if (x > d.e_max || std::isnan(x)) { d.e_max = x; d.e_t = (*a.t)[i]; }
+        if (std::isnan(d.part_t) && !(x <= part)) d.part_t = (*a.t)[i];
+      }
+    }
+  }
+  auto add = [&](const char* m, const std::vector<double>& x, const std::vector<double>& y) {
+    for (std::size_t i = 0; i < std::min(x.size(), y.size()); ++i) {
+      const double rel = std::abs(x[i] - y[i]) / std::max(std::abs(y[i]), floor);
+      d.metrics.push_back({{"metric", m}, {"component", i + 1}, {"value", num(x[i])}, {"reference", num(y[i])}, {"relative_difference", num(rel)}});
+      if (rel > d.metric_rel || std::isnan(rel)) { d.metric_rel = rel; d.metric_worst = fmt::format("{}[{}]", m, i + 1); }
+    }
+  };
+  add("IAE", a.metrics->iae, ref.metrics->iae);
+  add("ITAE", a.metrics->itae, ref.metrics->itae);
+  add("ISV_tau_m", a.metrics->isv_m, ref.metrics->isv_m);
+  add("ISV_tau_c", a.metrics->isv_c, ref.metrics->isv_c);
+  return d;
+}
+
+CheckResult check_self_convergence(const Setup& S, const View& v, const Sim* tight) {
+  const std::string id = "numerics.self_convergence", title = "agreement with a rerun at tighter tolerances";
+  if (!tight) return na(id, title, "no rerun");
+  CheckResult c;
+  c.id = id;
+  c.title = title;
+  const auto& o = tight->run.scenario.solver;
+  const double digits = S.tol["numerics.digits"], fail_rel = S.tol["numerics.fail_rel"];
+  const double conv = 0.5 * std::pow(10.0, -digits);
+  c.inputs = {{"rerun_mode", solver::to_string(o.mode)}, {"rerun_rtol", o.rtol}, {"rerun_atol", o.atol}, {"rerun_step", o.step},
+              {"digits", digits}, {"fail_rel", fail_rel}};
+  if (!tight->ok()) {
+    c.status = Status::Fail;
+    c.measured = q(NAN, "rerun failed");
+    c.evidence = fmt::format("the rerun stopped with {} at t = {}: {}", solver::to_string(tight->run.summary.status), sec(tight->run.summary.t_end),
+                             tight->run.summary.message);
+    c.explanation = "The rerun at tighter tolerances failed, so the run's accuracy is unknown.";
+    return c;
+  }
+  const View tv = make_view(tight->run);
+  const Diff d = compare(S, v, tv, INFINITY);
+  c.details = {{"max_abs_difference", d.e_max}, {"at", num(d.e_t)}, {"metrics", d.metrics},
+               {"note", "metrics are compared relative to max(|value|, 10 atol (t_end − t0))"}};
+  c.measured = q(d.metric_rel, fmt::format("{:.2g} ({})", d.metric_rel, d.metric_worst));
+  c.bound = q(conv, fmt::format("≤ {:.2g} ({} digits)", conv, static_cast<int>(digits)));
+  c.evidence = fmt::format("largest metric difference {:.3g} relative ({}); largest |Δ{}| {} at t = {}", d.metric_rel, d.metric_worst,
+                           S.arm ? "e1" : "s", g6(d.e_max), sec(d.e_t));
+  if (d.metric_rel <= conv) {
+    c.status = Status::Pass;
+    c.explanation = fmt::format("Every metric agrees with the tighter rerun to the {} significant digits the report prints.", static_cast<int>(digits));
+  } else if (d.metric_rel <= fail_rel) {
+    c.status = Status::Warn;
+    c.explanation = fmt::format("The metrics agree with the tighter rerun only to {:.2g} relative: fewer digits than the report prints are converged.", d.metric_rel);
+  } else {
+    c.status = Status::Fail;
+    c.explanation = fmt::format("The metrics change by {:.2g} relative under tighter tolerances: the run is not converged.", d.metric_rel);
+  }
+  return c;
+}
+
+CheckResult check_gap(const Setup& S, const View& v, const data::Scenario& sc, const Sim* rk4, const Sim* sampled) {
+  const std::string id = "numerics.fixed_step_gap", title = "the paper's 1 ms settings against the accurate run";
+  if (sc.solver.mode != solver::Mode::Continuous)
+    return na(id, title, fmt::format("the run is in {} mode; the gap is measured from a continuous run", solver::to_string(sc.solver.mode)));
+  if (!rk4) return na(id, title, "no comparison run");
+  CheckResult c;
+  c.id = id;
+  c.title = title;
+  const double rel = S.tol["gap.rel"], part = S.tol["gap.part"];
+  c.inputs = {{"step", S.tol["gap.step"]}, {"rel", rel}, {"part", part}};
+  bool ok = true;
+  double worst = 0;
+  std::string ev, worst_what;
+  for (const Sim* s : {rk4, sampled}) {
+    if (!s) continue;
+    const std::string mode = solver::to_string(s->run.scenario.solver.mode);
+    if (!s->ok()) {
+      ok = false;
+      c.details[mode] = {{"status", solver::to_string(s->run.summary.status)}, {"message", s->run.summary.message}};
+      ev += fmt::format("{}{} failed at t = {} ({})", ev.empty() ? "" : "; ", mode, sec(s->run.summary.t_end), solver::to_string(s->run.summary.status));
+      worst = INFINITY;
+      worst_what = mode + " failed";
+      continue;
+    }
+    const Diff d = compare(S, make_view(s->run), v, part);
+    c.details[mode] = {{"status", solver::to_string(s->run.summary.status)}, {"max_abs_difference", d.e_max}, {"at", num(d.e_t)},
+                       {"parts_at", num(d.part_t)}, {"metrics", d.metrics}};
+    ev += fmt::format("{}{}: {} off by {:.3g} rel., {}", ev.empty() ? "" : "; ", mode, d.metric_worst, d.metric_rel,
+                      std::isnan(d.part_t) ? fmt::format("never parts by more than {}", g6(part))
+                                           : fmt::format("parts (|Δ{}| > {}) at {}", S.arm ? "e1" : "s", g6(part), sec(d.part_t)));
+    if (!(d.metric_rel <= worst)) { worst = d.metric_rel; worst_what = mode + " " + d.metric_worst; }
+    ok = ok && d.metric_rel <= rel;
+  }
+  c.measured = q(worst, fmt::format("{:.3g} ({})", worst, worst_what));
+  c.bound = q(rel, "≤ " + g6(rel));
+  c.evidence = ev;
+  c.status = ok ? Status::Pass : Status::Fail;
+  c.explanation = ok ? "The 1 ms runs reproduce every metric of the accurate run within the accepted relative difference."
+                     : "A 1 ms run differs from the accurate run by more than the accepted relative difference: results at the paper's fixed step are not trustworthy to that level.";
+  return c;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+Report verify(const Input& input, const Tolerances& tol, const std::function<void(const std::string&)>& progress) {
+  auto say = [&](const std::string& s) { if (progress) progress(s); };
+  Report R;
+  R.input = input;
+  R.tolerances = tol;
+  data::Scenario sc = input.scenario;
+  if (input.kind == Input::Kind::RunFile && input.loaded && !input.loaded->t.empty()) {
+    // Re-simulate exactly the stored span (an interrupted file ends early).
+    sc.solver.t_final = input.loaded->t.back();
+  }
+  const Setup S(sc, tol);
+
+  // Levels located by root functions (SOLVER.md item 2).
+  std::vector<models::Threshold> thr;
+  if (S.arm) {
+    for (int i = 0; i < S.n; ++i) thr.push_back({"e1", i, tol["tracking.e1"]});
+    if (S.has_s)
+      for (int i = 0; i < S.n; ++i) thr.push_back({"s", i, tol["tracking.s"]});
+    if (S.has_aso) thr.push_back({"V1", 0, tol["reaching.band"]});
+  }
+  say(input.kind == Input::Kind::Scenario ? "verify: simulating the scenario with the verification levels as roots"
+                                          : "verify: re-simulating the stored scenario to locate the verification levels by roots");
+  std::vector<Sim> sims;
+  sims.push_back({input.kind == Input::Kind::Scenario ? "primary run (levels located)" : "re-simulation of the stored run (levels located)",
+                  data::simulate(sc, thr)});
+  R.located = sims.back().run;
+  if (solver::stop_requested()) { R.interrupted = true; return R; }
+  const View located = make_view(R.located);
+  const View primary = input.kind == Input::Kind::RunFile ? make_view(*input.loaded) : located;
+  const Eta eta = S.has_aso ? lyapunov_eta(S, primary) : Eta{};
+
+  // The other runs, in parallel. Each gets a wall-clock limit (20 times the primary run, at
+  // least 30 s, never above the scenario's own): a rerun that crawls is reported, not waited on.
+  const double aux_wall = std::max(30.0, 20.0 * R.located.wall_seconds);
+  std::vector<std::pair<std::string, std::future<data::RunResult>>> jobs;
+  auto launch = [&](std::string purpose, data::Scenario s, std::vector<models::Threshold> th = {}) {
+    say("verify: starting " + purpose);
+    if (!(s.solver.max_wall_seconds > 0) || s.solver.max_wall_seconds > aux_wall) s.solver.max_wall_seconds = aux_wall;
+    jobs.emplace_back(purpose, std::async(std::launch::async, [s = std::move(s), th = std::move(th)] { return data::simulate(s, th); }));
+  };
+  {
+    data::Scenario t = sc;
+    if (t.solver.mode == solver::Mode::Continuous || t.solver.mode == solver::Mode::Sampled) {
+      t.solver.rtol = std::max(1e-14, t.solver.rtol / tol["numerics.factor"]);
+      t.solver.atol = t.solver.atol / tol["numerics.factor"];
+    } else {
+      t.solver.step = t.solver.step / 10.0;
+    }
+    launch("self-convergence rerun", t);
+  }
+  if (sc.solver.mode == solver::Mode::Continuous) {
+    data::Scenario r = sc;
+    r.solver.mode = solver::Mode::RK4;
+    r.solver.step = tol["gap.step"];
+    launch("rk4 at the paper's step", r);
+    if (S.arm) {
+      data::Scenario s2 = sc;
+      s2.solver.mode = solver::Mode::Sampled;
+      s2.solver.step = tol["gap.step"];
+      launch("sampled-data at the paper's step", s2);
+    }
+  }
+  double band_p = NAN;
+  if (S.has_aso && eta.rows && eta.eta > tol["lyapunov.eta"]) {
+    band_p = std::pow(eta.eta / ((1 - tol["reaching.theta"]) * S.kappa), 1.0 / S.lambda);
+    launch("practical-band run (Theorem 1, η > 0)", sc, {{"V1", 0, band_p}});
+  }
+  const double reach_band = !S.arm && sc.approach.band > 0 ? sc.approach.band : tol["approach.band"];
+  if (!S.arm) {
+    data::Scenario a = sc;
+    a.approach.band = reach_band;
+    const double T = models::approach_reaching_time(sc.approach);
+    a.solver.t_final = std::max(a.solver.t_final, sc.solver.t0 + 2 * T + 1);
+    a.solver.output_dt = 0;
+    launch("reaching-time run (band located)", a);
+  }
+  for (auto& [purpose, fut] : jobs) {
+    sims.push_back({purpose, fut.get()});
+    say(fmt::format("verify: finished {} ({}, {:.2f} s)", purpose, solver::to_string(sims.back().run.summary.status), sims.back().run.wall_seconds));
+  }
+  if (solver::stop_requested()) { R.interrupted = true; return R; }
+  auto find = [&](const std::string& prefix) -> const Sim* {
+    for (const auto& s : sims)
+      if (s.purpose.rfind(prefix, 0) == 0) return &s;
+    return nullptr;
+  };
+  for (const auto& s : sims) R.simulations.push_back(sim_json(s));
+
+  R.checks.push_back(check_params(S));
+  R.checks.push_back(check_switching(S, primary));
+  R.checks.push_back(check_theorem1(S, located, eta, find("practical-band"), band_p, R.plot));
+  R.checks.push_back(check_lyapunov(S, primary, eta));
+  R.checks.push_back(check_settling(S, located, R.plot));
+  R.checks.push_back(check_theorem2(S, find("reaching-time"), reach_band));
+  R.checks.push_back(check_aso(S, primary, R.plot));
+  R.checks.push_back(check_nn(S, primary));
+  R.checks.push_back(check_chattering(S, primary, sc.solver.output_dt));
+  R.checks.push_back(check_saturation(S, primary));
+  R.checks.push_back(check_self_convergence(S, primary, find("self-convergence")));
+  R.checks.push_back(check_gap(S, primary, sc, find("rk4"), find("sampled-data")));
+  R.plot["phi_min"] = tol["nn.phi_min"];
+  // A run that did not finish cannot support any claim: say so on every check.
+  if (!primary.complete)
+    for (auto& c : R.checks)
+      if (c.status == Status::Pass)
+        c.status = Status::Warn, c.explanation += fmt::format(" (The run itself stopped early: {}.)", primary.status);
+  return R;
+}
+
+}  // namespace settle::verify
