@@ -149,6 +149,18 @@ TEST(Verify, ExactModelMeetsTheorem1) {
   fs::remove_all(d);
 }
 
+// Theorem 1 with a band V1 cannot reach (it stays >= 1/2 zeta0^2 once zeta froze) on a run
+// longer than the eq 36 bound: the reaching claim fails.
+TEST(Verify, UnreachableBandFailsTheorem1) {
+  const auto d = tmpdir("band");
+  const auto v = verify(scen("paper_case2_aso") + kExactCase2 + " --set solver.t_final=4 --tol reaching.band=1e-30 --no-figures", d);
+  ASSERT_EQ(v.out.code, 0) << v.out.text;
+  EXPECT_EQ(v.status.at("lyapunov.inequality"), "pass") << v.out.text;
+  EXPECT_EQ(v.status.at("reaching.theorem1"), "fail") << v.out.text;
+  EXPECT_EQ(v.check("reaching.theorem1")["details"]["t_band"], nullptr);
+  fs::remove_all(d);
+}
+
 // Continuous Ξ passes the continuity check; sigma1 off its identity fails the parameter check;
 // a settling band the run cannot meet fails; a network that keeps its widths stays alive.
 TEST(Verify, ContinuousXiAndBrokenIdentity) {
