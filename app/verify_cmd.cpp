@@ -161,6 +161,13 @@ int run_verify(const VerifyArgs& a) {
     fmt::print(stderr, "settle: interrupted by signal {} during verification; no report written\n", sig);
     return 128 + (sig > 0 ? sig : 2);
   }
+  // A signal after the runs: still write nothing (docs/verify.md).
+  auto interrupted = [&]() -> int {
+    const int sig = solver::stop_requested();
+    if (sig > 0) fmt::print(stderr, "settle: interrupted by signal {} during verification; no report written\n", sig);
+    return sig > 0 ? 128 + sig : 0;
+  };
+  if (const int rc = interrupted()) return rc;
   std::string run_file = a.input;
   std::vector<std::pair<std::string, std::string>> figures;
   std::string note;
@@ -171,6 +178,7 @@ int run_verify(const VerifyArgs& a) {
     }
     if (a.figures) figures = render_figures(run_file, dir, report.plot, &note);
     else note = "Figures were not requested (--no-figures).";
+    if (const int rc = interrupted()) return rc;
     if (!note.empty() && a.figures) fmt::print(stderr, "settle: warning: {}\n", note);
     verify::write_reports(report, dir, figures, note);
   } catch (const std::exception& e) {

@@ -346,9 +346,18 @@ def finish(fig, axes, run, title, outdir, stem):
     fig.tight_layout(rect=(0, bottom, 1, 1))
     for ext in ("png", "svg"):
         path = os.path.join(outdir, f"{stem}.{ext}")
-        try:
-            fig.savefig(path, dpi=130)
+        tmp = os.path.join(outdir, f".{stem}.{ext}.tmp")
+        try:  # complete or absent: a temporary name, flushed, then renamed
+            with open(tmp, "wb") as f:
+                fig.savefig(f, dpi=130, format=ext)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
         except OSError as e:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
             die(f"{path}: cannot write ({e.strerror or e})")
         print(f"wrote {path}")
     plt.close(fig)

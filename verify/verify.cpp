@@ -96,9 +96,7 @@ void Tolerances::set(const std::string& kv) {
                            key == "switching.tau_jump";
   if (key == "reaching.theta" && !(v > 0 && v < 1))
     throw data::InputError(fmt::format("--tol {}: expected a number in (0, 1) (got {})", key, text));
-  if (key == "lyapunov.eta") {
-    // any finite number
-  } else if (may_be_zero ? v < 0 : !(v > 0)) {
+  if (may_be_zero ? v < 0 : !(v > 0)) {
     throw data::InputError(fmt::format("--tol {}: expected a number {} 0 (got {})", key, may_be_zero ? ">=" : ">", text));
   }
   if (key == "numerics.factor" && !(v > 1))
@@ -418,8 +416,14 @@ Eta lyapunov_eta(const Setup& S, const View& v) {
   for (std::size_t k = 0; k < v.rows(); ++k) {
     const double f = View::at(*Vd, k) + S.kappa * std::pow(std::max(0.0, View::at(*V, k)), S.lambda);
     ++e.rows;
-    if (f > 0) ++e.violated;
-    if (f > e.eta) { e.eta = f; e.t = (*v.t)[k]; }
+    if (!(f <= 0)) ++e.violated;  // NaN counts as a violation
+    if (std::isnan(f)) {
+      if (e.eta != INFINITY) e.t = (*v.t)[k];
+      e.eta = INFINITY;
+    } else if (f > e.eta) {
+      e.eta = f;
+      e.t = (*v.t)[k];
+    }
   }
   return e;
 }
@@ -429,6 +433,7 @@ CheckResult check_lyapunov(const Setup& S, const View& v, const Eta& e) {
   if (!S.has_aso)
     return na(id, title, fmt::format("Theorem 1 is stated for the ASO controller (eq 49); {} has no ζ, k1 or K2", S.controller()));
   if (!e.rows) return na(id, title, "the run has no V1 / V1_dot rows");
+  if (!(S.kappa > 0)) return na(id, title, "κ = 2^λ min(min K2, min k1) = 0: Theorem 1 gives no bound (a zero entry of K2 or k1)");
   CheckResult c;
   c.id = id;
   c.title = title;
@@ -457,6 +462,7 @@ CheckResult check_theorem1(const Setup& S, const View& located, const Eta& e, co
     return na(id, title, fmt::format("Theorem 1 is stated for the ASO controller (eq 49); {} has no ζ, k1 or K2", S.controller()));
   const data::Channel* V = located.get("V1");
   if (!V || !located.rows() || !e.rows) return na(id, title, "the run has no V1 rows");
+  if (!(S.kappa > 0)) return na(id, title, "κ = 2^λ min(min K2, min k1) = 0: eq 36 gives no bound (a zero entry of K2 or k1)");
   CheckResult c;
   c.id = id;
   c.title = title;
@@ -474,7 +480,7 @@ CheckResult check_theorem1(const Setup& S, const View& located, const Eta& e, co
   if (e.eta <= S.tol["lyapunov.eta"]) {
     c.measured = q(t_band ? *t_band : NAN, t_band ? "V1 ≤ band from " + sec(*t_band) : "band not reached");
     c.bound = q(T36, "T ≤ " + sec(T36) + " (eq 36)");
-    if (t_band && *t_band <= T36) {
+    if (t_band && *t_band - located.t0 <= T36) {
       c.status = Status::Pass;
       c.evidence = fmt::format("V1(0) = {}; V1 stays ≤ {} from t = {} (ratio to the bound {:.3g})", g6(V0), g6(band), sec(*t_band), (*t_band - located.t0) / T36);
       c.explanation = "V̇1 ≤ −κV1^λ holds on this run (η at most lyapunov.eta), so eq 36 applies, and V1 entered the band within its bound.";
@@ -545,9 +551,10 @@ CheckResult check_settling(const Setup& S, const View& v, json& plot) {
   double worst = v.t0;
   std::string bad;
   json pe1 = json::array(), ps = json::array();
+  bool missing = false;
   auto one = [&](const std::string& sig, int i, double level, json& plot_list) {
     const data::Channel* ch = v.get(sig);
-    if (!ch || !v.rows()) return;
+    if (!ch || !v.rows()) { missing = true; return; }
     const bool in0 = std::abs(View::at(*ch, 0, i)) <= level;
     const auto t = settled_after(v, "threshold_" + sig, i, in0);
     const bool ok = t && v.t_end - *t >= hold;
@@ -562,6 +569,7 @@ CheckResult check_settling(const Setup& S, const View& v, json& plot) {
   for (int i = 0; i < S.n; ++i) one("e1", i, e1tol, pe1);
   if (S.has_s)
     for (int i = 0; i < S.n; ++i) one("s", i, stol, ps);
+  if (missing) return na(id, title, "the located run has no rows of e1 or s");
   c.details["levels"] = per;
   plot["e1_tol"] = json::array();
   for (int i = 0; i < S.n; ++i) plot["e1_tol"].push_back(e1tol);
@@ -595,6 +603,8 @@ CheckResult check_theorem2(const Setup& S, const Sim* reach, double band) {
   c.id = id;
   c.title = title;
   const auto& A = S.sc.approach;
+  if (!(std::abs(A.s0) > band))
+    return na(id, title, fmt::format("|s(0)| = {} is already inside the band {}: there is no reaching time to measure", g6(std::abs(A.s0)), g6(band)));
   const double T = models::approach_reaching_time(A);
   const double rel = S.tol["approach.rel"];
   c.inputs = {{"s0", A.s0}, {"rho1", A.rho1}, {"rho2", A.rho2}, {"eps", A.eps}, {"alpha", A.alpha}, {"beta", A.beta},
@@ -736,7 +746,11 @@ CheckResult check_nn(const Setup& S, const View& v) {
     for (std::size_t k = 0; k < v.rows(); ++k) {
       if ((*v.kind)[k] != 0) continue;
       const double t = (*v.t)[k];
-      while (t >= w0 + W) { flush(w0 + W); w0 += W; }
+      if (t >= w0 + W) {  // close the window; skip empty ones in one jump
+        flush(w0 + W);
+        w0 = t0 + std::floor((t - t0) / W) * W;
+        if (!(t < w0 + W) || !(w0 <= t)) w0 = t;
+      }
       for (int i = 0; i < Fd->width(); ++i) {
         const double d = View::at(*Fh, k, i) - View::at(*Fd, k, i);
         num2 += d * d;
@@ -857,6 +871,7 @@ CheckResult check_saturation(const Setup& S, const View& v) {
         if (d > deep) { deep = d; deep_t = (*v.t)[k]; }
       }
     per.push_back({{"joint", i + 1}, {"fraction", num(f)}, {"deepest", deep}, {"deepest_at", deep_t}});
+    if (std::isnan(f)) return na(id, title, fmt::format("the run has no saturated-time metric for joint {}", i + 1));
     if (f > worst) { worst = f; wj = i; }
   }
   c.details = {{"joints", per}, {"note", "fractions from the error-controlled quadrature T_sat; depth max(|τ_c| − τ_max) over the recorded rows"}};
@@ -1037,7 +1052,18 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
   auto launch = [&](std::string purpose, data::Scenario s, std::vector<models::Threshold> th = {}) {
     say("verify: starting " + purpose);
     if (!(s.solver.max_wall_seconds > 0) || s.solver.max_wall_seconds > aux_wall) s.solver.max_wall_seconds = aux_wall;
-    jobs.emplace_back(purpose, std::async(std::launch::async, [s = std::move(s), th = std::move(th)] { return data::simulate(s, th); }));
+    // A rerun that throws is a failed, recorded simulation, not the end of the verification.
+    jobs.emplace_back(purpose, std::async(std::launch::async, [s = std::move(s), th = std::move(th)] {
+                        try {
+                          return data::simulate(s, th);
+                        } catch (const std::exception& e) {
+                          data::RunResult r;
+                          r.scenario = s;
+                          r.summary.status = solver::Status::SolverFailure;
+                          r.summary.message = e.what();
+                          return r;
+                        }
+                      }));
   };
   {
     data::Scenario t = sc;
@@ -1062,9 +1088,9 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
     }
   }
   double band_p = NAN;
-  if (S.has_aso && eta.rows && eta.eta > tol["lyapunov.eta"]) {
+  if (S.has_aso && eta.rows && S.kappa > 0 && eta.eta > tol["lyapunov.eta"] && std::isfinite(eta.eta)) {
     band_p = std::pow(eta.eta / ((1 - tol["reaching.theta"]) * S.kappa), 1.0 / S.lambda);
-    launch("practical-band run (Theorem 1, η > 0)", sc, {{"V1", 0, band_p}});
+    if (std::isfinite(band_p) && band_p > 0) launch("practical-band run (Theorem 1, η > 0)", sc, {{"V1", 0, band_p}});
   }
   const double reach_band = !S.arm && sc.approach.band > 0 ? sc.approach.band : tol["approach.band"];
   if (!S.arm) {
@@ -1101,10 +1127,11 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
   R.checks.push_back(check_gap(S, primary, sc, find("rk4"), find("sampled-data")));
   R.plot["phi_min"] = tol["nn.phi_min"];
   // A run that did not finish cannot support any claim: say so on every check.
-  if (!primary.complete)
+  if (!primary.complete || !located.complete)
     for (auto& c : R.checks)
       if (c.status == Status::Pass)
-        c.status = Status::Warn, c.explanation += fmt::format(" (The run itself stopped early: {}.)", primary.status);
+        c.status = Status::Warn,
+        c.explanation += fmt::format(" (The run itself stopped early: {}.)", !primary.complete ? primary.status : located.status);
   return R;
 }
 
