@@ -675,12 +675,10 @@ CheckResult check_aso(const Setup& S, const View& v, json& plot) {
     if (after > after_max) { after_max = after; after_joint = i; }
     total_max = std::max(total_max, total);
   }
-  if (const data::Channel* tc = v.get("tau_c"))
-    for (std::size_t k = 0; k < v.rows(); ++k)
-      for (int i = 0; i < S.n; ++i) {
-        const double d = std::abs(View::at(*tc, k, i)) - S.sc.plant.tau_max[i];
-        if (d > deepest) { deepest = d; deep_t = (*v.t)[k]; deep_joint = i; }
-      }
+  for (int i = 0; i < S.n; ++i) {
+    const auto dd = deepest_saturation(v, i, S.sc.plant.tau_max[i]);
+    if (dd.depth > deepest) { deepest = dd.depth; deep_t = dd.t; deep_joint = i; }
+  }
   c.inputs = {{"zeta0", C.zeta0}, {"zeta_init_norm", z0}, {"sat_after_freeze_accepted", S.tol["aso.sat_after_freeze"]}};
   c.details = {{"active_interval", {v.t0, freeze ? *freeze : v.t_end}},
                {"frozen_from", freeze ? json(*freeze) : json(nullptr)},
@@ -861,16 +859,10 @@ CheckResult check_saturation(const Setup& S, const View& v) {
   json per = json::array();
   double worst = 0;
   int wj = 0;
-  const data::Channel* tc = v.get("tau_c");
   for (int i = 0; i < S.n; ++i) {
     const double f = i < static_cast<int>(v.metrics->saturated_fraction.size()) ? v.metrics->saturated_fraction[i] : NAN;
-    double deep = 0, deep_t = 0;
-    if (tc)
-      for (std::size_t k = 0; k < v.rows(); ++k) {
-        const double d = std::abs(View::at(*tc, k, i)) - S.sc.plant.tau_max[i];
-        if (d > deep) { deep = d; deep_t = (*v.t)[k]; }
-      }
-    per.push_back({{"joint", i + 1}, {"fraction", num(f)}, {"deepest", deep}, {"deepest_at", deep_t}});
+    const auto dd = deepest_saturation(v, i, S.sc.plant.tau_max[i]);
+    per.push_back({{"joint", i + 1}, {"fraction", num(f)}, {"deepest", dd.depth}, {"deepest_at", dd.t}});
     if (std::isnan(f)) return na(id, title, fmt::format("the run has no saturated-time metric for joint {}", i + 1));
     if (f > worst) { worst = f; wj = i; }
   }

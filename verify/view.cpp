@@ -88,4 +88,15 @@ std::vector<std::pair<double, double>> saturation_intervals(const View& v, int j
   return out;
 }
 
+SaturationDepth deepest_saturation(const View& v, int joint, double tau_max) {
+  SaturationDepth d{0.0, v.t0};
+  const data::Channel* tc = v.get("tau_c");
+  if (!tc) return d;
+  for (std::size_t k = 0; k < v.rows(); ++k) {
+    const double x = std::abs(View::at(*tc, k, joint)) - tau_max;
+    if (x > d.depth) d = {x, (*v.t)[k]};
+  }
+  return d;
+}
+
 }  // namespace settle::verify

@@ -47,4 +47,11 @@ std::optional<double> settled_after(const View& v, const std::string& kind, int 
 // commanded torque at t0.
 std::vector<std::pair<double, double>> saturation_intervals(const View& v, int joint, double tau_max);
 
+// The deepest saturation of joint i, max(|tau_c,i| - tau_max, 0) over the recorded rows, and
+// the first row time where it occurs (0 and t = t0 when it never saturates).
+struct SaturationDepth {
+  double depth = 0.0, t = 0.0;
+};
+SaturationDepth deepest_saturation(const View& v, int joint, double tau_max);
+
 }  // namespace settle::verify
