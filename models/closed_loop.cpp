@@ -82,6 +82,7 @@ ClosedLoop::ClosedLoop(const PlantParams& plant, const ReferenceParams& ref,
   }
   if (const Block* b = signals_.find("F_hat")) sig_Fhat_ = b->offset;
   held_signals_.assign(signals_.size(), 0.0);
+  rates_xdot_.assign(static_cast<std::size_t>(states_.size()), 0.0);
   tau_c_.setZero(n_);
   tau_m_.setZero(n_);
   held_tau_c_.setZero(n_);
@@ -122,6 +123,7 @@ void ClosedLoop::evaluate(double t, const double* x, const int* sides, bool want
                           double* xdot) {
   const std::size_t nx = static_cast<std::size_t>(states_.size()), nr = roots_.specs.size();
   const bool same_point = cache_valid_ && cache_t_ == t && cache_held_ == held_ &&
+                          cache_epoch_ == sliding_epoch() &&
                           std::equal(x, x + nx, cache_x_.begin()) &&
                           std::equal(sides, sides + nr, cache_sides_.begin());
   if (same_point && (!want_derivs || cache_derivs_)) {
@@ -175,6 +177,7 @@ void ClosedLoop::evaluate_command(double t, const double* x, const int* sides) {
   cache_valid_ = true;
   cache_t_ = t;
   cache_held_ = held_;
+  cache_epoch_ = sliding_epoch();
   cache_derivs_ = false;
   cache_x_.assign(x, x + nx);
   cache_sides_.assign(sides, sides + nr);
@@ -218,6 +221,11 @@ void ClosedLoop::root_values(double t, const double* x, const int* sides, double
     g[root_thr_ + static_cast<int>(k)] = std::abs(val) - th.level;
   }
   controller_->root_values(ctx_, x, sides, g);
+}
+
+void ClosedLoop::root_rates(double t, const double* x, const int* sides, double* gdot) {
+  evaluate(t, x, sides, true, rates_xdot_.data());
+  controller_->root_rates(ctx_, x, sides, gdot);
 }
 
 void ClosedLoop::sample(double t, double* x, const int* sides, double h) {

@@ -53,6 +53,9 @@ class Controller {
   // Values of its own roots (after command()), written at g[first_root...].
   virtual void root_values(const LoopContext& c, const double* x, const int* sides,
                            double* g) = 0;
+  // Filippov roots (RootSpec::filippov): g' of each of its filippov roots, after
+  // derivatives() at the same point, written at g[first_root...].
+  virtual void root_rates(const LoopContext& c, const double* x, const int* sides, double* gdot) {}
   // Its declared signals from the last command()/derivatives(), written into the flat
   // signal vector.
   virtual void signals(double* out) const = 0;
@@ -90,6 +93,7 @@ class ClosedLoop final : public solver::HybridSystem {
   int rhs(double t, const double* x, const int* sides, double* xdot) override;
   int quadrature_rhs(double t, const double* x, const int* sides, double* qdot) override;
   void root_values(double t, const double* x, const int* sides, double* g) override;
+  void root_rates(double t, const double* x, const int* sides, double* gdot) override;
   bool supports_sampling() const override { return true; }
   void sample(double t, double* x, const int* sides, double h) override;
   void sample_commit(double* x) override;
@@ -145,11 +149,13 @@ class ClosedLoop final : public solver::HybridSystem {
   VecN held_tau_c_, held_tau_m_;
   std::vector<double> held_signals_;
   std::vector<double> pending_;      // z_{k+1} - z_k of the controller states
+  std::vector<double> rates_xdot_;   // root_rates() workspace
   bool have_held_ = false;
   // Cache of the last evaluation point: CVODES evaluates the quadrature integrands and the
   // root functions at the same (t, y) after each step; the controller runs once for both.
   bool cache_valid_ = false, cache_derivs_ = false, cache_held_ = false;
   double cache_t_ = 0.0;
+  unsigned long cache_epoch_ = 0;    // the sliding values' epoch (HybridSystem)
   std::vector<double> cache_x_, cache_xdot_;
   std::vector<int> cache_sides_;
 };

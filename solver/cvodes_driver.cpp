@@ -52,6 +52,7 @@ class CvodesRun {
   }
   static int fq_cb(realtype t, N_Vector y, N_Vector qd, void* ud) {
     auto* self = static_cast<CvodesRun*>(ud);
+    if (!self->rec_.prepare(t, NV_DATA_S(y))) return 1;
     return self->sys_.quadrature_rhs(t, NV_DATA_S(y), self->rec_.sides.data(), NV_DATA_S(qd));
   }
   static int g_cb(realtype t, N_Vector y, realtype* g, void* ud) {
@@ -72,6 +73,7 @@ class CvodesRun {
     if (stop_requested()) return -1;  // unrecoverable: CVode returns at once
     const double* x = NV_DATA_S(y);
     double* xd = NV_DATA_S(yd);
+    if (!rec_.prepare(t, x)) return 1;  // sliding values not solvable here: a smaller step
     const int r = sys_.rhs(t, x, rec_.sides.data(), xd);
     if (r != 0) return r;
     for (std::size_t i = 0; i < nx_; ++i) {

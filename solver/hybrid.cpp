@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 namespace settle::solver {
 
@@ -74,6 +75,10 @@ bool Options::IsValid(std::string* error) const {
   if (mode != Mode::Continuous && (t_final - t0) / step > 1e9)
     return fail("step gives more than 1e9 samples or steps");
   return true;
+}
+
+void HybridSystem::root_rates(double, const double*, const int*, double*) {
+  throw std::logic_error("a system with filippov roots must implement root_rates()");
 }
 
 void sides_from_state(HybridSystem& sys, double t, const double* x, std::vector<int>& sides,

@@ -49,6 +49,14 @@ struct RootSpec {
   // The side when g is exactly 0: the closed branch of the law (Theta and Xi take their inner
   // branch for |x| <= eps, the ASO is frozen for ||zeta|| <= zeta0, MODEL.md §4, §6, §8).
   int tie_side = +1;
+  // A sign() switch (SOLVER.md item 4): g is the switching function and the vector field
+  // depends on the side only through the value the system reads with switch_value(), and
+  // affinely. In continuous mode, where the field on both sides points into g = 0, the
+  // solver holds the trajectory on the surface: the side becomes 0 (sliding) and the value is
+  // the Filippov / equivalent value lambda in (-1, 1) that keeps g' = 0, solved jointly for
+  // every sliding root; the run leaves the surface when |lambda| reaches 1. Such a system
+  // must implement root_rates().
+  bool filippov = false;
 };
 
 // The side of a root whose value is g.
@@ -75,6 +83,24 @@ class HybridSystem {
   // Root function values for the given sides (a root may depend on other roots' sides).
   virtual void root_values(double t, const double* x, const int* sides, double* g) = 0;
 
+  // --- Filippov sliding (RootSpec::filippov) ------------------------------------------
+  // The time derivative g'_i along the vector field at (t, x, sides) of every filippov root
+  // (other entries are ignored). Called only for systems that declare filippov roots.
+  virtual void root_rates(double t, const double* x, const int* sides, double* gdot);
+  // The value a filippov root's sign() takes: its side, or lambda_i while it slides.
+  double switch_value(const int* sides, int i) const {
+    if (sides[i] != 0) return static_cast<double>(sides[i]);
+    const auto k = static_cast<std::size_t>(i);
+    return k < sliding_.size() ? sliding_[k] : 0.0;  // 0 before the solver set any value
+  }
+  // Set by the solver before every evaluation while some root slides. The epoch changes with
+  // every call, so that a system caching its evaluations can tell two lambdas apart.
+  void set_sliding_values(const std::vector<double>& lambda) {
+    sliding_ = lambda;
+    ++sliding_epoch_;
+  }
+  unsigned long sliding_epoch() const { return sliding_epoch_; }
+
   // A discontinuity in time (a reference step at t_s) is a root t - t_s with a side like
   // any other: CVODES locates it exactly and the right-hand side stays left-continuous.
 
@@ -91,6 +117,10 @@ class HybridSystem {
   // Write the pending controller update into x (called at the next sample, and at the end).
   virtual void sample_commit(double* x) {}
   virtual void set_held(bool on) {}
+
+ private:
+  std::vector<double> sliding_;
+  unsigned long sliding_epoch_ = 0;
 };
 
 // One recorded event.
@@ -100,8 +130,16 @@ struct Event {
   int direction = 0;      // +1: g rose through 0, -1: g fell through 0
   bool located = true;    // false: a jump (side disagreed after another event), or a
                           // fixed-step branch change (no location)
+  int side = 0;           // the side after the event (0: the root now slides)
+  int old_side = 0;       // the side before it (0: the root was sliding and left)
   std::vector<double> x;  // state at the event
 };
+
+// The kind an event is reported under: its root's kind, with "_slide" when a filippov root
+// starts to slide and "_leave" when it leaves the surface.
+inline std::string event_kind(const RootSpec& r, const Event& e) {
+  return r.kind + (e.side == 0 ? "_slide" : (e.old_side == 0 ? "_leave" : ""));
+}
 
 enum class Method { BDF, Adams };
 enum class Mode { Continuous, Sampled, Euler, RK4 };
@@ -157,6 +195,8 @@ struct Statistics {
   long reinits = 0;
   long ignored_redetections = 0;
   long samples = 0;
+  long sliding_entries = 0;    // filippov roots that started to slide
+  long sliding_solves = 0;     // equivalent-value solves (each costs k + 1 right-hand sides)
   std::map<std::string, long> events_by_kind;
   double wall_seconds = 0.0;
 };

@@ -35,6 +35,12 @@ class Recorder {
   // as unlocated events.
   void update_sides_fixed_step(double t);
 
+  // Filippov sliding (SOLVER.md item 4). While some root slides, set the system's
+  // equivalent values for (t, xs) before any evaluation there; false when they cannot be
+  // solved (the surface lost its transversality: the caller fails the evaluation).
+  bool any_sliding() const { return !sliding_.empty(); }
+  bool prepare(double t, const double* xs);
+
   double next_output_time() const;
   void emit_output(double t);  // a uniform output row at t (advances the output clock)
   void emit(double t, int kind);
@@ -48,6 +54,13 @@ class Recorder {
   // as an unlocated event.
   void settle(double t, bool keep_on_zero, bool skip_plant);
   void zeno_check(double t);
+  // Solve lambda for the roots in `set` at (t, xs) into lam_ (B holds dg'/dlambda); false
+  // when singular.
+  bool solve_lambda(double t, const double* xs, const std::vector<int>& set);
+  // A filippov root i at a located crossing (or exactly zero at the start): slide if the
+  // field on both sides points into the surface, jointly with the roots already sliding.
+  bool try_slide(double t, std::size_t i);
+  void rebuild_sliding();
 
   HybridSystem& sys_;
   const Options& opts_;
@@ -55,6 +68,13 @@ class Recorder {
   std::vector<double> g_;
   std::deque<double> recent_;
   long k_out_ = 1;
+  std::vector<int> sliding_;           // indices of the sliding roots
+  std::vector<double> lam_, B_, f_, r0_, rj_;
+  std::vector<int> trial_sides_;
+  std::vector<char> skip_;             // roots settle() leaves alone (a sliding root just left)
+  bool lam_valid_ = false;             // lam_ solved at (lam_t_, lam_x_) for sliding_
+  double lam_t_ = 0.0;
+  std::vector<double> lam_x_;
   double t0_ = 0.0;
 };
 

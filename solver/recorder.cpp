@@ -16,10 +16,14 @@ void Recorder::start(double t0) {
   q.assign(sys_.num_quadratures(), 0.0);
   sys_.initial_state(t0, x.data());
   sides.assign(sys_.roots().size(), 0);
+  sliding_.clear();
+  skip_.assign(sys_.roots().size(), 0);
+  lam_.assign(sys_.roots().size(), 0.0);
+  lam_valid_ = false;
   sides_from_state(sys_, t0, x.data(), sides, g_);
-  resolve_zero_sides(t0);
   summary = Summary{};
   summary.options = opts_;
+  resolve_zero_sides(t0);
 }
 
 void Recorder::resolve_zero_sides(double t0) {
@@ -31,6 +35,12 @@ void Recorder::resolve_zero_sides(double t0) {
   const double dt = 1e-8 * std::max(1.0, std::abs(t0));
   for (std::size_t i = 0; i < specs.size(); ++i) {
     if (g_[i] != 0.0 || (specs[i].latched && sides[i] == specs[i].latch_side)) continue;
+    if (specs[i].filippov && try_slide(t0, i)) {  // starts on the surface, held there
+      sides[i] = 0;
+      rebuild_sliding();
+      ++summary.stats.sliding_entries;
+      continue;
+    }
     for (int cand : {+1, -1}) {
       std::vector<int> trial = sides;
       trial[i] = cand;
@@ -39,31 +49,133 @@ void Recorder::resolve_zero_sides(double t0) {
       sys_.root_values(t0 + dt, xt.data(), trial.data(), gt.data());
       if ((gt[i] > 0.0 ? 1 : -1) == cand && gt[i] != 0.0) { sides[i] = cand; break; }
     }
-    // Neither side is consistent: the flow holds the surface (sticking, sliding) or does not
-    // leave it (a frozen ball): the tie side stays. Filippov sliding is a later extension.
+    // Neither side is consistent: the flow holds the surface (sticking) or does not leave
+    // it (a frozen ball): the tie side stays.
   }
+}
+
+void Recorder::rebuild_sliding() {
+  sliding_.clear();
+  const auto& specs = sys_.roots();
+  for (std::size_t i = 0; i < specs.size(); ++i)
+    if (specs[i].filippov && sides[i] == 0) sliding_.push_back(static_cast<int>(i));
+  lam_valid_ = false;
+}
+
+bool Recorder::solve_lambda(double t, const double* xs, const std::vector<int>& set) {
+  const std::size_t nr = sys_.roots().size(), k = set.size();
+  trial_sides_ = sides;
+  for (int i : set) trial_sides_[static_cast<std::size_t>(i)] = 0;
+  lam_.assign(nr, 0.0);
+  r0_.assign(nr, 0.0);
+  rj_.assign(nr, 0.0);
+  B_.assign(k * k, 0.0);
+  ++summary.stats.sliding_solves;
+  // g' is affine in lambda: g'(lambda) = r0 + B lambda, B's column j = g'(e_j) - g'(0).
+  sys_.set_sliding_values(lam_);
+  sys_.root_rates(t, xs, trial_sides_.data(), r0_.data());
+  for (std::size_t j = 0; j < k; ++j) {
+    lam_[static_cast<std::size_t>(set[j])] = 1.0;
+    sys_.set_sliding_values(lam_);
+    sys_.root_rates(t, xs, trial_sides_.data(), rj_.data());
+    lam_[static_cast<std::size_t>(set[j])] = 0.0;
+    for (std::size_t a = 0; a < k; ++a) {
+      const auto ia = static_cast<std::size_t>(set[a]);
+      B_[a * k + j] = rj_[ia] - r0_[ia];
+    }
+  }
+  // B lambda = -r0 by Gaussian elimination with partial pivoting (k is the joint count).
+  std::vector<double> A = B_, b(k);
+  double scale = 0.0;
+  for (double v : A) scale = std::max(scale, std::abs(v));
+  for (std::size_t a = 0; a < k; ++a) b[a] = -r0_[static_cast<std::size_t>(set[a])];
+  if (!(scale > 0.0) || !std::isfinite(scale)) return false;
+  for (std::size_t c = 0; c < k; ++c) {
+    std::size_t p = c;
+    for (std::size_t r = c + 1; r < k; ++r)
+      if (std::abs(A[r * k + c]) > std::abs(A[p * k + c])) p = r;
+    if (!(std::abs(A[p * k + c]) > 1e-13 * scale)) return false;
+    if (p != c) {
+      for (std::size_t j = 0; j < k; ++j) std::swap(A[c * k + j], A[p * k + j]);
+      std::swap(b[c], b[p]);
+    }
+    for (std::size_t r = c + 1; r < k; ++r) {
+      const double m = A[r * k + c] / A[c * k + c];
+      for (std::size_t j = c; j < k; ++j) A[r * k + j] -= m * A[c * k + j];
+      b[r] -= m * b[c];
+    }
+  }
+  for (std::size_t c = k; c-- > 0;) {
+    double v = b[c];
+    for (std::size_t j = c + 1; j < k; ++j) v -= A[c * k + j] * b[j];
+    b[c] = v / A[c * k + c];
+  }
+  for (std::size_t a = 0; a < k; ++a) {
+    if (!std::isfinite(b[a])) return false;
+    lam_[static_cast<std::size_t>(set[a])] = b[a];
+  }
+  sys_.set_sliding_values(lam_);
+  return true;
+}
+
+bool Recorder::prepare(double t, const double* xs) {
+  if (sliding_.empty()) return true;
+  const std::size_t nx = x.size();
+  if (lam_valid_ && lam_t_ == t && std::equal(xs, xs + nx, lam_x_.begin())) return true;
+  lam_valid_ = false;
+  if (!solve_lambda(t, xs, sliding_)) return false;
+  lam_valid_ = true;
+  lam_t_ = t;
+  lam_x_.assign(xs, xs + nx);
+  return true;
+}
+
+bool Recorder::try_slide(double t, std::size_t i) {
+  if (opts_.mode != Mode::Continuous || held) return false;
+  std::vector<int> set = sliding_;
+  set.push_back(static_cast<int>(i));
+  lam_valid_ = false;
+  const std::size_t k = set.size();
+  bool ok = solve_lambda(t, x.data(), set);
+  // Attractive on both sides (dg'/dlambda < 0: the + side pushes down, the - side up) and
+  // the equivalent value strictly inside (-1, 1) for every root of the set.
+  for (std::size_t a = 0; ok && a < k; ++a) {
+    ok = B_[a * k + a] < 0.0 && std::abs(lam_[static_cast<std::size_t>(set[a])]) < 1.0;
+  }
+  if (!ok) {
+    lam_valid_ = false;
+    prepare(t, x.data());  // the old set's values again
+    return false;
+  }
+  lam_valid_ = false;  // the caller switches the side; the set is rebuilt and re-solved
+  return true;
 }
 
 void Recorder::masked_roots(double t, const double* xs, double* g) {
   const auto& specs = sys_.roots();
+  const bool solved = prepare(t, xs);
   sys_.root_values(t, xs, sides.data(), g);
   for (std::size_t i = 0; i < specs.size(); ++i) {
     if (specs[i].latched && sides[i] == specs[i].latch_side) g[i] = specs[i].latch_side;
     else if (held && !specs[i].plant) g[i] = 1.0;
+    // A sliding root leaves when its equivalent value reaches +-1 (or cannot be solved).
+    else if (specs[i].filippov && sides[i] == 0) g[i] = solved ? 1.0 - std::abs(lam_[i]) : -1.0;
   }
 }
 
 bool Recorder::switch_side(double t, std::size_t i, int s, bool located, int direction) {
   if (sides[i] == s) return false;
-  sides[i] = s;
   Event e;
+  e.old_side = sides[i];
+  e.side = s;
+  sides[i] = s;
   e.t = t;
   e.root = static_cast<int>(i);
   e.direction = direction;
   e.located = located;
   if (opts_.record_event_states) e.x = x;
   summary.events.push_back(std::move(e));
-  ++summary.stats.events_by_kind[sys_.roots()[i].kind];
+  ++summary.stats.events_by_kind[event_kind(sys_.roots()[i], summary.events.back())];
   if (static_cast<long>(summary.events.size()) >= opts_.max_events && summary.status == Status::Ok) {
     summary.status = Status::EventLimit;
     summary.message = "event limit of " + std::to_string(opts_.max_events) + " reached at t = " +
@@ -83,6 +195,7 @@ void Recorder::settle(double t, bool keep_on_zero, bool skip_plant) {
     for (std::size_t i = 0; i < specs.size(); ++i) {
       if (specs[i].latched && sides[i] == specs[i].latch_side) continue;
       if ((held && !specs[i].plant) || (skip_plant && specs[i].plant)) continue;
+      if (specs[i].filippov && (sides[i] == 0 || skip_[i])) continue;  // sliding / just left
       if (keep_on_zero && g_[i] == 0.0) continue;  // on the surface: keep the side it came from
       const int s = side_of(specs[i], g_[i]);
       if (s == sides[i]) continue;
@@ -110,10 +223,22 @@ bool Recorder::handle_roots(double t, const int* found) {
   const auto& specs = sys_.roots();
   const std::vector<int> old_sides = sides;
   bool changed = false, terminal = false;
+  prepare(t, x.data());  // the sliding values at the event, for the exits and the left row
+  const std::vector<double> lam_event = lam_;
+  skip_.assign(specs.size(), 0);
   for (std::size_t i = 0; i < specs.size(); ++i) {
     if (found[i] == 0) continue;
     const int d = found[i] > 0 ? 1 : -1;
-    if (switch_side(t, i, d, true, d)) {
+    int to = d;
+    if (specs[i].filippov && sides[i] == 0) {
+      to = lam_event[i] >= 0.0 ? 1 : -1;  // leaves to the side its value reached
+      skip_[i] = 1;                       // g = s is still at round-off: keep that side
+    } else if (specs[i].filippov && try_slide(t, i)) {
+      to = 0;
+      ++summary.stats.sliding_entries;
+    }
+    if (switch_side(t, i, to, true, d)) {
+      if (specs[i].filippov) rebuild_sliding();
       changed = true;
       terminal = terminal || specs[i].terminal;
     } else {
@@ -125,13 +250,19 @@ bool Recorder::handle_roots(double t, const int* found) {
     return false;
   }
   if (obs_) {
-    // Left limit: the state with the old modes.
+    // Left limit: the state with the old modes (and the old sliding values).
+    sys_.set_sliding_values(lam_event);
     obs_->on_row(t, x.data(), q.data(), old_sides.data(), 1);
+    lam_valid_ = false;
   }
   // Every other side (and a found one, should another side's switch move its surface) is
   // checked against the new mode.
   settle(t, true, false);
-  if (obs_) obs_->on_row(t, x.data(), q.data(), sides.data(), 2);
+  skip_.assign(specs.size(), 0);
+  if (obs_) {
+    prepare(t, x.data());
+    obs_->on_row(t, x.data(), q.data(), sides.data(), 2);
+  }
   zeno_check(t);
   if (terminal && summary.status == Status::Ok) {
     summary.status = Status::Terminated;
@@ -170,7 +301,9 @@ void Recorder::emit_output(double t) {
 }
 
 void Recorder::emit(double t, int kind) {
-  if (obs_) obs_->on_row(t, x.data(), q.data(), sides.data(), kind);
+  if (!obs_) return;
+  prepare(t, x.data());
+  obs_->on_row(t, x.data(), q.data(), sides.data(), kind);
 }
 
 void Recorder::finish(double t) {

@@ -42,6 +42,43 @@ class Chatter final : public HybridSystem {
   std::vector<RootSpec> specs_;
 };
 
+// x' = -sign(x) + a sin t with sign() a Filippov switch (SOLVER.md item 4). For |a| < 1 the
+// surface x = 0 is attractive for ever: once reached, x stays 0 with the equivalent value
+// lambda = a sin t. For a = 2 the run leaves the surface where |2 sin t| = 1.
+class SignSine final : public HybridSystem {
+ public:
+  SignSine(double a, double x0) : a_(a), x0_(x0) {
+    RootSpec r{"sign", 0, "x"};
+    r.filippov = true;
+    specs_ = {r};
+  }
+  std::size_t num_states() const override { return 1; }
+  std::size_t num_quadratures() const override { return 1; }
+  const std::vector<RootSpec>& roots() const override { return specs_; }
+  void initial_state(double, double* x) const override { x[0] = x0_; }
+  int rhs(double t, const double*, const int* s, double* xd) override {
+    xd[0] = -switch_value(s, 0) + a_ * std::sin(t);
+    return 0;
+  }
+  int quadrature_rhs(double, const double* x, const int*, double* q) override { q[0] = std::abs(x[0]); return 0; }
+  void root_values(double, const double* x, const int*, double* g) override { g[0] = x[0]; }
+  void root_rates(double t, const double* x, const int* s, double* gd) override { rhs(t, x, s, gd); }
+  std::vector<RootSpec> specs_;
+  double a_, x0_;
+};
+
+// Observes the rows: the largest |x| after a time, and the sliding value recorded.
+class MaxAfter final : public Observer {
+ public:
+  explicit MaxAfter(double t0) : t0_(t0) {}
+  void on_row(double t, const double* x, const double*, const int*, int) override {
+    if (t > t0_) worst = std::max(worst, std::abs(x[0]));
+    ++rows;
+  }
+  double t0_, worst = 0.0;
+  long rows = 0;
+};
+
 // Plant x' = u, controller u = -k x sampled with zero-order hold; also a controller state
 // z' = x advanced by explicit Euler at the samples. Exact: x_{j+1} = (1 - k h) x_j.
 class SampledP final : public HybridSystem {
@@ -122,6 +159,85 @@ TEST(Solver, ZenoBurstIsReportedNotHung) {
   EXPECT_NEAR(s.t_end, 1.0, 1e-6);  // it reached the surface at t = 1, then chattered
   EXPECT_NE(s.message.find("Zeno"), std::string::npos);
   EXPECT_LT(wall, 30.0);
+}
+
+TEST(Filippov, SignLawReachesZeroAtTheAnalyticTimeAndStaysThere) {
+  // x' = -sign(x) + 0.5 sin t, x(0) = 1: x = 1.5 - t - 0.5 cos t until T = 1.5 - 0.5 cos T,
+  // then x = 0 for ever (lambda = 0.5 sin t never leaves [-0.5, 0.5]).
+  double T = 1.0;
+  for (int k = 0; k < 60; ++k) T -= (T - 1.5 + 0.5 * std::cos(T)) / (1.0 + 0.5 * std::sin(T));
+  SignSine sys(0.5, 1.0);
+  Options o;
+  o.t_final = 30.0;
+  o.rtol = 1e-12;
+  o.atol = 1e-14;
+  o.output_dt = 1e-2;
+  MaxAfter obs(T);
+  const Summary sum = integrate(sys, o, &obs);
+  ASSERT_EQ(sum.status, Status::Ok) << sum.message;
+  ASSERT_EQ(sum.events.size(), 1u);
+  EXPECT_EQ(event_kind(sys.roots()[0], sum.events[0]), "sign_slide");
+  EXPECT_EQ(sum.events[0].side, 0);
+  EXPECT_EQ(sum.events[0].direction, -1);
+  EXPECT_NEAR(sum.events[0].t, T, 1e-10);  // measured 3.4e-11: the integration error of x
+  EXPECT_EQ(sum.stats.sliding_entries, 1);
+  EXPECT_GT(obs.rows, 2900);
+  EXPECT_LT(obs.worst, 1e-13) << "x must stay on the surface to round-off";
+  EXPECT_LT(std::abs(sum.x_end[0]), 1e-13);
+  // integral of |x| = integral_0^T (1.5 - t - 0.5 cos t) dt: the quadrature sees no chatter.
+  EXPECT_NEAR(sum.quad_end[0], 1.5 * T - 0.5 * T * T - 0.5 * std::sin(T), 1e-10);
+  // Holding the surface is cheap: a chattering integrator would take millions of steps.
+  EXPECT_LT(sum.stats.steps, 3000);
+}
+
+TEST(Filippov, LeavesTheSurfaceWhereTheEquivalentValueReachesOne) {
+  // x' = -sign(x) + 2 sin t from x(0) = 0: starts on the surface and slides (lambda = 2 sin t)
+  // until t1 = pi/6, leaves upwards; x = -(t - t1) + 2 (cos t1 - cos t) returns to 0 at t2,
+  // where lambda would be 2 sin t2 < -1: the field points down on both sides, so x crosses
+  // (no sliding) and follows x' = 1 + 2 sin t below 0.
+  const double t1 = M_PI / 6;
+  auto x_up = [&](double t) { return -(t - t1) + 2.0 * (std::cos(t1) - std::cos(t)); };
+  double t2 = 3.8;
+  for (int k = 0; k < 60; ++k) t2 -= x_up(t2) / (-1.0 + 2.0 * std::sin(t2));
+  ASSERT_LT(2.0 * std::sin(t2), -1.0);
+  SignSine sys(2.0, 0.0);
+  Options o;
+  o.t_final = 4.5;
+  o.rtol = 1e-12;
+  o.atol = 1e-14;
+  o.output_dt = 0.0;
+  const Summary sum = integrate(sys, o);
+  ASSERT_EQ(sum.status, Status::Ok) << sum.message;
+  EXPECT_EQ(sum.stats.sliding_entries, 1);  // at t0, on the surface
+  ASSERT_EQ(sum.events.size(), 2u);
+  const auto& r = sys.roots()[0];
+  EXPECT_EQ(event_kind(r, sum.events[0]), "sign_leave");
+  EXPECT_EQ(sum.events[0].side, +1);
+  EXPECT_NEAR(sum.events[0].t, t1, 1e-10);
+  EXPECT_EQ(event_kind(r, sum.events[1]), "sign");
+  EXPECT_EQ(sum.events[1].side, -1);
+  EXPECT_NEAR(sum.events[1].t, t2, 1e-10);
+  EXPECT_NEAR(sum.x_end[0], (4.5 - t2) - 2.0 * (std::cos(4.5) - std::cos(t2)), 1e-10);
+}
+
+TEST(Filippov, SampledModeChattersAtTheSamplingPeriod) {
+  // The same law with a digital controller: sign(x) held for h, so x chatters with an
+  // amplitude of order h (no sliding mode in sampled data), never converging to 0.
+  SignSine sys(0.5, 1.0);
+  Options o;
+  o.t_final = 5.0;
+  o.output_dt = 0.0;
+  EXPECT_THROW(integrate(sys, [&] { Options p = o; p.mode = Mode::Sampled; return p; }()), std::runtime_error)
+      << "a system without sampling support is refused";
+  o.mode = Mode::Euler;
+  o.step = 1e-3;
+  MaxAfter obs(3.0);
+  o.output_dt = 1e-3;
+  const Summary sum = integrate(sys, o, &obs);
+  ASSERT_EQ(sum.status, Status::Ok) << sum.message;
+  EXPECT_GT(obs.worst, 0.2e-3);   // |x| ~ h: the fixed step chatters across 0
+  EXPECT_LT(obs.worst, 3e-3);
+  EXPECT_GT(sum.events.size(), 500u);  // a branch change nearly every step
 }
 
 TEST(Solver, SampledDataMatchesDiscreteSolution) {
