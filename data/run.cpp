@@ -50,16 +50,25 @@ class TrajectoryRecorder final : public solver::Observer {
 class ApproachRecorder final : public solver::Observer {
  public:
   ApproachRecorder(models::ApproachLawSystem& sys, Trajectory& tr) : sys_(sys), tr_(tr) {
-    tr_.states.push_back({"s", 1, 1, "", "sliding variable s of s' = sat(-rho1 s - rho2 Xi(s)) (eq 44)", {}});
-    tr_.signals.push_back({"s_dot", 1, 1, "1/s", "applied approach law s' (eq 44, after the output limit)", {}});
+    tr_.states.push_back({"s", 1, 1, "", "sliding variable s of s' = sat(u(s)) + Delta(t) (MODEL.md §12)", {}});
+    if (sys_.twisting())
+      tr_.states.push_back({"v", 1, 1, "1/s", "super-twisting integral state v, v' = -k2 sign(s)", {}});
+    tr_.signals.push_back({"s_dot", 1, 1, "1/s", "s' = sat(u) + Delta (eq 44, after the output limit)", {}});
+    tr_.signals.push_back({"u", 1, 1, "1/s", "applied law sat(u(s)) (the output limit on the branch of the mode)", {}});
+    tr_.signals.push_back({"delta", 1, 1, "1/s", "disturbance Delta(t)", {}});
+    tr_.signals.push_back({"sign_s", 1, 1, "", "value of sign(s): the side, or the Filippov equivalent value while s slides", {}});
   }
   void on_row(double t, const double* x, const double*, const int* sides, int kind) override {
     tr_.t.push_back(t);
     tr_.kind.push_back(static_cast<std::int8_t>(kind));
-    tr_.states[0].data.push_back(x[0]);
-    double sd = 0.0;
-    sys_.rhs(t, x, sides, &sd);
-    tr_.signals[0].data.push_back(sd);
+    for (std::size_t i = 0; i < tr_.states.size(); ++i) tr_.states[i].data.push_back(x[i]);
+    double xd[2] = {0.0, 0.0};
+    sys_.rhs(t, x, sides, xd);
+    tr_.signals[0].data.push_back(xd[0]);
+    tr_.signals[1].data.push_back(sys_.applied(x, sides));
+    tr_.signals[2].data.push_back(sys_.delta(t));
+    tr_.signals[3].data.push_back(sys_.held(sides) ? sys_.delta_rate(t) / sys_.params().k2
+                                                   : sys_.switch_value(sides, sys_.root_sign()));
   }
 
  private:
@@ -70,13 +79,16 @@ class ApproachRecorder final : public solver::Observer {
 void record_events(const solver::Summary& summary, const std::vector<solver::RootSpec>& specs,
                    std::vector<EventRow>& out) {
   for (const auto& e : summary.events)
-    out.push_back({e.t, specs[e.root].kind, specs[e.root].component, e.direction, e.located});
+    // A Filippov root's entry into sliding and its exit are events of their own kind.
+    out.push_back({e.t, solver::event_kind(specs[e.root], e), specs[e.root].component, e.direction, e.located});
 }
 
 RunResult simulate_approach(const Scenario& sc) {
   RunResult run;
   run.scenario = sc;
-  models::ApproachLawSystem sys(sc.approach);
+  models::ApproachParams ap = sc.approach;
+  if (ap.sta_hold == 0.0) ap.sta_hold = 1e3 * ap.k2 * sc.solver.atol;  // the resolvable level
+  models::ApproachLawSystem sys(ap);
   ApproachRecorder rec(sys, run.trajectory);
   run.summary = solver::integrate(sys, sc.solver, &rec);
   run.quadrature_names = {"IAE_s"};

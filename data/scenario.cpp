@@ -133,8 +133,14 @@ const std::vector<KeyInfo>& schema() {
       {"controller.aso.beta1", "double", "1.5", "> 1", "ASO power β1", "MODEL.md §8, §9, eq 25"},
       {"controller.aso.zeta0", "double", "0.005", "> 0", "radius of the ASO ball ‖ζ‖ ≤ ζ0 where ζ freezes", "MODEL.md §8, §9, eq 25"},
       // approach-law system (plant.model = "approach_law")
-      {"approach.rho1", "double", "1 (Figure 3)", ">= 0", "linear gain ρ1 of s' = −ρ1 s − ρ2 Ξ(s)", "MODEL.md §11, §12, eq 44"},
-      {"approach.rho2", "double", "1 (Figure 3)", "> 0", "power-term gain ρ2", "MODEL.md §11, §12, eq 44"},
+      {"approach.law", "string", "\"cffop\"", "\"cffop\", \"exponential\", \"power_rate\", \"fast_power\", \"double_power\", \"super_twisting\"", "reaching law u(s): CFFOP −ρ1 s − ρ2 Ξ(s); exponential −ρ1 s − ρ2 sign(s); power-rate −ρ2 sig^β(s); fast power −ρ1 s − ρ2 sig^β(s); double power −ρ1 sig^α(s) − ρ2 sig^β(s); super-twisting −k1 sig^{1/2}(s) + v, v' = −k2 sign(s)", "MODEL.md §12, eq 44"},
+      {"approach.disturbance", "string", "\"none\"", "\"none\", \"figure4\"", "Δ(t) added to s': none (Figure 3) or 5 sin t + 0.5 sin(200πt) (Figure 4)", "MODEL.md §12"},
+      {"approach.rho1", "double", "1 (Figure 3)", ">= 0", "linear gain ρ1 (CFFOP, exponential, fast power; the sig^α gain of the double power law)", "MODEL.md §11, §12, eq 44"},
+      {"approach.rho2", "double", "1 (Figure 3)", "> 0", "power-term (or sign-term) gain ρ2", "MODEL.md §11, §12, eq 44"},
+      {"approach.k1", "double", "1.5 (assumed)", "> 0", "super-twisting gain k1 of −k1 sig^{1/2}(s)", "MODEL.md §12"},
+      {"approach.k2", "double", "1.1 (assumed)", "> 0", "super-twisting gain k2 of v' = −k2 sign(s)", "MODEL.md §12"},
+      {"approach.v0", "double", "0 (assumed)", "finite", "super-twisting initial integral state v(0)", "MODEL.md §12"},
+      {"approach.sta_hold", "double", "0 (= 1e3 k2 atol)", ">= 0", "super-twisting: hold the second-order sliding set s = s' = 0 once k2|s| + (v + Δ)²/2 falls to this level (only when k2 > sup|Δ'|); 0 = 1e3 k2 solver.atol, the smallest level whose crossings the integrator resolves", "SOLVER.md item 4"},
       {"approach.eps", "double", "0.5 (Figure 3)", "> 0", "Ξ branch threshold ε3", "MODEL.md §12, eq 44"},
       {"approach.alpha", "double", "2 (Figure 3)", ">= 1", "Ξ outer power α3", "MODEL.md §12, eq 44"},
       {"approach.beta", "double", "0.5 (Figure 3)", "in (0, 1)", "Ξ inner power β2", "MODEL.md §12, eq 44"},
@@ -646,8 +652,16 @@ void Loader::read_approach(Scenario& sc) {
   }
   auto& A = sc.approach;
   const models::ApproachParams d;
+  A.law = static_cast<models::ReachingLaw>(choice(
+      "approach.law", "cffop",
+      {"cffop", "exponential", "power_rate", "fast_power", "double_power", "super_twisting"}));
+  A.disturbance = static_cast<models::ApproachDisturbance>(choice("approach.disturbance", "none", {"none", "figure4"}));
   A.rho1 = number("approach.rho1", d.rho1, ge(0));
   A.rho2 = number("approach.rho2", d.rho2, gt(0));
+  A.k1 = number("approach.k1", d.k1, gt(0));
+  A.k2 = number("approach.k2", d.k2, gt(0));
+  A.v0 = number("approach.v0", d.v0, any());
+  A.sta_hold = number("approach.sta_hold", d.sta_hold, ge(0));
   A.eps = number("approach.eps", d.eps, gt(0));
   A.alpha = number("approach.alpha", d.alpha, ge(1));
   A.beta = number("approach.beta", d.beta, open01());

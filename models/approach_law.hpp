@@ -1,6 +1,14 @@
-// settle/models: the scalar approach-law system s' = sat(-rho1 s - rho2 Xi(s)) (eq 44 alone,
-// MODEL.md §11 Theorem 2 and §12), as a hybrid system for the solver, and the exact reaching
-// time of its nominal law in closed form.
+// settle/models: the scalar approach-law system s' = sat(u(s)) + Delta(t) of the paper's
+// Section 4 (MODEL.md §11 Theorem 2 and §12): CFFOP (eq 44) and the standard reaching laws
+// it is compared with, as a hybrid system for the solver, and the exact reaching time of each
+// law under Delta = 0 as a quadrature in closed form where one exists.
+//
+// Every sign(s) and sig^p(s) = |s|^p sign(s) reads sign(s) from one Filippov switch on g = s
+// (solver::RootSpec::filippov): off the surface it is the side, on it the equivalent value
+// that holds s' = 0. A continuous finite-time law (CFFOP, the power laws) is non-Lipschitz at
+// s = 0, and without the switch an integrator crawls there with ever smaller steps; with it the
+// run reaches s = 0 at a located event and stays there, and the discontinuous laws
+// (exponential, the super-twisting v') slide without chattering (SOLVER.md item 4).
 #pragma once
 
 #include <vector>
@@ -13,34 +21,56 @@ namespace settle::models {
 class ApproachLawSystem final : public solver::HybridSystem {
  public:
   explicit ApproachLawSystem(const ApproachParams& p);
-  std::size_t num_states() const override { return 1; }
+  std::size_t num_states() const override { return twisting() ? 2 : 1; }
   std::size_t num_quadratures() const override { return 1; }  // integral of |s|
   const std::vector<solver::RootSpec>& roots() const override { return roots_; }
-  void initial_state(double, double* x) const override { x[0] = p_.s0; }
-  std::string state_label(std::size_t) const override { return "s"; }
+  void initial_state(double, double* x) const override;
+  std::string state_label(std::size_t i) const override { return i == 0 ? "s" : "v"; }
   int rhs(double t, const double* x, const int* sides, double* xdot) override;
   int quadrature_rhs(double t, const double* x, const int* sides, double* qdot) override;
   void root_values(double t, const double* x, const int* sides, double* g) override;
+  void root_rates(double t, const double* x, const int* sides, double* gdot) override;
 
-  // The unsaturated law -rho1 s - rho2 Xi(s) with the Xi branch given.
-  double law(double s, bool outer) const;
+  // The unsaturated law u at (s, v) with the Xi branch and the value of sign(s) given.
+  double law(double s, double v, bool outer, double sign_s) const;
+  // The applied law sat(u) (the output limit on the branch of the sides) at (t, x, sides).
+  double applied(const double* x, const int* sides) const;
+  double delta(double t) const;
+  double delta_rate(double t) const;     // Delta'(t)
+  double delta_rate_bound() const;       // sup |Delta'|
+  // Super-twisting's V = k2 |s| + (v + Delta)^2 / 2 (non-increasing under Delta = 0).
+  double twisting_level(double t, const double* x) const;
+  bool held(const int* sides) const { return root_hold_ >= 0 && sides[root_hold_] < 0; }
   const ApproachParams& params() const { return p_; }
-  int root_xi() const { return 0; }
+  bool twisting() const { return p_.law == ReachingLaw::SuperTwisting; }
+  int root_sign() const { return 0; }
+  int root_xi() const { return root_xi_; }        // -1 unless the law is CFFOP
   int root_band() const { return root_band_; }
   int root_sat_upper() const { return root_sat_; }
+  int root_hold() const { return root_hold_; }
 
  private:
   ApproachParams p_;
   std::vector<solver::RootSpec> roots_;
-  int root_band_ = -1, root_sat_ = -1;
+  int root_xi_ = -1, root_band_ = -1, root_sat_ = -1, root_hold_ = -1;
 };
 
-// Exact time for the unsaturated nominal law to take |s| from a down to b (a >= b >= 0):
+// Exact time for the unsaturated nominal CFFOP law to take |s| from a down to b (a >= b >= 0):
 // T = integral_b^a d sigma / (rho1 sigma + rho2 Xi(sigma)), in closed form on each branch.
 double cffop_travel_time(const ApproachParams& p, double a, double b);
 
-// Exact reaching time of s' = sat(-rho1 s - rho2 Xi(s)) from s0 to 0, with the output limit
-// u_max when it is > 0: the integral of 1 / min(rho1 x + rho2 Xi(x), u_max) over (0, |s0|).
+// The same for any law but super-twisting: the integral of 1 / f(sigma) over (b, a), where
+// s' = -sign(s) f(|s|) is the law under Delta = 0. Closed form for CFFOP, exponential,
+// power-rate and fast power; for the double power law (no elementary antiderivative) a
+// Gauss-Legendre quadrature after sigma = a u^(1/(1-beta)), which makes the integrand smooth,
+// converged to round-off.
+double law_travel_time(const ApproachParams& p, double a, double b);
+
+// Whether the law has an exact reaching time under Delta = 0 (all but super-twisting).
+bool has_exact_reaching_time(const ApproachParams& p);
+
+// Exact reaching time from s0 to 0 under Delta = 0, with the output limit u_max when it is
+// > 0: the integral of 1 / min(f(x), u_max) over (0, |s0|). NaN when the law has none.
 double approach_reaching_time(const ApproachParams& p);
 
 }  // namespace settle::models

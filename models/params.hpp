@@ -103,9 +103,37 @@ struct CffopParams {
   VecN K1, K2;
 };
 
-// Scalar approach-law system s' = sat(u(s)) (MODEL.md §11-12), used for Theorem 2.
+// The reaching laws of the approach-law study (MODEL.md §12): CFFOP (eq 44) and the
+// standard laws it is compared with.
+enum class ReachingLaw { Cffop, Exponential, PowerRate, FastPower, DoublePower, SuperTwisting };
+inline const char* to_string(ReachingLaw l) {
+  switch (l) {
+    case ReachingLaw::Cffop: return "cffop";
+    case ReachingLaw::Exponential: return "exponential";
+    case ReachingLaw::PowerRate: return "power_rate";
+    case ReachingLaw::FastPower: return "fast_power";
+    case ReachingLaw::DoublePower: return "double_power";
+    case ReachingLaw::SuperTwisting: return "super_twisting";
+  }
+  return "?";
+}
+// Delta(t) of the approach-law study: none (Figure 3) or 5 sin t + 0.5 sin(200 pi t) (Figure 4).
+enum class ApproachDisturbance { None, Figure4 };
+
+// Scalar approach-law system s' = sat(u(s)) + Delta(t) (MODEL.md §11-12), used for Theorem 2
+// and Figures 3-4.
 struct ApproachParams {
+  ReachingLaw law = ReachingLaw::Cffop;
+  ApproachDisturbance disturbance = ApproachDisturbance::None;
   double rho1 = 1.0, rho2 = 1.0, eps = 0.5, alpha = 2.0, beta = 0.5;
+  double k1 = 1.5, k2 = 1.1;   // super-twisting gains (assumed)
+  double v0 = 0.0;             // super-twisting integral state v(0) (assumed)
+  // Super-twisting reaches the second-order sliding set s = s' = 0 through infinitely many
+  // crossings of s = 0 in finite time; once V = k2 |s| + (v + Delta)^2 / 2 falls to this level
+  // the run holds that set (s' = 0, v + Delta constant). Below about 1e3 k2 atol the crossings
+  // are no longer resolved (measured: the spiral stalls and crossings repeat every few
+  // microseconds), so 0 means that level, from the solver's atol.
+  double sta_hold = 0.0;
   XiForm xi_form = XiForm::Paper;
   double s0 = 2.0;
   double u_max = 0.0;          // output limit; 0 = none

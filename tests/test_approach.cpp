@@ -173,3 +173,128 @@ TEST(Saturation, EntryTimeMatchesAnalyticCrossing) {
   const double ts = std::log(10.0), T = 4.0 - ts;
   EXPECT_NEAR(sum.quad_end[0], 0.1 * (10.0 - 1.0) + T + 0.5 * T * T, 1e-9);
 }
+
+// --- the reaching-law library of the approach-law study (MODEL.md §12) ----------------------
+
+namespace {
+
+const ReachingLaw kExactLaws[] = {ReachingLaw::Cffop, ReachingLaw::Exponential, ReachingLaw::PowerRate,
+                                  ReachingLaw::FastPower, ReachingLaw::DoublePower};
+
+// f(sigma) of s' = -sign(s) f(|s|), written out again from MODEL.md §12 (not the model's code).
+double law_magnitude(const ApproachParams& p, double x) {
+  switch (p.law) {
+    case ReachingLaw::Exponential: return p.rho1 * x + p.rho2;
+    case ReachingLaw::PowerRate: return p.rho2 * std::pow(x, p.beta);
+    case ReachingLaw::FastPower: return p.rho1 * x + p.rho2 * std::pow(x, p.beta);
+    case ReachingLaw::DoublePower: return p.rho1 * std::pow(x, p.alpha) + p.rho2 * std::pow(x, p.beta);
+    default: return NAN;
+  }
+}
+
+// T = int_0^a dx / f(x) by Gauss-Legendre after x = u^g (g = 1/(1 - beta); the exponential
+// law has no endpoint singularity, g = 1).
+double independent_time(const ApproachParams& p) {
+  if (p.law == ReachingLaw::Cffop) return quadrature_time(p);
+  const double g = p.law == ReachingLaw::Exponential ? 1.0 : 1.0 / (1.0 - p.beta);
+  auto f = [&](double u) { return g * std::pow(u, g - 1) / law_magnitude(p, std::pow(u, g)); };
+  return gl_integrate(f, 0.0, std::pow(p.s0, 1.0 / g), 400);
+}
+
+std::vector<ApproachParams> law_settings(ReachingLaw law) {
+  auto v = figure_settings(XiForm::Paper);
+  for (auto& p : v) p.law = law;
+  return v;
+}
+
+}  // namespace
+
+TEST(ReachingLaws, ClosedFormsMatchIndependentQuadrature) {
+  for (ReachingLaw law : kExactLaws) {
+    for (const auto& p : law_settings(law)) {
+      ASSERT_TRUE(has_exact_reaching_time(p));
+      const double T = approach_reaching_time(p), Tq = independent_time(p);
+      EXPECT_NEAR(T, Tq, 1e-12 * Tq) << to_string(law) << " rho1 " << p.rho1;
+    }
+  }
+  ApproachParams sta;
+  sta.law = ReachingLaw::SuperTwisting;
+  EXPECT_FALSE(has_exact_reaching_time(sta));
+  EXPECT_TRUE(std::isnan(approach_reaching_time(sta)));
+}
+
+TEST(ReachingLaws, ExponentialWithOutputLimitMatchesTheAnalyticTime) {
+  // s' = -min(rho1 s + rho2, u_max): saturated down to c = (u_max - rho2)/rho1, then
+  // ln(1 + rho1 c / rho2) / rho1.
+  ApproachParams p;
+  p.law = ReachingLaw::Exponential;
+  p.rho1 = 5; p.rho2 = 6; p.u_max = 10; p.s0 = 2;
+  const double c = (p.u_max - p.rho2) / p.rho1;
+  const double T = (p.s0 - c) / p.u_max + std::log1p(p.rho1 * c / p.rho2) / p.rho1;
+  EXPECT_NEAR(approach_reaching_time(p), T, 1e-14);
+}
+
+TEST(ReachingLaws, SimulatedReachingTimeEqualsQuadratureAndStaysAtZero) {
+  // Each law under Delta = 0, with and without an output limit that is active at the start,
+  // run past its reaching time: s reaches 0 at a located sign_slide event, at the exact time,
+  // and the Filippov switch holds it there. A law with s' ~ sig^beta(s) near 0 meets the
+  // surface tangentially, s ~ (T - t)^(1/(1-beta)), so the crossing of s = 0 itself is located
+  // only to about (atol / c)^(1 - beta) (5e-8 relative measured for CFFOP): to 1e-6 here; the
+  // band run below checks the reaching time to 1e-8 by locating |s| = 1e-6, where s' is
+  // well away from 0, and adding the exact tail below it.
+  for (ReachingLaw law : kExactLaws) {
+    for (double u_max : {0.0, 10.0}) {
+      for (auto p : law_settings(law)) {
+        p.u_max = u_max;
+        const double T = approach_reaching_time(p);
+        ApproachLawSystem sys(p);
+        const auto sum = integrate_tight(sys, T + 2.0, 1e-12, 1e-16);
+        ASSERT_EQ(sum.status, settle::solver::Status::Ok) << sum.message;
+        const settle::solver::Event* slide = nullptr;
+        for (const auto& e : sum.events)
+          if (e.root == sys.root_sign()) slide = &e;
+        ASSERT_NE(slide, nullptr) << to_string(law);
+        EXPECT_EQ(slide->side, 0) << to_string(law);
+        const double tol = law == ReachingLaw::Exponential ? 1e-9 : 1e-6;
+        EXPECT_NEAR(slide->t, T, tol * T) << to_string(law) << " u_max " << u_max << " rho1 " << p.rho1;
+        EXPECT_EQ(sum.stats.sliding_entries, 1);
+        EXPECT_LT(std::abs(sum.x_end[0]), 1e-14) << to_string(law);
+        EXPECT_LT(sum.stats.steps, 5000) << to_string(law) << ": no crawl along s = 0";
+        // The band and the exact tail.
+        p.band = 1e-6;
+        ApproachLawSystem banded(p);
+        const auto b = integrate_tight(banded, T + 2.0, 1e-12, 1e-16);
+        ASSERT_EQ(b.status, settle::solver::Status::Terminated) << b.message;
+        EXPECT_NEAR(b.t_end + law_travel_time(p, p.band, 0.0), T, 1e-8 * T) << to_string(law);
+      }
+    }
+  }
+}
+
+TEST(ReachingLaws, SuperTwistingHoldsTheSecondOrderSlidingSet) {
+  // Delta = 0: V = k2 |s| + v^2/2 never increases (V' = -k1 k2 |s|^(1/2)); the run crosses
+  // s = 0 a few times, reaches V = sta_hold and holds s' = 0, v constant. The hold instant
+  // converges under tighter tolerances (a smaller level and atol).
+  auto run = [](double rtol, double atol, double hold) {
+    ApproachParams p;
+    p.law = ReachingLaw::SuperTwisting;
+    p.sta_hold = hold;
+    ApproachLawSystem sys(p);
+    const auto sum = integrate_tight(sys, 4.0, rtol, atol);
+    EXPECT_EQ(sum.status, settle::solver::Status::Ok) << sum.message;
+    double t_hold = NAN;
+    int crossings = 0;
+    for (const auto& e : sum.events) {
+      if (e.root == sys.root_hold()) t_hold = e.t;
+      if (e.root == sys.root_sign()) ++crossings;
+    }
+    EXPECT_GE(crossings, 3);
+    EXPECT_LE(sys.twisting_level(4.0, sum.x_end.data()), hold * (1 + 1e-6));
+    return t_hold;
+  };
+  const double t1 = run(1e-10, 1e-13, 1e-10), t2 = run(1e-12, 1e-15, 1e-12);
+  ASSERT_TRUE(std::isfinite(t1) && std::isfinite(t2));
+  EXPECT_NEAR(t1, t2, 1e-5 * t2);
+  EXPECT_GT(t2, 2.0);  // the first crossings are near 1.04, 2.24, 2.43 s
+  EXPECT_LT(t2, 2.6);
+}

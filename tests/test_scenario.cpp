@@ -343,7 +343,7 @@ TEST(Errors, UnknownKeySuggestsNearest) {
             "x.toml:2: contoller.a3: unknown key (did you mean controller.a3?)");
   // The same leaf in another table.
   EXPECT_EQ(parse_error("[controller]\nk1 = [1, 2]\n"),
-            "x.toml:2: controller.k1: unknown key (did you mean controller.aso.k1?)");
+            "x.toml:2: controller.k1: unknown key (did you mean controller.aso.k1 or approach.k1?)");
   EXPECT_EQ(parse_error("[plant]\nm1 = 0.5\n"),
             "x.toml:2: plant.m1: unknown key (did you mean plant.true.m1 or plant.nominal.m1?)");
   EXPECT_EQ(parse_error("zzzqqq = 1\n"),

@@ -309,6 +309,9 @@ CheckResult check_params(const Setup& S) {
 CheckResult check_switching(const Setup& S, const View& v) {
   const std::string id = "switching.continuity", title = "continuity of Θ and Ξ at |·| = ε";
   if (S.arm && !S.has_s) return na(id, title, "controller.kind = \"none\" has no switching functions");
+  if (!S.arm && S.sc.approach.law != models::ReachingLaw::Cffop)
+    return na(id, title, fmt::format("the {} law has no Ξ branch (its sign(s), where it has one, is a Filippov switch by design)",
+                                     models::to_string(S.sc.approach.law)));
   CheckResult c;
   c.id = id;
   c.title = title;
@@ -597,17 +600,21 @@ CheckResult check_settling(const Setup& S, const View& v, json& plot) {
 // ---------------------------------------------------------------------------------------
 // approach.theorem2
 CheckResult check_theorem2(const Setup& S, const Sim* reach, double band) {
-  const std::string id = "approach.theorem2", title = "reaching time of eq 44 against the exact quadrature";
+  const std::string id = "approach.theorem2", title = "reaching time of the approach law against the exact quadrature";
   if (S.arm) return na(id, title, "applies to approach-law scenarios (plant.model = \"approach_law\")");
   CheckResult c;
   c.id = id;
   c.title = title;
   const auto& A = S.sc.approach;
+  if (!models::has_exact_reaching_time(A))
+    return na(id, title, fmt::format("the {} law has no closed-form reaching time", models::to_string(A.law)));
+  if (A.disturbance != models::ApproachDisturbance::None)
+    return na(id, title, "the exact reaching time holds for Δ = 0; this scenario has a disturbance");
   if (!(std::abs(A.s0) > band))
     return na(id, title, fmt::format("|s(0)| = {} is already inside the band {}: there is no reaching time to measure", g6(std::abs(A.s0)), g6(band)));
   const double T = models::approach_reaching_time(A);
   const double rel = S.tol["approach.rel"];
-  c.inputs = {{"s0", A.s0}, {"rho1", A.rho1}, {"rho2", A.rho2}, {"eps", A.eps}, {"alpha", A.alpha}, {"beta", A.beta},
+  c.inputs = {{"law", models::to_string(A.law)}, {"s0", A.s0}, {"rho1", A.rho1}, {"rho2", A.rho2}, {"eps", A.eps}, {"alpha", A.alpha}, {"beta", A.beta},
               {"u_max", A.u_max}, {"band", band}, {"rel", rel}};
   c.bound = q(T, "T = " + fmt::format("{:.12g}", T) + " s (exact)");
   if (!reach || !reach->ok() || reach->run.summary.status != solver::Status::Terminated) {
@@ -620,7 +627,7 @@ CheckResult check_theorem2(const Setup& S, const Sim* reach, double band) {
     return c;
   }
   const double t_band = reach->run.summary.t_end - reach->run.scenario.solver.t0;
-  const double tail = models::cffop_travel_time(A, band, 0.0);
+  const double tail = models::law_travel_time(A, band, 0.0);
   const double Ts = t_band + tail;
   const double err = std::abs(Ts - T) / T;
   c.details = {{"t_band", t_band}, {"tail", tail}, {"T_simulated", Ts}, {"T_exact", T}, {"relative_error", err},
@@ -1085,7 +1092,8 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
     if (std::isfinite(band_p) && band_p > 0) launch("practical-band run (Theorem 1, η > 0)", sc, {{"V1", 0, band_p}});
   }
   const double reach_band = !S.arm && sc.approach.band > 0 ? sc.approach.band : tol["approach.band"];
-  if (!S.arm) {
+  if (!S.arm && models::has_exact_reaching_time(sc.approach) &&
+      sc.approach.disturbance == models::ApproachDisturbance::None) {
     data::Scenario a = sc;
     a.approach.band = reach_band;
     const double T = models::approach_reaching_time(sc.approach);
