@@ -63,6 +63,7 @@ add_library(settle_models STATIC
   models/arm.cpp
   models/signals.cpp
   models/cffop.cpp
+  models/anftsmc.cpp
   models/closed_loop.cpp
   models/approach_law.cpp)
 target_include_directories(settle_models PUBLIC ${CMAKE_SOURCE_DIR})

@@ -95,7 +95,7 @@ const std::vector<KeyInfo>& schema() {
       {"disturbance.terms.omega", "double", "none; required", "finite", "term angular frequency [rad/s]", "-"},
       {"disturbance.terms.phase", "double", "0", "finite", "term phase [rad]", "-"},
       // controller
-      {"controller.kind", "string", "\"cffop_fnitsmc\"", "\"none\", \"cffop_fnitsmc\", \"cffop_fnitsmc_nn\", \"cffop_fnitsmc_nn_aso\"", "controller variant (eq 48 / 50 / 49)", "MODEL.md §5"},
+      {"controller.kind", "string", "\"cffop_fnitsmc\"", "\"none\", \"cffop_fnitsmc\", \"cffop_fnitsmc_nn\", \"cffop_fnitsmc_nn_aso\", \"afnitsmc\", \"anftsmc\"", "controller variant (eq 48 / 50 / 49), or a Case 1 baseline: AFNITSMC (the FNITSM surface without p1, τ = M̂(q̈_r + r1Θ1 + r2Θ2 + k̂ sign(s)) + N̂) or ANFTSMC (BASELINES.md)", "MODEL.md §5, BASELINES.md"},
       {"controller.p1", "array[n]", "[2, 2] (Case 2: [8, 6])", "each > 0", "error gain p1: e2 = ė1 + p1 e1", "MODEL.md §2, §9, eq 9"},
       {"controller.r1", "array[n]", "[3, 3]", "each >= 0", "FNITSM integral gain r1", "MODEL.md §4, §9, eq 22"},
       {"controller.r2", "array[n]", "[1.3, 1.3]", "each >= 0", "FNITSM integral gain r2", "MODEL.md §4, §9, eq 22"},
@@ -132,6 +132,15 @@ const std::vector<KeyInfo>& schema() {
       {"controller.aso.alpha1", "double", "0.8", "in (0, 1)", "ASO power α1 (also the power of τ_a2)", "MODEL.md §8, §9, eq 25, 29"},
       {"controller.aso.beta1", "double", "1.5", "> 1", "ASO power β1", "MODEL.md §8, §9, eq 25"},
       {"controller.aso.zeta0", "double", "0.005", "> 0", "radius of the ASO ball ‖ζ‖ ≤ ζ0 where ζ freezes", "MODEL.md §8, §9, eq 25"},
+      // Case 1 baselines (BASELINES.md)
+      {"controller.afnitsmc.gamma", "array[n]", "[2, 2] (assumed)", "each >= 0", "AFNITSMC adaptation rate γ of k̂' = γ|s| (the surface reads r1, r2, ω, σ, ε of [controller]; p1 is not used)", "BASELINES.md"},
+      {"controller.afnitsmc.k0", "array[n]", "[0.5, 0.5] (assumed)", "each >= 0", "AFNITSMC initial switching gain k̂(0)", "BASELINES.md"},
+      {"controller.anftsmc.k1", "double", "1 (assumed)", "> 0", "ANFTSMC surface gain k1 of k1 sig^λ1(e)", "BASELINES.md"},
+      {"controller.anftsmc.k2", "double", "0.5 (assumed)", "> 0", "ANFTSMC surface gain k2 of k2 sig^λ2(ė)", "BASELINES.md"},
+      {"controller.anftsmc.lambda1", "double", "2 (assumed)", "> lambda2", "ANFTSMC power λ1", "BASELINES.md"},
+      {"controller.anftsmc.lambda2", "double", "1.5 (assumed)", "in (1, 2)", "ANFTSMC power λ2", "BASELINES.md"},
+      {"controller.anftsmc.gamma", "array[3]", "[2, 1, 1] (assumed)", "each >= 0", "ANFTSMC adaptation rates γ_j of k̂_j' = γ_j ‖s‖ ‖x‖^j", "BASELINES.md"},
+      {"controller.anftsmc.k0", "array[3]", "[1, 0, 0] (assumed)", "each >= 0", "ANFTSMC initial gains k̂_j(0) of ρ = k̂0 + k̂1‖x‖ + k̂2‖x‖²", "BASELINES.md"},
       // approach-law system (plant.model = "approach_law")
       {"approach.law", "string", "\"cffop\"", "\"cffop\", \"exponential\", \"power_rate\", \"fast_power\", \"double_power\", \"super_twisting\"", "reaching law u(s): CFFOP −ρ1 s − ρ2 Ξ(s); exponential −ρ1 s − ρ2 sign(s); power-rate −ρ2 sig^β(s); fast power −ρ1 s − ρ2 sig^β(s); double power −ρ1 sig^α(s) − ρ2 sig^β(s); super-twisting −k1 sig^{1/2}(s) + v, v' = −k2 sign(s)", "MODEL.md §12, eq 44"},
       {"approach.disturbance", "string", "\"none\"", "\"none\", \"figure4\"", "Δ(t) added to s': none (Figure 3) or 5 sin t + 0.5 sin(200πt) (Figure 4)", "MODEL.md §12"},
@@ -456,7 +465,9 @@ class Loader {
     return v;
   }
 
-  VecN vec(std::string_view key, std::optional<VecN> def, const Range& r, const Why& why = {}) {
+  // An array of one number per joint, or of `len` numbers when len > 0.
+  VecN vec(std::string_view key, std::optional<VecN> def, const Range& r, const Why& why = {}, int len = 0) {
+    const int n_ = len > 0 ? len : this->n_;
     const toml::node* n = find(key);
     const std::string expected = fmt::format("an array of {} number{}", n_, n_ == 1 ? "" : "s");
     VecN v;
@@ -754,7 +765,7 @@ void Loader::read_arm(Scenario& sc) {
     auto& C = sc.controller;
     const models::CffopParams d;
     const std::size_t kind = choice("controller.kind", "cffop_fnitsmc",
-                                    {"none", "cffop_fnitsmc", "cffop_fnitsmc_nn", "cffop_fnitsmc_nn_aso"});
+                                    {"none", "cffop_fnitsmc", "cffop_fnitsmc_nn", "cffop_fnitsmc_nn_aso", "afnitsmc", "anftsmc"});
     C.kind = static_cast<models::ControllerKind>(kind);
     C.p1 = vec("controller.p1", rep(n_, 2.0), gt(0));
     C.r1 = vec("controller.r1", rep(n_, 3.0), ge(0));
@@ -802,6 +813,18 @@ void Loader::read_arm(Scenario& sc) {
     C.beta1 = number("controller.aso.beta1", d.beta1, gt(1));
     C.zeta0 = number("controller.aso.zeta0", d.zeta0, gt(0));
     C.zeta_init = vec("controller.aso.zeta_init", rep(n_, C.zeta0), any());
+
+    C.af_gamma = vec("controller.afnitsmc.gamma", rep(n_, 2.0), ge(0));
+    C.af_k0 = vec("controller.afnitsmc.k0", rep(n_, 0.5), ge(0));
+    C.an_k1 = number("controller.anftsmc.k1", d.an_k1, gt(0));
+    C.an_k2 = number("controller.anftsmc.k2", d.an_k2, gt(0));
+    C.an_lambda2 = number("controller.anftsmc.lambda2", d.an_lambda2, Range{1.0, 2.0, true, true, "in (1, 2)"});
+    C.an_lambda1 = number("controller.anftsmc.lambda1", d.an_lambda1,
+                          Range{C.an_lambda2, std::numeric_limits<double>::infinity(), true, false,
+                                fmt::format("> controller.anftsmc.lambda2 = {}", num_text(C.an_lambda2))});
+    const VecN g3 = vec("controller.anftsmc.gamma", VecN(Eigen::Vector3d(2.0, 1.0, 1.0)), ge(0), {}, 3);
+    const VecN k3 = vec("controller.anftsmc.k0", VecN(Eigen::Vector3d(1.0, 0.0, 0.0)), ge(0), {}, 3);
+    for (int j = 0; j < 3; ++j) { C.an_gamma[j] = g3[j]; C.an_khat0[j] = k3[j]; }
   }
 }
 

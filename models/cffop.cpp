@@ -28,15 +28,24 @@ class NoController final : public Controller {
 class CffopFnitsmc final : public Controller {
  public:
   CffopFnitsmc(const CffopParams& p, int n, const LoopOptions& o) : p_(p), n_(n), opts_(o) {
+    if (p.kind == ControllerKind::Afnitsmc) {
+      // AFNITSMC: the same surface without the p1 term (Remark 1 of the paper) and the
+      // adaptive sign approach law (BASELINES.md).
+      p_.p1.setZero(n);
+      p_.approach = ApproachLaw::AdaptiveSign;
+    } else if (p_.approach == ApproachLaw::AdaptiveSign) {
+      throw std::invalid_argument("the adaptive sign approach law belongs to controller.kind = \"afnitsmc\"");
+    }
     use_nn_ = p.kind == ControllerKind::CffopFnitsmcNn || p.kind == ControllerKind::CffopFnitsmcNnAso;
     use_aso_ = p.kind == ControllerKind::CffopFnitsmcNnAso;
     l_ = use_nn_ ? p.nodes : 0;
     auto need = [&](const VecN& v, const char* what) {
       if (v.size() != n) throw std::invalid_argument(std::string("controller.") + what + " must have one entry per joint");
     };
-    need(p.p1, "p1"); need(p.r1, "r1"); need(p.r2, "r2"); need(p.eps1, "eps1"); need(p.eps2, "eps2");
-    if (p.approach == ApproachLaw::Cffop) { need(p.a3, "a3"); need(p.a4, "a4"); need(p.eps4, "eps4"); }
-    else { need(p.a1, "a1"); need(p.a2, "a2"); }
+    need(p_.p1, "p1"); need(p.r1, "r1"); need(p.r2, "r2"); need(p.eps1, "eps1"); need(p.eps2, "eps2");
+    if (p_.approach == ApproachLaw::Cffop) { need(p.a3, "a3"); need(p.a4, "a4"); need(p.eps4, "eps4"); }
+    else if (p_.approach == ApproachLaw::Power) { need(p.a1, "a1"); need(p.a2, "a2"); }
+    else { need(p.af_gamma, "afnitsmc.gamma"); need(p.af_k0, "afnitsmc.k0"); }
     if (use_nn_) {
       need(p.gamma_W, "nn.gamma_W");
       if (l_ < 2) throw std::invalid_argument("controller.nn.nodes must be at least 2");
@@ -59,15 +68,18 @@ class CffopFnitsmc final : public Controller {
       off_b_ = st.add("b_hat", l_, 1, "", "ARBFNN widths b-hat (eq 37)");
     }
     if (use_aso_) off_z_ = st.add("zeta", n_, 1, "", "ASO compensator state zeta (eq 25)");
+    if (adaptive()) off_k_ = st.add("k_hat", n_, 1, "rad/s^2", "AFNITSMC adaptive switching gain k-hat, k-hat' = gamma |s|");
     own_end_ = st.size();
     sg_e2_ = sg.add("e2", n_, 1, "rad/s", "e2 = e1' + p1 e1 (eq 9)");
     sg_s_ = sg.add("s", n_, 1, "rad/s", "FNITSM surface s = e2 + I (eq 22)");
     sg_th1_ = sg.add("theta1", n_, 1, "", "Theta(e1, omega1, sigma1, eps1) (eq 22)");
     sg_th2_ = sg.add("theta2", n_, 1, "", "Theta(e2, omega2, sigma2, eps2) (eq 22)");
-    sg_xi_ = sg.add("xi", n_, 1, "", "Xi(s, alpha4, beta3, eps4) (eq 44); 0 for the power law");
+    sg_xi_ = sg.add("xi", n_, 1, "", adaptive() ? "value of sign(s): the side, or the Filippov equivalent value while s_i slides"
+                                                : "Xi(s, alpha4, beta3, eps4) (eq 44); 0 for the power law");
     sg_eq_ = sg.add("tau_eq", n_, 1, "N m", "equivalent control (eq 26)");
     sg_nn_ = sg.add("tau_NN", n_, 1, "N m", "network compensation M-hat W-hat^T Phi (eq 27)");
-    sg_ac1_ = sg.add("tau_ac1", n_, 1, "N m", "approach-law torque M-hat (a3 s + a4 Xi) (eq 48)");
+    sg_ac1_ = sg.add("tau_ac1", n_, 1, "N m", adaptive() ? "switching torque M-hat k-hat sign(s) (AFNITSMC)"
+                                                          : "approach-law torque M-hat (a3 s + a4 Xi) (eq 48)");
     sg_a2_ = sg.add("tau_a2", n_, 1, "N m", "saturation compensation M-hat (K1 zeta + K2 sig^alpha1(s)) (eq 29)");
     if (use_nn_) {
       sg_Fhat_ = sg.add("F_hat", n_, 1, "rad/s^2", "network estimate of F_d: W-hat^T Phi (eq 20)");
@@ -97,6 +109,14 @@ class CffopFnitsmc final : public Controller {
       r.tie_side = -1;  // the closed ball ||zeta|| <= zeta0 is frozen (eq 25)
       r_aso_ = roots.add(r);
     }
+    r_sign_ = static_cast<int>(roots.specs.size());
+    if (adaptive()) {
+      for (int i = 0; i < n_; ++i) {
+        solver::RootSpec r{"sign", i, "s_i (sign(s) of the switching law; Filippov sliding on s_i = 0)"};
+        r.filippov = true;
+        roots.add(r);
+      }
+    }
     r_zero_ = static_cast<int>(roots.specs.size());
     if (opts_.power_zero_events) {
       for (const char* k : {"zero_e1", "zero_e2", "zero_s"}) {
@@ -120,6 +140,8 @@ class CffopFnitsmc final : public Controller {
     }
     if (use_aso_)
       for (int i = 0; i < n_; ++i) x[off_z_ + i] = p_.zeta_init[i];
+    if (adaptive())
+      for (int i = 0; i < n_; ++i) x[off_k_ + i] = p_.af_k0[i];
   }
 
   void command(const LoopContext& c, const double* x, const int* sides, VecN& tau_c) override {
@@ -138,6 +160,9 @@ class CffopFnitsmc final : public Controller {
       if (p_.approach == ApproachLaw::Cffop) {
         xi_[i] = xi(s_[i], p_.alpha4, p_.beta3, p_.eps4[i], sides[r_xi_ + i] > 0, p_.xi_form);
         v_[i] = p_.a3[i] * s_[i] + p_.a4[i] * xi_[i];     // eq 44
+      } else if (adaptive()) {
+        xi_[i] = c.loop->switch_value(sides, r_sign_ + i);
+        v_[i] = x[off_k_ + i] * xi_[i];                   // k-hat sign(s) (BASELINES.md)
       } else {
         v_[i] = p_.a1[i] * s_[i] + p_.a2[i] * sig(s_[i], p_.alpha2);  // eq 28
       }
@@ -181,6 +206,8 @@ class CffopFnitsmc final : public Controller {
     const int n = n_;
     for (int i = 0; i < n; ++i)
       xdot[off_I_ + i] = p_.r1[i] * th1_[i] + p_.r2[i] * th2_[i];  // eq 22
+    if (adaptive())
+      for (int i = 0; i < n; ++i) xdot[off_k_ + i] = p_.af_gamma[i] * std::abs(s_[i]);
     const double ns = s_.norm();
     // s' and V1' exactly, from the true acceleration (eq 24, 32).
     sdot_.resize(n);
@@ -244,8 +271,14 @@ class CffopFnitsmc final : public Controller {
     return true;
   }
 
+  void root_rates(const LoopContext&, const double*, const int*, double* gdot) override {
+    if (adaptive())
+      for (int i = 0; i < n_; ++i) gdot[r_sign_ + i] = sdot_[i];
+  }
+
   void root_values(const LoopContext& c, const double* x, const int* sides, double* g) override {
     for (int i = 0; i < n_; ++i) {
+      if (adaptive()) g[r_sign_ + i] = s_[i];
       g[r_th1_ + i] = std::abs(e1_[i]) - p_.eps1[i];
       g[r_th2_ + i] = std::abs(e2_[i]) - p_.eps2[i];
       if (p_.approach == ApproachLaw::Cffop) g[r_xi_ + i] = std::abs(s_[i]) - p_.eps4[i];
@@ -296,17 +329,19 @@ class CffopFnitsmc final : public Controller {
   }
 
  private:
+  bool adaptive() const { return p_.approach == ApproachLaw::AdaptiveSign; }
+
   CffopParams p_;
   int n_, l_ = 0;
   LoopOptions opts_;
   bool use_nn_ = false, use_aso_ = false, aso_active_ = true;
   double last_inward_ = 0.0;  // the ASO's inward coefficient at the last derivatives()
-  int off_I_ = 0, off_W_ = 0, off_c_ = 0, off_b_ = 0, off_z_ = 0, own_end_ = 0;
+  int off_I_ = 0, off_W_ = 0, off_c_ = 0, off_b_ = 0, off_z_ = 0, off_k_ = 0, own_end_ = 0;
   int sg_e2_ = 0, sg_s_ = 0, sg_th1_ = 0, sg_th2_ = 0, sg_xi_ = 0, sg_eq_ = 0, sg_nn_ = 0,
       sg_ac1_ = 0, sg_a2_ = 0, sg_Fhat_ = 0, sg_Phi_ = 0, sg_aso_ = 0, sg_sdot_ = 0, sg_V1_ = 0,
       sg_V1dot_ = 0;
   double V1_ = 0.0, V1dot_ = 0.0, V1_cmd_ = 0.0;
-  int r_th1_ = 0, r_th2_ = 0, r_xi_ = 0, r_aso_ = -1, r_zero_ = 0;
+  int r_th1_ = 0, r_th2_ = 0, r_xi_ = 0, r_aso_ = -1, r_zero_ = 0, r_sign_ = 0;
   // Workspace from the last command().
   VecN e1_, e1d_, e2_, esd_, s_, th1_, th2_, xi_, v_, tau_eq_, tau_ac1_, tau_nn_, tau_a2_, Fhat_, sdot_;
   Eigen::VectorXd Phi_, X_;
@@ -317,6 +352,7 @@ class CffopFnitsmc final : public Controller {
 std::unique_ptr<Controller> make_controller(const CffopParams& p, int joints,
                                             const LoopOptions& opts) {
   if (p.kind == ControllerKind::None) return std::make_unique<NoController>();
+  if (p.kind == ControllerKind::Anftsmc) return make_anftsmc(p, joints);
   return std::make_unique<CffopFnitsmc>(p, joints, opts);
 }
 

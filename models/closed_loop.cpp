@@ -153,6 +153,7 @@ void ClosedLoop::evaluate_command(double t, const double* x, const int* sides) {
   const std::size_t nx = static_cast<std::size_t>(states_.size()), nr = roots_.specs.size();
   ctx_.t = t;
   ctx_.n = n_;
+  ctx_.loop = this;
   ctx_.q = Eigen::Map<const Eigen::VectorXd>(x + off_q_, n_);
   ctx_.qd = Eigen::Map<const Eigen::VectorXd>(x + off_qd_, n_);
   reference_.eval(t, ctx_.qr, ctx_.qr_d, ctx_.qr_dd, root_ref_ >= 0 && sides[root_ref_] > 0);

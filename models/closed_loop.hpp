@@ -24,6 +24,8 @@ struct LoopContext {
   MatN M_hat;                 // nominal inertia M-hat(q) = -B^{-1}
   VecN N_hat;                 // nominal N-hat(q, q') = C-hat q' + G-hat + f-hat_d q' + f-hat_s
   VecN qdd;                   // the true acceleration: valid in derivatives() only
+  // The loop itself, for the values of filippov switches: loop->switch_value(sides, root).
+  const solver::HybridSystem* loop = nullptr;
 };
 
 // Root declarations go through this: the controller gets back its first root index.
@@ -163,5 +165,7 @@ class ClosedLoop final : public solver::HybridSystem {
 // The controllers of MODEL.md §5 ("none" gives tau_c = 0: open loop, for energy tests).
 std::unique_ptr<Controller> make_controller(const CffopParams& p, int joints,
                                             const LoopOptions& opts);
+// The ANFTSMC baseline (models/anftsmc.cpp); make_controller() dispatches to it.
+std::unique_ptr<Controller> make_anftsmc(const CffopParams& p, int joints);
 
 }  // namespace settle::models

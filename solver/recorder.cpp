@@ -36,7 +36,7 @@ void Recorder::resolve_zero_sides(double t0) {
   for (std::size_t i = 0; i < specs.size(); ++i) {
     if (g_[i] != 0.0 || (specs[i].latched && sides[i] == specs[i].latch_side)) continue;
     if (specs[i].filippov && try_slide(t0, i)) {  // starts on the surface, held there
-      sides[i] = 0;
+      switch_side(t0, i, 0, true, 0);
       rebuild_sliding();
       ++summary.stats.sliding_entries;
       continue;

@@ -343,7 +343,7 @@ TEST(Errors, UnknownKeySuggestsNearest) {
             "x.toml:2: contoller.a3: unknown key (did you mean controller.a3?)");
   // The same leaf in another table.
   EXPECT_EQ(parse_error("[controller]\nk1 = [1, 2]\n"),
-            "x.toml:2: controller.k1: unknown key (did you mean controller.aso.k1 or approach.k1?)");
+            "x.toml:2: controller.k1: unknown key (did you mean controller.aso.k1, controller.anftsmc.k1 or approach.k1?)");
   EXPECT_EQ(parse_error("[plant]\nm1 = 0.5\n"),
             "x.toml:2: plant.m1: unknown key (did you mean plant.true.m1 or plant.nominal.m1?)");
   EXPECT_EQ(parse_error("zzzqqq = 1\n"),
@@ -366,7 +366,7 @@ TEST(Errors, WrongType) {
             "x.toml:2: controller.p1: expected an array of 2 numbers (got string \"2\" at element 2)");
   EXPECT_EQ(parse_error("[controller]\nkind = 3\n"),
             "x.toml:2: controller.kind: expected one of \"none\", \"cffop_fnitsmc\", \"cffop_fnitsmc_nn\", "
-            "\"cffop_fnitsmc_nn_aso\" (got integer 3)");
+            "\"cffop_fnitsmc_nn_aso\", \"afnitsmc\", \"anftsmc\" (got integer 3)");
   EXPECT_EQ(parse_error("[solver]\npower_zero_events = 1\n"),
             "x.toml:2: solver.power_zero_events: expected true or false (got integer 1)");
   EXPECT_EQ(parse_error("controller = 5\n"), "x.toml:1: controller: expected a table (got integer 5)");

@@ -209,14 +209,16 @@ TEST(Filippov, LeavesTheSurfaceWhereTheEquivalentValueReachesOne) {
   const Summary sum = integrate(sys, o);
   ASSERT_EQ(sum.status, Status::Ok) << sum.message;
   EXPECT_EQ(sum.stats.sliding_entries, 1);  // at t0, on the surface
-  ASSERT_EQ(sum.events.size(), 2u);
+  ASSERT_EQ(sum.events.size(), 3u);
   const auto& r = sys.roots()[0];
-  EXPECT_EQ(event_kind(r, sum.events[0]), "sign_leave");
-  EXPECT_EQ(sum.events[0].side, +1);
-  EXPECT_NEAR(sum.events[0].t, t1, 1e-10);
-  EXPECT_EQ(event_kind(r, sum.events[1]), "sign");
-  EXPECT_EQ(sum.events[1].side, -1);
-  EXPECT_NEAR(sum.events[1].t, t2, 1e-10);
+  EXPECT_EQ(event_kind(r, sum.events[0]), "sign_slide");
+  EXPECT_EQ(sum.events[0].t, 0.0);
+  EXPECT_EQ(event_kind(r, sum.events[1]), "sign_leave");
+  EXPECT_EQ(sum.events[1].side, +1);
+  EXPECT_NEAR(sum.events[1].t, t1, 1e-10);
+  EXPECT_EQ(event_kind(r, sum.events[2]), "sign");
+  EXPECT_EQ(sum.events[2].side, -1);
+  EXPECT_NEAR(sum.events[2].t, t2, 1e-10);
   EXPECT_NEAR(sum.x_end[0], (4.5 - t2) - 2.0 * (std::cos(4.5) - std::cos(t2)), 1e-10);
 }
 

@@ -195,7 +195,7 @@ struct Setup {
     n = sc.plant.joints;
     kind = sc.controller.kind;
     has_s = kind != models::ControllerKind::None;
-    has_xi = has_s && sc.controller.approach == models::ApproachLaw::Cffop;
+    has_xi = models::is_cffop(kind) && sc.controller.approach == models::ApproachLaw::Cffop;
     has_nn = kind == models::ControllerKind::CffopFnitsmcNn || kind == models::ControllerKind::CffopFnitsmcNnAso;
     has_aso = kind == models::ControllerKind::CffopFnitsmcNnAso;
     if (has_aso) {

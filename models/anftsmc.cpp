@@ -1,0 +1,119 @@
+// settle/models: the ANFTSMC baseline of the paper's Case 1 (BASELINES.md, after ref. [34],
+// Boukattaya et al.): adaptive nonsingular fast terminal sliding mode control.
+//
+//   e = q - q_r (note the sign), x = [e; e'],
+//   s = e + k1 sig^lambda1(e) + k2 sig^lambda2(e'),          lambda1 > lambda2, 1 < lambda2 < 2
+//   tau = M-hat (q_r'' - (1/(k2 lambda2)) sig^(2-lambda2)(e') (1 + k1 lambda1 |e|^(lambda1-1))
+//                - rho sign(s)) + N-hat,
+//   rho = k0-hat + k1-hat ||x|| + k2-hat ||x||^2,   k_j-hat' = gamma_j ||s|| ||x||^j.
+//
+// Under the nominal model s' = -k2 lambda2 |e'|^(lambda2-1) rho sign(s). sign(s_i) is a
+// Filippov switch per joint (SOLVER.md item 4).
+#include <cmath>
+#include <stdexcept>
+
+#include "models/closed_loop.hpp"
+#include "models/functions.hpp"
+
+namespace settle::models {
+namespace {
+
+class Anftsmc final : public Controller {
+ public:
+  Anftsmc(const CffopParams& p, int n) : p_(p), n_(n) {
+    if (!(p.an_lambda2 > 1 && p.an_lambda2 < 2 && p.an_lambda1 > p.an_lambda2))
+      throw std::invalid_argument("controller.anftsmc needs 1 < lambda2 < 2 and lambda1 > lambda2");
+    if (!(p.an_k1 > 0 && p.an_k2 > 0)) throw std::invalid_argument("controller.anftsmc needs k1, k2 > 0");
+  }
+
+  std::string name() const override { return to_string(ControllerKind::Anftsmc); }
+
+  void declare(Layout& st, Layout& sg, RootTable& roots) override {
+    off_k_ = st.add("rho_hat", 3, 1, "", "ANFTSMC adaptive gains k0-hat, k1-hat, k2-hat of rho");
+    sg_e_ = sg.add("e", n_, 1, "rad", "ANFTSMC error e = q - q_r");
+    sg_s_ = sg.add("s", n_, 1, "rad", "ANFTSMC surface s = e + k1 sig^lambda1(e) + k2 sig^lambda2(e')");
+    sg_rho_ = sg.add("rho", 1, 1, "rad/s^2", "switching gain rho = k0-hat + k1-hat ||x|| + k2-hat ||x||^2");
+    sg_sign_ = sg.add("sign_s", n_, 1, "", "value of sign(s): the side, or the Filippov equivalent value while s_i slides");
+    sg_sw_ = sg.add("tau_sw", n_, 1, "N m", "switching torque -M-hat rho sign(s)");
+    sg_sdot_ = sg.add("s_dot", n_, 1, "rad/s", "s' = e' (1 + k1 lambda1 |e|^(lambda1-1)) + k2 lambda2 |e'|^(lambda2-1) e'', exact");
+    r_sign_ = static_cast<int>(roots.specs.size());
+    for (int i = 0; i < n_; ++i) {
+      solver::RootSpec r{"sign", i, "s_i (sign(s) of the switching law; Filippov sliding on s_i = 0)"};
+      r.filippov = true;
+      roots.add(r);
+    }
+  }
+
+  void initial_state(double* x) const override {
+    for (int j = 0; j < 3; ++j) x[off_k_ + j] = p_.an_khat0[j];
+  }
+
+  void command(const LoopContext& c, const double* x, const int* sides, VecN& tau_c) override {
+    const double k1 = p_.an_k1, k2 = p_.an_k2, l1 = p_.an_lambda1, l2 = p_.an_lambda2;
+    e_ = c.q - c.qr;
+    ed_ = c.qd - c.qr_d;
+    xn_ = std::sqrt(e_.squaredNorm() + ed_.squaredNorm());
+    rho_ = x[off_k_] + x[off_k_ + 1] * xn_ + x[off_k_ + 2] * xn_ * xn_;
+    s_.resize(n_); sign_.resize(n_); u_.resize(n_);
+    for (int i = 0; i < n_; ++i) {
+      s_[i] = e_[i] + k1 * sig(e_[i], l1) + k2 * sig(ed_[i], l2);
+      sign_[i] = c.loop->switch_value(sides, r_sign_ + i);
+      u_[i] = c.qr_dd[i] - sig(ed_[i], 2.0 - l2) * (1.0 + k1 * l1 * std::pow(std::abs(e_[i]), l1 - 1.0)) / (k2 * l2) -
+              rho_ * sign_[i];
+    }
+    tau_c.noalias() = c.M_hat * u_;
+    tau_c += c.N_hat;
+    tau_sw_.noalias() = c.M_hat * (-rho_ * sign_);
+  }
+
+  void derivatives(const LoopContext& c, const double*, const int*, const VecN&, const VecN&,
+                   double* xdot) override {
+    const double k1 = p_.an_k1, k2 = p_.an_k2, l1 = p_.an_lambda1, l2 = p_.an_lambda2;
+    const double ns = s_.norm();
+    for (int j = 0; j < 3; ++j) xdot[off_k_ + j] = p_.an_gamma[j] * ns * std::pow(xn_, j);
+    sdot_.resize(n_);
+    for (int i = 0; i < n_; ++i) {
+      const double edd = c.qdd[i] - c.qr_dd[i];
+      sdot_[i] = ed_[i] * (1.0 + k1 * l1 * std::pow(std::abs(e_[i]), l1 - 1.0)) +
+                 k2 * l2 * std::pow(std::abs(ed_[i]), l2 - 1.0) * edd;
+    }
+  }
+
+  void root_values(const LoopContext&, const double*, const int*, double* g) override {
+    for (int i = 0; i < n_; ++i) g[r_sign_ + i] = s_[i];
+  }
+  void root_rates(const LoopContext&, const double*, const int*, double* gdot) override {
+    for (int i = 0; i < n_; ++i) gdot[r_sign_ + i] = sdot_[i];
+  }
+
+  void signals(double* out) const override {
+    for (int i = 0; i < n_; ++i) {
+      out[sg_e_ + i] = e_[i];
+      out[sg_s_ + i] = s_[i];
+      out[sg_sign_ + i] = sign_[i];
+      out[sg_sw_ + i] = tau_sw_[i];
+      out[sg_sdot_ + i] = sdot_.size() == n_ ? sdot_[i] : 0.0;
+    }
+    out[sg_rho_] = rho_;
+  }
+
+  bool tracked(const std::string& name, VecN& v) const override {
+    if (name == "s") { v = s_; return true; }
+    return false;
+  }
+
+ private:
+  CffopParams p_;
+  int n_;
+  int off_k_ = 0, sg_e_ = 0, sg_s_ = 0, sg_rho_ = 0, sg_sign_ = 0, sg_sw_ = 0, sg_sdot_ = 0, r_sign_ = 0;
+  double xn_ = 0.0, rho_ = 0.0;
+  VecN e_, ed_, s_, sign_, u_, tau_sw_, sdot_;
+};
+
+}  // namespace
+
+std::unique_ptr<Controller> make_anftsmc(const CffopParams& p, int joints) {
+  return std::make_unique<Anftsmc>(p, joints);
+}
+
+}  // namespace settle::models
