@@ -57,6 +57,7 @@ const std::vector<TolInfo>& tolerance_schema() {
       {"chattering.f_hz", 200.0, "frequency above which τ_m power counts as chattering [Hz]"},
       {"chattering.hf_max", 0.01, "largest fraction of τ_m power (mean removed) above chattering.f_hz"},
       {"saturation.max_fraction", 0.01, "largest fraction of time a joint may saturate"},
+      {"numerics.rerun_wall", 0.0, "wall-clock limit of each rerun [s]; 0 = max(30 s, 20 × the primary run's wall time)"},
       {"numerics.factor", 100.0, "tolerance tightening of the self-convergence rerun (fixed-step modes: step / 10)"},
       {"numerics.digits", 6.0, "significant digits the report prints; not converged to them is a warning"},
       {"numerics.fail_rel", 1e-3, "relative metric difference to the rerun that fails the check"},
@@ -93,7 +94,7 @@ void Tolerances::set(const std::string& kv) {
   if (used == 0 || used != text.size() || !std::isfinite(v))
     throw data::InputError(fmt::format("--tol {}: expected a finite number (got \"{}\")", key, text));
   const bool may_be_zero = key == "lyapunov.eta" || key == "aso.sat_after_freeze" || key == "switching.jump" ||
-                           key == "switching.tau_jump";
+                           key == "switching.tau_jump" || key == "numerics.rerun_wall";
   if (key == "reaching.theta" && !(v > 0 && v < 1))
     throw data::InputError(fmt::format("--tol {}: expected a number in (0, 1) (got {})", key, text));
   if (may_be_zero ? v < 0 : !(v > 0)) {
@@ -1046,7 +1047,8 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
 
   // The other runs, in parallel. Each gets a wall-clock limit (20 times the primary run, at
   // least 30 s, never above the scenario's own): a rerun that crawls is reported, not waited on.
-  const double aux_wall = std::max(30.0, 20.0 * R.located.wall_seconds);
+  const double aux_wall = tol["numerics.rerun_wall"] > 0 ? tol["numerics.rerun_wall"]
+                                                          : std::max(30.0, 20.0 * R.located.wall_seconds);
   std::vector<std::pair<std::string, std::future<data::RunResult>>> jobs;
   auto launch = [&](std::string purpose, data::Scenario s, std::vector<models::Threshold> th = {}) {
     say("verify: starting " + purpose);

@@ -94,6 +94,8 @@ Report verify(const Input& input, const Tolerances& tol,
 nlohmann::json to_json(const Report& r, const std::vector<std::pair<std::string, std::string>>& figures);
 // The terminal table: check, status, measured, bound, evidence.
 std::string terminal_table(const Report& r);
+// &, <, >, " as HTML entities (the reports' and the reproduction index's text).
+std::string html_escape(const std::string& s);
 // Write report.json, report.md, report.html into dir (each complete or not at all). The
 // figures (name, caption) are PNG + SVG files already in dir; the HTML embeds the PNGs.
 void write_reports(const Report& r, const std::string& dir,
