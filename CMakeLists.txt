@@ -91,7 +91,7 @@ if(SETTLE_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-add_executable(settle app/main.cpp app/verify_cmd.cpp)
+add_executable(settle app/main.cpp app/verify_cmd.cpp app/process.cpp app/reproduce_cmd.cpp)
 target_link_libraries(settle PRIVATE settle_verify CLI11::CLI11 fmt::fmt)
 # Where settle finds its figure script (tools/plot_run.py); SETTLE_PLOT_SCRIPT overrides it.
 target_compile_definitions(settle PRIVATE SETTLE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "app/reproduce_cmd.hpp"
 #include "app/verify_cmd.hpp"
 #include "data/run.hpp"
 #include "data/scenario.hpp"
@@ -130,6 +131,14 @@ int main(int argc, char** argv) {
   ver->add_flag("!--no-figures", va.figures, "do not render figures");
   ver->add_flag("-q,--quiet", va.quiet, "no progress lines");
 
+  auto* rep = app.add_subcommand(
+      "reproduce", "Rerun the paper's experiments (Figures 3-16), verify every run, write figures, tables and index.html");
+  settle::app::ReproduceArgs ra;
+  rep->add_option("--out", ra.out, "output directory, replaced as a whole when the reproduction is complete (default reproduce)");
+  rep->add_flag("--quick", ra.quick, "shortened variant for CI: arm experiments to t = 2 s, no per-run figures");
+  rep->add_flag("!--no-figures", ra.figures, "do not render figures");
+  rep->add_flag("-q,--quiet", ra.quiet, "no progress lines");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -145,6 +154,10 @@ int main(int argc, char** argv) {
   if (*ver) {
     install_signal_handlers();
     return settle::app::run_verify(va);
+  }
+  if (*rep) {
+    install_signal_handlers();
+    return settle::app::run_reproduce(ra);
   }
   if (*sim) {
     // Flags become overrides, so that one validator checks everything. They come after the

@@ -1,6 +1,8 @@
 // settle verify: run every check on a scenario or a saved run, write the reports and figures.
 #include "app/verify_cmd.hpp"
 
+#include "app/process.hpp"
+
 #include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -24,45 +26,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Run argv (no shell), capturing stdout and stderr together. Returns the exit status, or -1
-// when the program could not be started.
-int run_capture(const std::vector<std::string>& argv, std::string* out) {
-  int pipefd[2];
-  if (pipe(pipefd) != 0) return -1;
-  const pid_t pid = fork();
-  if (pid < 0) {
-    close(pipefd[0]);
-    close(pipefd[1]);
-    return -1;
-  }
-  if (pid == 0) {
-    dup2(pipefd[1], STDOUT_FILENO);
-    dup2(pipefd[1], STDERR_FILENO);
-    close(pipefd[0]);
-    close(pipefd[1]);
-    std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    execv(args[0], args.data());
-    _exit(127);
-  }
-  close(pipefd[1]);
-  char buf[4096];
-  ssize_t n;
-  while ((n = read(pipefd[0], buf, sizeof buf)) != 0) {
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      break;
-    }
-    out->append(buf, static_cast<std::size_t>(n));
-  }
-  close(pipefd[0]);
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
 const std::map<std::string, std::string>& captions() {
   static const std::map<std::string, std::string> c = {
       {"tracking", "Joint errors e1 and sliding variables s with the settling bands and the located settling times."},
@@ -74,18 +37,13 @@ const std::map<std::string, std::string>& captions() {
   return c;
 }
 
-std::string env_or(const char* name, const std::string& fallback) {
-  const char* v = std::getenv(name);
-  return v && *v ? std::string(v) : fallback;
-}
-
 // Render the figures from the run file; returns (name, caption) of each figure written and a
 // note when figures could not be made.
 std::vector<std::pair<std::string, std::string>> render_figures(const std::string& run_file, const std::string& dir,
                                                                 const nlohmann::json& plot, std::string* note) {
   std::vector<std::pair<std::string, std::string>> figs;
-  const std::string python = env_or("SETTLE_PYTHON3", fs::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3");
-  const std::string script = env_or("SETTLE_PLOT_SCRIPT", std::string(SETTLE_SOURCE_DIR) + "/tools/plot_run.py");
+  const std::string python = python3();
+  const std::string script = tool_script("SETTLE_PLOT_SCRIPT", "plot_run.py");
   const fs::path plot_json = fs::path(dir) / ".plot_input.json";
   {
     std::ofstream f(plot_json);
@@ -96,9 +54,7 @@ std::vector<std::pair<std::string, std::string>> render_figures(const std::strin
   std::error_code ec;
   fs::remove(plot_json, ec);
   if (rc != 0) {
-    const auto nl = out.find_last_not_of('\n');
-    std::string last = nl == std::string::npos ? out : out.substr(0, nl + 1);
-    if (const auto p = last.rfind('\n'); p != std::string::npos) last = last.substr(p + 1);
+    const std::string last = last_line(out);
     *note = fmt::format("Figures were not rendered: {} {} exited with {}{}", python, script, rc, last.empty() ? "" : " (" + last + ")");
     return figs;
   }
@@ -120,7 +76,7 @@ std::vector<std::pair<std::string, std::string>> render_figures(const std::strin
 
 }  // namespace
 
-int run_verify(const VerifyArgs& a) {
+int run_verify(const VerifyArgs& a, verify::Report* keep) {
   verify::Tolerances tol;
   verify::Input input;
   try {
@@ -185,12 +141,16 @@ int run_verify(const VerifyArgs& a) {
     fmt::print(stderr, "settle: {}\n", e.what());
     return 1;
   }
-  fmt::print("{}", verify::terminal_table(report));
-  fmt::print("wrote {}/report.json, report.md, report.html{}{}\n", dir,
-             input.kind == verify::Input::Kind::Scenario ? ", run.h5" : "",
-             figures.empty() ? "" : fmt::format(" and {} figures", figures.size()));
+  if (a.table) {
+    fmt::print("{}", verify::terminal_table(report));
+    fmt::print("wrote {}/report.json, report.md, report.html{}{}\n", dir,
+               input.kind == verify::Input::Kind::Scenario ? ", run.h5" : "",
+               figures.empty() ? "" : fmt::format(" and {} figures", figures.size()));
+  }
+  const bool failed = report.count(verify::Status::Fail) > 0;
+  if (keep) *keep = std::move(report);
   if (const int sig = solver::stop_requested(); sig > 0) return 128 + sig;
-  if (a.strict && report.count(verify::Status::Fail) > 0) return 4;
+  if (a.strict && failed) return 4;
   return 0;
 }
 

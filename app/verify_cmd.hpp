@@ -4,6 +4,10 @@
 #include <string>
 #include <vector>
 
+namespace settle::verify {
+struct Report;
+}
+
 namespace settle::app {
 
 struct VerifyArgs {
@@ -14,9 +18,10 @@ struct VerifyArgs {
   bool strict = false;                   // exit 4 when a check fails
   bool figures = true;
   bool quiet = false;
+  bool table = true;                     // print the terminal table and the files written
 };
 
-// Returns the process exit code.
-int run_verify(const VerifyArgs& a);
+// Returns the process exit code. With `keep`, the report is moved there (when one was made).
+int run_verify(const VerifyArgs& a, verify::Report* keep = nullptr);
 
 }  // namespace settle::app

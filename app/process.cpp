@@ -1,0 +1,71 @@
+#include "app/process.hpp"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <filesystem>
+
+namespace settle::app {
+
+int run_capture(const std::vector<std::string>& argv, std::string* out) {
+  int pipefd[2];
+  if (pipe(pipefd) != 0) return -1;
+  const pid_t pid = fork();
+  if (pid < 0) {
+    close(pipefd[0]);
+    close(pipefd[1]);
+    return -1;
+  }
+  if (pid == 0) {
+    dup2(pipefd[1], STDOUT_FILENO);
+    dup2(pipefd[1], STDERR_FILENO);
+    close(pipefd[0]);
+    close(pipefd[1]);
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    execvp(args[0], args.data());
+    _exit(127);
+  }
+  close(pipefd[1]);
+  char buf[4096];
+  ssize_t n;
+  while ((n = read(pipefd[0], buf, sizeof buf)) != 0) {
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    out->append(buf, static_cast<std::size_t>(n));
+  }
+  close(pipefd[0]);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+namespace {
+std::string env_or(const char* name, const std::string& fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::string(v) : fallback;
+}
+}  // namespace
+
+std::string python3() {
+  return env_or("SETTLE_PYTHON3", std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3");
+}
+
+std::string tool_script(const char* env_name, const std::string& file) {
+  return env_or(env_name, std::string(SETTLE_SOURCE_DIR) + "/tools/" + file);
+}
+
+std::string last_line(const std::string& out) {
+  const auto nl = out.find_last_not_of('\n');
+  std::string last = nl == std::string::npos ? out : out.substr(0, nl + 1);
+  if (const auto p = last.rfind('\n'); p != std::string::npos) last = last.substr(p + 1);
+  return last;
+}
+
+}  // namespace settle::app

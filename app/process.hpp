@@ -1,0 +1,23 @@
+// settle/app: running the project's Python figure scripts from the commands.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace settle::app {
+
+// Run argv (no shell), capturing stdout and stderr together. Returns the exit status, or -1
+// when the program could not be started.
+int run_capture(const std::vector<std::string>& argv, std::string* out);
+
+// The interpreter with h5py and matplotlib: $SETTLE_PYTHON3, else /usr/bin/python3 (Debian's,
+// where python3-h5py and python3-matplotlib install), else python3 on the PATH.
+std::string python3();
+
+// A script of tools/: $<env_name> when set, else SETTLE_SOURCE_DIR/tools/<file>.
+std::string tool_script(const char* env_name, const std::string& file);
+
+// The last non-empty line of a program's output (for one-line error messages).
+std::string last_line(const std::string& out);
+
+}  // namespace settle::app
