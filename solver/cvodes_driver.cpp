@@ -73,7 +73,10 @@ class CvodesRun {
     if (stop_requested()) return -1;  // unrecoverable: CVode returns at once
     const double* x = NV_DATA_S(y);
     double* xd = NV_DATA_S(yd);
-    if (!rec_.prepare(t, x)) return 1;  // sliding values not solvable here: a smaller step
+    if (!rec_.prepare(t, x)) {  // sliding values not solvable here: a smaller step
+      sliding_fail_time_ = t;
+      return 1;
+    }
     const int r = sys_.rhs(t, x, rec_.sides.data(), xd);
     if (r != 0) return r;
     for (std::size_t i = 0; i < nx_; ++i) {
@@ -113,6 +116,7 @@ class CvodesRun {
   long bad_component_ = -1;
   bool integrated_ = false;  // CVode has run since the last (re)initialisation
   double bad_time_ = 0.0;
+  double sliding_fail_time_ = -1.0;  // last time the Filippov values could not be solved
 };
 
 void CvodesRun::setup(double t0) {
@@ -185,7 +189,10 @@ void CvodesRun::reinit(double t) {
 std::string CvodesRun::failure_message(int flag, double t) {
   std::ostringstream o;
   o << "CVODES failed at t = " << t << " s: " << flag_name(flag);
-  if (bad_component_ >= 0) {
+  if (sliding_fail_time_ >= 0.0) {
+    o << "; the Filippov equivalent values of the sliding roots could not be solved at t = "
+      << sliding_fail_time_ << " (the sign switches no longer act on their surfaces)";
+  } else if (bad_component_ >= 0) {
     // A right-hand side that turned non-finite since the last successful return is the cause
     // (under BDF it surfaces as a Newton convergence failure).
     o << "; non-finite right-hand side in " << sys_.state_label(bad_component_) << " at t = "
@@ -287,6 +294,7 @@ Summary CvodesRun::run() {
     }
     t = tret;
     bad_component_ = -1;  // any non-finite evaluation before this return was recovered from
+    sliding_fail_time_ = -1.0;
     std::copy(NV_DATA_S(y_), NV_DATA_S(y_) + nx_, rec_.x.begin());
     if (nq_ > 0) {
       double tq = t;

@@ -56,10 +56,16 @@ class Recorder {
   void zeno_check(double t);
   // Solve lambda for the roots in `set` at (t, xs) into lam_ (B holds dg'/dlambda); false
   // when singular.
+  // On failure the system's values are restored to the last solved ones (lam_good_).
   bool solve_lambda(double t, const double* xs, const std::vector<int>& set);
-  // A filippov root i at a located crossing (or exactly zero at the start): slide if the
-  // field on both sides points into the surface, jointly with the roots already sliding.
-  bool try_slide(double t, std::size_t i);
+  bool solve_lambda_raw(double t, const double* xs, const std::vector<int>& set);
+  // Filippov roots at a located crossing (or exactly zero at the start): slide if the field
+  // on both sides points into the surfaces, jointly with the roots already sliding.
+  bool try_slide(double t, const std::vector<int>& add);
+  // After sides changed: every sliding root that no longer slides leaves.
+  void reconcile_sliding(double t);
+  // The side the field takes a root to when it stops sliding without a usable value.
+  int leaving_side(double t, std::size_t i);
   void rebuild_sliding();
 
   HybridSystem& sys_;
@@ -69,7 +75,7 @@ class Recorder {
   std::deque<double> recent_;
   long k_out_ = 1;
   std::vector<int> sliding_;           // indices of the sliding roots
-  std::vector<double> lam_, B_, f_, r0_, rj_;
+  std::vector<double> lam_, lam_good_, B_, r0_, rj_;
   std::vector<int> trial_sides_;
   std::vector<char> skip_;             // roots settle() leaves alone (a sliding root just left)
   bool lam_valid_ = false;             // lam_ solved at (lam_t_, lam_x_) for sliding_

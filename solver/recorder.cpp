@@ -19,11 +19,13 @@ void Recorder::start(double t0) {
   sliding_.clear();
   skip_.assign(sys_.roots().size(), 0);
   lam_.assign(sys_.roots().size(), 0.0);
+  lam_good_.assign(sys_.roots().size(), 0.0);
   lam_valid_ = false;
   sides_from_state(sys_, t0, x.data(), sides, g_);
   summary = Summary{};
   summary.options = opts_;
   resolve_zero_sides(t0);
+  reconcile_sliding(t0);
 }
 
 void Recorder::resolve_zero_sides(double t0) {
@@ -35,7 +37,7 @@ void Recorder::resolve_zero_sides(double t0) {
   const double dt = 1e-8 * std::max(1.0, std::abs(t0));
   for (std::size_t i = 0; i < specs.size(); ++i) {
     if (g_[i] != 0.0 || (specs[i].latched && sides[i] == specs[i].latch_side)) continue;
-    if (specs[i].filippov && try_slide(t0, i)) {  // starts on the surface, held there
+    if (specs[i].filippov && try_slide(t0, {static_cast<int>(i)})) {  // starts on the surface, held there
       switch_side(t0, i, 0, true, 0);
       rebuild_sliding();
       ++summary.stats.sliding_entries;
@@ -63,7 +65,16 @@ void Recorder::rebuild_sliding() {
 }
 
 bool Recorder::solve_lambda(double t, const double* xs, const std::vector<int>& set) {
+  const bool ok = solve_lambda_raw(t, xs, set);
+  // On failure the system keeps the last solved values, never a probe's.
+  if (ok) lam_good_ = lam_;
+  else sys_.set_sliding_values(lam_good_);
+  return ok;
+}
+
+bool Recorder::solve_lambda_raw(double t, const double* xs, const std::vector<int>& set) {
   const std::size_t nr = sys_.roots().size(), k = set.size();
+  if (lam_good_.size() != nr) lam_good_.assign(nr, 0.0);
   trial_sides_ = sides;
   for (int i : set) trial_sides_[static_cast<std::size_t>(i)] = 0;
   lam_.assign(nr, 0.0);
@@ -130,10 +141,10 @@ bool Recorder::prepare(double t, const double* xs) {
   return true;
 }
 
-bool Recorder::try_slide(double t, std::size_t i) {
-  if (opts_.mode != Mode::Continuous || held) return false;
+bool Recorder::try_slide(double t, const std::vector<int>& add) {
+  if (opts_.mode != Mode::Continuous || held || add.empty()) return false;
   std::vector<int> set = sliding_;
-  set.push_back(static_cast<int>(i));
+  set.insert(set.end(), add.begin(), add.end());
   lam_valid_ = false;
   const std::size_t k = set.size();
   bool ok = solve_lambda(t, x.data(), set);
@@ -151,6 +162,42 @@ bool Recorder::try_slide(double t, std::size_t i) {
   return true;
 }
 
+int Recorder::leaving_side(double t, std::size_t i) {
+  // The side the field goes to with sign(g_i) = +-1 (others at their current values).
+  std::vector<double> lam = lam_good_;
+  lam.resize(sys_.roots().size(), 0.0);
+  trial_sides_ = sides;
+  std::vector<double> r(sys_.roots().size(), 0.0);
+  int to = lam[i] >= 0.0 ? 1 : -1;
+  for (int cand : {+1, -1}) {
+    trial_sides_[i] = cand;
+    sys_.root_rates(t, x.data(), trial_sides_.data(), r.data());
+    if (cand * r[i] > 0.0) { to = cand; break; }
+  }
+  sys_.set_sliding_values(lam_good_);
+  return to;
+}
+
+void Recorder::reconcile_sliding(double t) {
+  // After any switch the sliding set must still slide: solvable, attractive (B_ii < 0) and
+  // |lambda_i| < 1 for each of its roots. A root that fails leaves (an unlocated event, to
+  // the side its value reached, or where the field goes), and the rest are checked again.
+  for (std::size_t pass = 0; pass <= sys_.roots().size() && !sliding_.empty(); ++pass) {
+    lam_valid_ = false;
+    const bool ok = solve_lambda(t, x.data(), sliding_);
+    const std::size_t k = sliding_.size();
+    std::vector<std::pair<int, int>> leave;  // root, side
+    for (std::size_t a = 0; a < k; ++a) {
+      const auto i = static_cast<std::size_t>(sliding_[a]);
+      if (!ok) leave.emplace_back(sliding_[a], leaving_side(t, i));
+      else if (!(B_[a * k + a] < 0.0) || !(std::abs(lam_[i]) < 1.0)) leave.emplace_back(sliding_[a], lam_[i] >= 0.0 ? 1 : -1);
+    }
+    if (leave.empty()) return;
+    for (const auto& [i, to] : leave) switch_side(t, static_cast<std::size_t>(i), to, false, to);
+    rebuild_sliding();
+  }
+}
+
 void Recorder::masked_roots(double t, const double* xs, double* g) {
   const auto& specs = sys_.roots();
   const bool solved = prepare(t, xs);
@@ -165,6 +212,7 @@ void Recorder::masked_roots(double t, const double* xs, double* g) {
 
 bool Recorder::switch_side(double t, std::size_t i, int s, bool located, int direction) {
   if (sides[i] == s) return false;
+  lam_valid_ = false;  // the sliding values depend on every side
   Event e;
   e.old_side = sides[i];
   e.side = s;
@@ -223,17 +271,31 @@ bool Recorder::handle_roots(double t, const int* found) {
   const auto& specs = sys_.roots();
   const std::vector<int> old_sides = sides;
   bool changed = false, terminal = false;
-  prepare(t, x.data());  // the sliding values at the event, for the exits and the left row
+  // The sliding values at the event, for the exits and the left row (the last solved ones
+  // when they cannot be solved here).
+  if (!prepare(t, x.data())) lam_ = lam_good_;
   const std::vector<double> lam_event = lam_;
   skip_.assign(specs.size(), 0);
+  // Filippov roots crossing at this instant: tried as one set first (two s_i reaching 0
+  // together couple through the dynamics), then one by one.
+  std::vector<int> crossing;
+  for (std::size_t i = 0; i < specs.size(); ++i)
+    if (found[i] != 0 && specs[i].filippov && sides[i] != 0) crossing.push_back(static_cast<int>(i));
+  std::vector<char> slide(specs.size(), 0);
+  if (crossing.size() > 1 && try_slide(t, crossing)) {
+    for (int i : crossing) slide[static_cast<std::size_t>(i)] = 1;
+  } else {
+    for (int i : crossing) slide[static_cast<std::size_t>(i)] = try_slide(t, {i});
+  }
   for (std::size_t i = 0; i < specs.size(); ++i) {
     if (found[i] == 0) continue;
-    const int d = found[i] > 0 ? 1 : -1;
+    int d = found[i] > 0 ? 1 : -1;
     int to = d;
     if (specs[i].filippov && sides[i] == 0) {
-      to = lam_event[i] >= 0.0 ? 1 : -1;  // leaves to the side its value reached
+      to = std::isfinite(lam_event[i]) && lam_event[i] != 0.0 ? (lam_event[i] > 0.0 ? 1 : -1) : leaving_side(t, i);
+      d = to;                             // the direction g = s leaves in
       skip_[i] = 1;                       // g = s is still at round-off: keep that side
-    } else if (specs[i].filippov && try_slide(t, i)) {
+    } else if (slide[i]) {
       to = 0;
       ++summary.stats.sliding_entries;
     }
@@ -253,11 +315,12 @@ bool Recorder::handle_roots(double t, const int* found) {
     // Left limit: the state with the old modes (and the old sliding values).
     sys_.set_sliding_values(lam_event);
     obs_->on_row(t, x.data(), q.data(), old_sides.data(), 1);
-    lam_valid_ = false;
   }
+  lam_valid_ = false;
   // Every other side (and a found one, should another side's switch move its surface) is
-  // checked against the new mode.
+  // checked against the new mode, and the sliding set against the new sides.
   settle(t, true, false);
+  reconcile_sliding(t);
   skip_.assign(specs.size(), 0);
   if (obs_) {
     prepare(t, x.data());

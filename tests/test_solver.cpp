@@ -67,6 +67,29 @@ class SignSine final : public HybridSystem {
   double a_, x0_;
 };
 
+// x' = -k sign(x) + 0.5 sin t with k = 1 before t = 2 and 0.1 after (a time root): the
+// surface that held before the step cannot hold after it (|lambda| = 5 |sin t| > 1).
+class SignGainStep final : public HybridSystem {
+ public:
+  SignGainStep() {
+    RootSpec r{"sign", 0, "x"};
+    r.filippov = true;
+    specs_ = {r, {"step", -1, "t - 2"}};
+  }
+  std::size_t num_states() const override { return 1; }
+  std::size_t num_quadratures() const override { return 0; }
+  const std::vector<RootSpec>& roots() const override { return specs_; }
+  void initial_state(double, double* x) const override { x[0] = 0.0; }
+  int rhs(double t, const double*, const int* s, double* xd) override {
+    xd[0] = -(s[1] > 0 ? 0.1 : 1.0) * switch_value(s, 0) + 0.5 * std::sin(t);
+    return 0;
+  }
+  int quadrature_rhs(double, const double*, const int*, double*) override { return 0; }
+  void root_values(double t, const double* x, const int*, double* g) override { g[0] = x[0]; g[1] = t - 2.0; }
+  void root_rates(double t, const double* x, const int* s, double* gd) override { rhs(t, x, s, gd); }
+  std::vector<RootSpec> specs_;
+};
+
 // Observes the rows: the largest |x| after a time, and the sliding value recorded.
 class MaxAfter final : public Observer {
  public:
@@ -220,6 +243,30 @@ TEST(Filippov, LeavesTheSurfaceWhereTheEquivalentValueReachesOne) {
   EXPECT_EQ(sum.events[2].side, -1);
   EXPECT_NEAR(sum.events[2].t, t2, 1e-10);
   EXPECT_NEAR(sum.x_end[0], (4.5 - t2) - 2.0 * (std::cos(4.5) - std::cos(t2)), 1e-10);
+}
+
+TEST(Filippov, ASwitchElsewhereEndsTheSlidingItNoLongerSupports) {
+  // Slides from t = 0 (|lambda| = 0.5 |sin t| < 1); at t = 2 the gain drops to 0.1, lambda
+  // would be 5 sin 2 = 4.5: the root leaves at once (unlocated, upwards, where the field
+  // goes) and x = -0.1 (t - 2) + 0.5 (cos 2 - cos t) afterwards.
+  SignGainStep sys;
+  Options o;
+  o.t_final = 2.5;
+  o.rtol = 1e-12;
+  o.atol = 1e-14;
+  o.output_dt = 0.0;
+  const Summary sum = integrate(sys, o);
+  ASSERT_EQ(sum.status, Status::Ok) << sum.message;
+  ASSERT_EQ(sum.events.size(), 3u);
+  const auto& r = sys.roots()[0];
+  EXPECT_EQ(event_kind(r, sum.events[0]), "sign_slide");
+  EXPECT_EQ(sum.events[1].root, 1);
+  EXPECT_NEAR(sum.events[1].t, 2.0, 1e-14);
+  EXPECT_EQ(event_kind(r, sum.events[2]), "sign_leave");
+  EXPECT_FALSE(sum.events[2].located);
+  EXPECT_EQ(sum.events[2].side, +1);
+  EXPECT_EQ(sum.events[2].t, sum.events[1].t);
+  EXPECT_NEAR(sum.x_end[0], -0.1 * 0.5 + 0.5 * (std::cos(2.0) - std::cos(2.5)), 1e-11);
 }
 
 TEST(Filippov, SampledModeChattersAtTheSamplingPeriod) {
