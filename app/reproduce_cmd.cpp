@@ -165,14 +165,14 @@ void extract(const verify::Report& r, Outcome& o) {
     if (s >= 0) o.settle_s = s;
   }
   if (const auto* c = check("chattering"); c && c->details.contains("components")) {
-    double w = 0;
+    double w = kNaN;
     for (const auto& k : c->details["components"])
-      if (k["hf_power_fraction"].is_number()) w = std::max(w, k["hf_power_fraction"].get<double>());
+      if (k["hf_power_fraction"].is_number()) w = std::isnan(w) ? k["hf_power_fraction"].get<double>() : std::max(w, k["hf_power_fraction"].get<double>());
     o.hf = w;
   }
   if (const auto* e1 = tr.find("e1")) {
     const int n = e1->rows * e1->cols;
-    double over = 0.0;
+    double over = 0.0;  // no zero crossing: no overshoot
     for (int j = 0; j < n; ++j) {
       bool crossed = false;
       for (std::size_t k = 1; k < tr.size(); ++k) {
@@ -267,10 +267,14 @@ std::string g6(double v) {
 }
 std::string secs(double v) { return std::isnan(v) || std::isinf(v) ? g6(v) : g6(v) + " s"; }
 
+// A run that compares: it ran and its primary simulation reached t_f (a run that stopped
+// early covers a shorter horizon and is ranked against none).
+bool complete(const Outcome& o) { return o.ran() && (o.status == "ok" || o.status == "terminated"); }
+
 const Outcome* find(const std::vector<Outcome>& all, const std::string& group, const std::string& label,
                     const std::string& mode = "continuous") {
   for (const auto& o : all)
-    if (o.e.group == group && o.e.label == label && o.e.mode == mode) return o.ran() ? &o : nullptr;
+    if (o.e.group == group && o.e.label == label && o.e.mode == mode) return complete(o) ? &o : nullptr;
   return nullptr;
 }
 
@@ -378,7 +382,10 @@ std::string rate(int held, int of) {
   return held == of ? "supported" : held == 0 ? "not supported" : "partly supported";
 }
 
-// Ranks `label` among the outcomes by a value (smaller is better): "1st of 3" etc.
+// Ranks `label` among the outcomes by a value (smaller is better). place 1 only when it is
+// strictly better than every other value (a tie counts against it); place 0 when the label
+// has no value (missing run or NaN): the sub-claim is not checked. Others without a value
+// are listed but not ranked.
 struct Rank {
   int place = 0, of = 0;
   std::string list;  // "a 1.2, b 3.4"
@@ -386,14 +393,33 @@ struct Rank {
 Rank rank(const std::vector<std::pair<std::string, double>>& v, const std::string& label) {
   Rank r;
   double mine = kNaN;
-  for (const auto& [l, x] : v) if (l == label) mine = x;
-  r.of = static_cast<int>(v.size());
+  bool have = false;
+  for (const auto& [l, x] : v)
+    if (l == label) { mine = x; have = true; }
+  for (const auto& [l, x] : v) r.list += (r.list.empty() ? "" : ", ") + l + " " + g6(x);
+  if (!have || std::isnan(mine)) return r;
   r.place = 1;
   for (const auto& [l, x] : v) {
-    r.list += (r.list.empty() ? "" : ", ") + l + " " + g6(x);
-    if (l != label && (x < mine || std::isnan(mine))) ++r.place;
+    if (l == label || std::isnan(x)) continue;
+    ++r.of;
+    if (x <= mine) ++r.place;
   }
+  ++r.of;
+  if (r.of < 2) r.place = 0;  // nothing to compare with
   return r;
+}
+
+// A sub-claim "label is best": 1 held, 0 not, -1 not checked.
+int best(const Rank& r) { return r.place == 0 ? -1 : r.place == 1 ? 1 : 0; }
+std::string place_text(const Rank& r, const std::string& who) {
+  return r.place == 0 ? who + " is not ranked (no value)" : fmt::format("{} is {} of {}", who, r.place, r.of);
+}
+// Several sub-claims (1 held, 0 not, -1 not checked): rated on those that were checked.
+std::string rate_parts(const std::vector<int>& parts) {
+  int held = 0, of = 0;
+  for (int p : parts)
+    if (p >= 0) { ++of; held += p; }
+  return rate(held, of);
 }
 
 std::vector<Verdict> verdicts(const std::vector<Outcome>& all, bool quick) {
@@ -409,8 +435,8 @@ std::vector<Verdict> verdicts(const std::vector<Outcome>& all, bool quick) {
               "CFFOP (eq 44) is superior to the other approach laws in convergence rate.", "", {}};
     const auto v = law_values("fig3", &Outcome::t_reach);
     const Rank r = rank(v, "cffop");
-    d.verdict = v.size() < 2 ? "not checked" : r.place == 1 ? "supported" : "not supported";
-    d.evidence.push_back(fmt::format("Time to reach s = 0 (located sign_slide / sta_hold event): {}; CFFOP is {} of {}.", r.list, r.place, r.of));
+    d.verdict = rate_parts({best(r)});
+    d.evidence.push_back(fmt::format("Time to reach s = 0 (located sign_slide / sta_hold event): {}; {}.", r.list, place_text(r, "CFFOP")));
     if (const auto* o = find(all, "fig3", "cffop"))
       d.evidence.push_back(fmt::format("approach.theorem2 on the CFFOP run: {} (exact quadrature {}).", o->checks.count("approach.theorem2") ? o->checks.at("approach.theorem2") : "–", secs(o->t_exact)));
     out.push_back(d);
@@ -420,9 +446,9 @@ std::vector<Verdict> verdicts(const std::vector<Outcome>& all, bool quick) {
               "CFFOP shows less steady-state error and a faster convergence rate under the same saturated output.", "", {}};
     const auto band = law_values("fig4", &Outcome::s_band), conv = law_values("fig4", &Outcome::t_conv);
     const Rank rb = rank(band, "cffop"), rc = rank(conv, "cffop");
-    d.verdict = band.size() < 2 ? "not checked" : rate((rb.place == 1) + (rc.place == 1), 2);
-    d.evidence.push_back(fmt::format("Steady-state error max |s| over the second half: {}; CFFOP is {} of {}.", rb.list, rb.place, rb.of));
-    d.evidence.push_back(fmt::format("Convergence: first output row with |s| ≤ {}: {}; CFFOP is {} of {}.", g6(kConvLevel), rc.list, rc.place, rc.of));
+    d.verdict = rate_parts({best(rb), best(rc)});
+    d.evidence.push_back(fmt::format("Steady-state error max |s| over the second half: {}; {}.", rb.list, place_text(rb, "CFFOP")));
+    d.evidence.push_back(fmt::format("Convergence: first output row with |s| ≤ {}: {}; {}.", g6(kConvLevel), rc.list, place_text(rc, "CFFOP")));
     out.push_back(d);
   }
   const std::vector<std::string> c1 = {"cffop_fnitsmc", "afnitsmc", "anftsmc"};
@@ -440,29 +466,28 @@ std::vector<Verdict> verdicts(const std::vector<Outcome>& all, bool quick) {
     const auto ov = arm_values("case1", {"cffop_fnitsmc", "afnitsmc"}, "continuous", [](const Outcome& o) { return o.overshoot; });
     const auto hf = arm_values("case1", {"cffop_fnitsmc", "anftsmc"}, "continuous", [](const Outcome& o) { return o.hf; });
     const Rank a = rank(st, "cffop_fnitsmc"), b = rank(ov, "cffop_fnitsmc"), c = rank(hf, "cffop_fnitsmc");
-    d.verdict = st.size() < 3 ? "not checked" : rate((a.place == 1) + (b.place == 1) + (c.place == 1), 3);
-    d.evidence.push_back(fmt::format("Settling of every |e1,i| into the tracking band (root-located, tracking.settling): {}; CFFOP-FNITSMC is {} of {}.", a.list, a.place, a.of));
+    d.verdict = rate_parts({best(a), best(b), best(c)});
+    d.evidence.push_back(fmt::format("Settling of every |e1,i| into the tracking band (root-located, tracking.settling): {}; {}.", a.list, place_text(a, "CFFOP-FNITSMC")));
     d.evidence.push_back(fmt::format("Overshoot, the largest |e1| after its first zero crossing: {}.", b.list));
     d.evidence.push_back(fmt::format("Chattering, the largest fraction of applied-torque power above the chattering frequency: {}.", c.list));
     out.push_back(d);
   }
   auto index_claim = [&](Verdict d, const std::string& group, const std::vector<std::string>& labels, const std::string& me) {
-    int held = 0, of = 0;
+    std::vector<int> parts;
     for (const auto& [name, field] : std::vector<std::pair<std::string, std::vector<double> Outcome::*>>{
              {"IAE", &Outcome::iae}, {"ITAE", &Outcome::itae}, {"ISV(τ_m)", &Outcome::isv_m}}) {
       const auto v = arm_values(group, labels, "continuous", [f = field](const Outcome& o) { return sum(o.*f); });
-      if (v.size() < labels.size()) continue;
       const Rank r = rank(v, me);
-      ++of;
-      held += r.place == 1;
+      parts.push_back(v.size() < labels.size() ? -1 : best(r));
       std::string same;
       for (const char* mode : {"sampled", "rk4"}) {
         const auto w = arm_values(group, labels, mode, [f = field](const Outcome& o) { return sum(o.*f); });
-        if (w.size() == labels.size()) same += fmt::format("; {} 1 ms: {} of {}", mode, rank(w, me).place, w.size());
+        const Rank rw = rank(w, me);
+        if (w.size() == labels.size() && rw.place > 0) same += fmt::format("; {} 1 ms: {} of {}", mode, rw.place, rw.of);
       }
-      d.evidence.push_back(fmt::format("{} summed over the joints: {}; {} is {} of {} (continuous{}).", name, r.list, me, r.place, r.of, same));
+      d.evidence.push_back(fmt::format("{} summed over the joints: {}; {} (continuous{}).", name, r.list, place_text(r, me), same));
     }
-    d.verdict = rate(held, of);
+    d.verdict = rate_parts(parts);
     return d;
   };
   out.push_back(index_claim({"Figure 9", "fig9", "Case 1 indices IAE, ITAE and ISV of the three controllers",
@@ -475,7 +500,7 @@ std::vector<Verdict> verdicts(const std::vector<Outcome>& all, bool quick) {
     const auto st = arm_values("case2", c2, "continuous", [](const Outcome& o) { return o.settle_e1; });
     const auto ov = arm_values("case2", c2, "continuous", [](const Outcome& o) { return o.overshoot; });
     const Rank a = rank(st, c2[0]), b = rank(ov, c2[0]);
-    d.verdict = st.size() < 2 ? "not checked" : rate((a.place == 1) + (b.place == 1), 2);
+    d.verdict = rate_parts({best(a), best(b)});
     d.evidence.push_back(fmt::format("Settling of every |e1,i| into the tracking band: {}.", a.list));
     d.evidence.push_back(fmt::format("Overshoot, the largest |e1| after its first zero crossing: {}.", b.list));
     if (const auto* o = find(all, "case2", c2[0]))
@@ -489,18 +514,17 @@ std::vector<Verdict> verdicts(const std::vector<Outcome>& all, bool quick) {
   {
     Verdict d{"Figure 14", "fig14", "Case 2: control torques of eq 49 and eq 50",
               "The control signals of eq 49 and eq 50 are continuous and chattering-free.", "", {}};
-    int held = 0, of = 0;
+    std::vector<int> parts;
     for (const auto& l : c2) {
       const auto* o = find(all, "case2", l);
-      if (!o) continue;
+      if (!o) { parts.push_back(-1); continue; }
       for (const char* id : {"switching.continuity", "chattering"}) {
-        ++of;
         const std::string st = o->checks.count(id) ? o->checks.at(id) : "–";
-        held += st == "pass";
+        parts.push_back(st == "pass" ? 1 : st == "fail" || st == "warn" ? 0 : -1);
         d.evidence.push_back(fmt::format("{} on {}: {} ({}).", id, l, st, o->check_json.count(id) ? o->check_json.at(id).value("evidence", "") : ""));
       }
     }
-    d.verdict = rate(held, of);
+    d.verdict = rate_parts(parts);
     out.push_back(d);
   }
   {
@@ -508,7 +532,7 @@ std::vector<Verdict> verdicts(const std::vector<Outcome>& all, bool quick) {
               "The ASO greatly improves the transient response of the sliding surface.", "", {}};
     const auto st = arm_values("case2", c2, "continuous", [](const Outcome& o) { return o.settle_s; });
     const Rank a = rank(st, c2[0]);
-    d.verdict = st.size() < 2 ? "not checked" : a.place == 1 ? "supported" : "not supported";
+    d.verdict = rate_parts({best(a)});
     d.evidence.push_back(fmt::format("Settling of every |s_i| into its band (root-located): {}.", a.list));
     out.push_back(d);
   }
@@ -556,10 +580,23 @@ std::string verdict_class(const std::string& v) {
 
 int run_reproduce(const ReproduceArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
-  const fs::path out = a.out.empty() ? fs::path("reproduce") : fs::path(a.out);
+  const std::string given = a.out.empty() ? std::string("reproduce") : a.out;
   std::error_code ec;
+  // Normalised (a trailing slash, "x/./y"), and never ".", ".." or "/": the directory is
+  // replaced as a whole.
+  fs::path out = fs::absolute(given, ec).lexically_normal();
+  if (!ec && out.filename().empty() && out.has_parent_path() && out != out.root_path()) out = out.parent_path();
+  if (ec || out.filename().empty() || out.filename() == "." || out.filename() == ".." || out == out.root_path()) {
+    fmt::print(stderr, "settle: --out {}: expected a directory name (not ., .. or /)\n", given);
+    return 2;
+  }
   if (fs::exists(out, ec) && !fs::is_directory(out, ec)) {
-    fmt::print(stderr, "settle: --out {}: exists and is not a directory\n", out.string());
+    fmt::print(stderr, "settle: --out {}: exists and is not a directory\n", given);
+    return 2;
+  }
+  // An existing directory is replaced only when it is empty or an earlier reproduction.
+  if (fs::is_directory(out, ec) && !fs::is_empty(out, ec) && !fs::exists(out / "manifest.json", ec)) {
+    fmt::print(stderr, "settle: --out {}: exists and is not a settle reproduction (no manifest.json); choose another directory\n", given);
     return 2;
   }
   const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
@@ -583,6 +620,7 @@ int run_reproduce(const ReproduceArgs& a) {
 
   const auto exps = experiments(a.quick);
   std::vector<Outcome> all;
+  bool write_failed = false;
   const bool tty = isatty(STDERR_FILENO);
   for (std::size_t k = 0; k < exps.size(); ++k) {
     const auto& e = exps[k];
@@ -604,6 +642,7 @@ int run_reproduce(const ReproduceArgs& a) {
     o.e = e;
     verify::Report report;
     o.rc = run_verify(va, &report);
+    if (o.rc == 1) write_failed = true;
     if (solver::stop_requested()) {
       const int sig = solver::stop_requested();
       fmt::print(stderr, "\nsettle: interrupted by signal {}; nothing written to {}\n", sig, out.string());
@@ -629,6 +668,7 @@ int run_reproduce(const ReproduceArgs& a) {
   json manifest = {{"quick", a.quick}, {"experiments", json::array()}};
   for (const auto& o : all) {
     json j = {{"id", o.e.id}, {"group", o.e.group}, {"label", o.e.label}, {"mode", o.e.mode}, {"ran", o.ran()},
+              {"status", o.status}, {"complete", complete(o)},
               {"run", o.e.id + "/run.h5"}, {"report", o.e.id + "/report.html"}};
     if (o.ran()) {
       j["iae"] = o.iae;
@@ -777,6 +817,10 @@ int run_reproduce(const ReproduceArgs& a) {
     fmt::print(stderr, "settle: {}\n", e.what());
     return abandon(1);
   }
+  if (solver::stop_requested()) {
+    fmt::print(stderr, "settle: interrupted by signal {}; nothing written to {}\n", solver::stop_requested(), out.string());
+    return abandon(128 + solver::stop_requested());
+  }
   // Publish: the old directory goes only once the new one is complete.
   const fs::path old = parent / fmt::format(".{}.old-{}", out.filename().string(), getpid());
   const bool had = fs::exists(out, ec);
@@ -797,7 +841,7 @@ int run_reproduce(const ReproduceArgs& a) {
   for (const auto& o : all) failed += !o.ran();
   for (const auto& d : vs) fmt::print("{:<14} {:<17} {}\n", d.paper, d.verdict, d.claim);
   fmt::print("wrote {}/index.html ({} experiments, {} did not run, {} figures, {:.0f} s)\n", out.string(), all.size(), failed, figs.size(), total);
-  return failed ? 3 : 0;
+  return write_failed ? 1 : failed ? 3 : 0;
 }
 
 }  // namespace settle::app

@@ -65,7 +65,8 @@ class ApproachRecorder final : public solver::Observer {
     double xd[2] = {0.0, 0.0};
     sys_.rhs(t, x, sides, xd);
     tr_.signals[0].data.push_back(xd[0]);
-    tr_.signals[1].data.push_back(sys_.applied(x, sides));
+    // While super-twisting holds s' = 0 the applied control is the equivalent -Delta.
+    tr_.signals[1].data.push_back(sys_.held(sides) ? -sys_.delta(t) : sys_.applied(x, sides));
     tr_.signals[2].data.push_back(sys_.delta(t));
     tr_.signals[3].data.push_back(sys_.held(sides) ? sys_.delta_rate(t) / sys_.params().k2
                                                    : sys_.switch_value(sides, sys_.root_sign()));

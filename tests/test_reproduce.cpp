@@ -115,6 +115,7 @@ TEST(Reproduce, InterruptedOrBadOutLeavesTheEarlierOutput) {
   const fs::path d = scratch("sigint"), out = d / "r";
   fs::create_directories(out);
   std::ofstream(out / "index.html") << "earlier\n";
+  std::ofstream(out / "manifest.json") << "{}\n";  // an earlier reproduction
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
@@ -138,5 +139,14 @@ TEST(Reproduce, InterruptedOrBadOutLeavesTheEarlierOutput) {
   EXPECT_EQ(r.code, 2) << r.text;
   EXPECT_EQ(lines(r.text), 1u) << r.text;
   EXPECT_EQ(slurp(d / "file"), "keep\n");
+  // A directory that is not a reproduction is never replaced; "." neither.
+  fs::create_directories(d / "mine");
+  std::ofstream(d / "mine" / "notes.txt") << "mine\n";
+  const auto m = sh(bin() + " reproduce --quick --out " + (d / "mine").string() + "/");
+  EXPECT_EQ(m.code, 2) << m.text;
+  EXPECT_NE(m.text.find("not a settle reproduction"), std::string::npos) << m.text;
+  EXPECT_EQ(slurp(d / "mine" / "notes.txt"), "mine\n");
+  const auto dot = sh("cd " + d.string() + " && " + bin() + " reproduce --quick --out .");
+  EXPECT_EQ(dot.code, 2) << dot.text;
   fs::remove_all(d);
 }

@@ -20,7 +20,8 @@ manifest's directory) and its indices. Writes, as PNG and SVG, into OUTDIR:
   fig15  Case 2 sliding variables s
   fig16  Case 2 indices
   modes_case1, modes_case2  |e1(1 ms run) - e1(continuous)| of the proposed controller
-A figure whose runs are all missing is left out. Prints one line "wrote PATH" per file.
+A figure whose runs are all missing (or stopped before t_final) is left out. Prints one line
+"wrote PATH" per file.
 Errors are one line "reproduce_figs.py: ..." and exit 2.
 """
 import json
@@ -89,7 +90,9 @@ def main():
 
     def entry(group, label, mode="continuous"):
         for e in exps:
-            if e.get("group") == group and e.get("label") == label and e.get("mode") == mode and e.get("ran"):
+            # only runs that reached t_final: a run that stopped early covers a shorter horizon
+            if (e.get("group") == group and e.get("label") == label and e.get("mode") == mode
+                    and e.get("ran") and e.get("complete", True)):
                 return e
         return None
 
@@ -251,4 +254,9 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except SystemExit:
+        raise
+    except Exception as err:  # one line, whatever went wrong
+        die(f"{type(err).__name__}: {err}")
