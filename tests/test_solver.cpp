@@ -90,6 +90,16 @@ class SignGainStep final : public HybridSystem {
   std::vector<RootSpec> specs_;
 };
 
+// Tight tolerances, no uniform output.
+Options tight(double t_final) {
+  Options o;
+  o.t_final = t_final;
+  o.rtol = 1e-12;
+  o.atol = 1e-14;
+  o.output_dt = 0.0;
+  return o;
+}
+
 // Observes the rows: the largest |x| after a time, and the sliding value recorded.
 class MaxAfter final : public Observer {
  public:
@@ -224,12 +234,7 @@ TEST(Filippov, LeavesTheSurfaceWhereTheEquivalentValueReachesOne) {
   for (int k = 0; k < 60; ++k) t2 -= x_up(t2) / (-1.0 + 2.0 * std::sin(t2));
   ASSERT_LT(2.0 * std::sin(t2), -1.0);
   SignSine sys(2.0, 0.0);
-  Options o;
-  o.t_final = 4.5;
-  o.rtol = 1e-12;
-  o.atol = 1e-14;
-  o.output_dt = 0.0;
-  const Summary sum = integrate(sys, o);
+  const Summary sum = integrate(sys, tight(4.5));
   ASSERT_EQ(sum.status, Status::Ok) << sum.message;
   EXPECT_EQ(sum.stats.sliding_entries, 1);  // at t0, on the surface
   ASSERT_EQ(sum.events.size(), 3u);
@@ -250,12 +255,7 @@ TEST(Filippov, ASwitchElsewhereEndsTheSlidingItNoLongerSupports) {
   // would be 5 sin 2 = 4.5: the root leaves at once (unlocated, upwards, where the field
   // goes) and x = -0.1 (t - 2) + 0.5 (cos 2 - cos t) afterwards.
   SignGainStep sys;
-  Options o;
-  o.t_final = 2.5;
-  o.rtol = 1e-12;
-  o.atol = 1e-14;
-  o.output_dt = 0.0;
-  const Summary sum = integrate(sys, o);
+  const Summary sum = integrate(sys, tight(2.5));
   ASSERT_EQ(sum.status, Status::Ok) << sum.message;
   ASSERT_EQ(sum.events.size(), 3u);
   const auto& r = sys.roots()[0];
