@@ -26,6 +26,7 @@ void Recorder::start(double t0) {
   summary.options = opts_;
   resolve_zero_sides(t0);
   reconcile_sliding(t0);
+  settle_filippov_by_flow(t0);
 }
 
 void Recorder::resolve_zero_sides(double t0) {
@@ -178,6 +179,42 @@ int Recorder::leaving_side(double t, std::size_t i) {
   return to;
 }
 
+void Recorder::settle_filippov_by_flow(double t) {
+  // A filippov root that is not sliding but sits on its surface to within atol (a located
+  // crossing, a start on the surface, several crossings at one instant) takes its side from
+  // the flow, not from the round-off sign of g: the side whose field moves g into it; both
+  // sides pointing in: slide if it can; both pointing out: keep the side it has.
+  const auto& specs = sys_.roots();
+  g_.resize(specs.size());
+  std::vector<double> r(specs.size(), 0.0);
+  for (std::size_t pass = 0; pass <= specs.size(); ++pass) {
+    masked_roots(t, x.data(), g_.data());
+    bool changed = false;
+    for (std::size_t i = 0; i < specs.size(); ++i) {
+      if (!specs[i].filippov || sides[i] == 0 || !(std::abs(g_[i]) <= opts_.atol)) continue;
+      int consistent[2] = {0, 0};  // +1 side, -1 side
+      for (int c = 0; c < 2; ++c) {
+        trial_sides_ = sides;
+        trial_sides_[i] = c == 0 ? 1 : -1;
+        sys_.set_sliding_values(lam_good_);
+        sys_.root_rates(t, x.data(), trial_sides_.data(), r.data());
+        consistent[c] = (c == 0 ? r[i] > 0.0 : r[i] < 0.0) ? 1 : 0;
+      }
+      sys_.set_sliding_values(lam_good_);
+      int to = sides[i];
+      if (consistent[0] && !consistent[1]) to = 1;
+      else if (consistent[1] && !consistent[0]) to = -1;
+      else if (!consistent[0] && !consistent[1] && try_slide(t, {static_cast<int>(i)})) to = 0;
+      if (to == sides[i]) continue;
+      if (to == 0) ++summary.stats.sliding_entries;
+      switch_side(t, i, to, false, to == 0 ? 0 : to);
+      rebuild_sliding();
+      changed = true;
+    }
+    if (!changed) return;
+  }
+}
+
 void Recorder::reconcile_sliding(double t) {
   // After any switch the sliding set must still slide: solvable, attractive (B_ii < 0) and
   // |lambda_i| < 1 for each of its roots. A root that fails leaves (an unlocated event, to
@@ -321,6 +358,7 @@ bool Recorder::handle_roots(double t, const int* found) {
   // checked against the new mode, and the sliding set against the new sides.
   settle(t, true, false);
   reconcile_sliding(t);
+  settle_filippov_by_flow(t);
   skip_.assign(specs.size(), 0);
   if (obs_) {
     prepare(t, x.data());

@@ -117,3 +117,25 @@ TEST(Baselines, SampledModeChattersContinuousModeDoesNot) {
   for (std::size_t i = 1; i < s.trajectory.size(); ++i) flips += sg->data[2 * i] * sg->data[2 * (i - 1)] < 0;
   EXPECT_GT(flips, 100);
 }
+
+TEST(Baselines, StartOnTheSurfaceConvergesUnderTighterTolerances) {
+  // Case 1 starts at rest, so s(0) = 0 on both joints while joint 1 is saturated: the sign
+  // switches sit on their surfaces at t0 and cross at round-off. Their sides come from the
+  // flow, not from the sign of g at 1e-16, so the run does not depend on the tolerances
+  // (before: IAE of joint 1 moved by 2e-3 relative between rtol 1e-8 and 1e-9; now IAE agrees
+  // to 1e-6 and ISV to 1e-5).
+  const std::string f = std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/paper_case1.toml";
+  for (const char* kind : {"afnitsmc", "anftsmc"}) {
+    auto run = [&](const char* rtol, const char* atol) {
+      return data::simulate(data::load_scenario(f, {std::string("controller.kind=\"") + kind + "\"", "solver.t_final=1.0",
+                                                    std::string("solver.rtol=") + rtol, std::string("solver.atol=") + atol}));
+    };
+    const auto a = run("1e-8", "1e-10"), b = run("1e-10", "1e-12");
+    ASSERT_TRUE(a.summary.ok() && b.summary.ok()) << kind;
+    for (int j = 0; j < 2; ++j) {
+      EXPECT_NEAR(a.metrics.iae[j], b.metrics.iae[j], 1e-6 * b.metrics.iae[j]) << kind << " joint " << j + 1;
+      // measured 2.7e-6 (AFNITSMC, whose sign leaves and re-enters at 100 Hz while k-hat adapts)
+      EXPECT_NEAR(a.metrics.isv_m[j], b.metrics.isv_m[j], 1e-5 * b.metrics.isv_m[j]) << kind << " joint " << j + 1;
+    }
+  }
+}
