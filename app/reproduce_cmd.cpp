@@ -550,10 +550,7 @@ std::vector<Verdict> verdicts(const std::vector<Outcome>& all, bool quick) {
 // Files.
 void write_file(const fs::path& p, const std::string& text) {
   fs::create_directories(p.parent_path());
-  std::ofstream f(p, std::ios::binary);
-  f << text;
-  f.close();
-  if (!f) throw std::runtime_error("cannot write " + p.string());
+  data::write_file_atomic(p.string(), text);
 }
 
 std::string modelling_assumptions_html() {

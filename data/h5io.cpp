@@ -763,14 +763,6 @@ class Reader : public Checked<InputError> {
   }
 };
 
-// fsync the finished temporary file so the rename never publishes an incomplete file.
-bool sync_file(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return false;
-  const bool ok = ::fsync(fd) == 0;
-  return (::close(fd) == 0) && ok;
-}
-
 }  // namespace
 
 void write_hdf5(const RunResult& run, const std::string& path) {
@@ -778,12 +770,7 @@ void write_hdf5(const RunResult& run, const std::string& path) {
   const std::string tmp = fmt::format("{}.tmp.{}", path, static_cast<long>(::getpid()));
   try {
     Writer(path, tmp).write(run);  // every handle is closed when write() returns or throws
-    if (!sync_file(tmp))
-      throw std::runtime_error(fmt::format("write_hdf5: {}: fsync({}) failed: {}", path, tmp,
-                                           std::strerror(errno)));
-    if (std::rename(tmp.c_str(), path.c_str()) != 0)
-      throw std::runtime_error(fmt::format("write_hdf5: {}: rename({}) failed: {}", path, tmp,
-                                           std::strerror(errno)));
+    publish_file(tmp, path);
   } catch (...) {
     std::remove(tmp.c_str());
     throw;

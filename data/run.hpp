@@ -67,6 +67,12 @@ RunResult simulate(const Scenario& scenario, const std::vector<models::Threshold
 // std::runtime_error with a one-line message on failure.
 void write_hdf5(const RunResult& run, const std::string& path);
 
+// Publish a finished temporary file: fsync it and rename it over `path` (removed and thrown,
+// naming `path`, on failure). Every writer of settle goes through this.
+void publish_file(const std::string& tmp, const std::string& path);
+// Write `text` to `path` through a temporary file in the same directory and publish_file().
+void write_file_atomic(const std::string& path, const std::string& text);
+
 // What a reader gets back (enough for round-trip tests and for `settle verify RUN.h5`).
 struct LoadedRun {
   std::map<std::string, std::string> attributes;      // root string attributes

@@ -60,8 +60,11 @@ TEST(Baselines, AfnitsmcNominalIdentity) {
   EXPECT_LT(std::abs(s[2 * last]), 1e-9);
   EXPECT_LT(std::abs(s[2 * last + 1]), 1e-9);
   // Reaching s_i = 0 in finite time: |s_i| falls at the rate k-hat_i >= k0 = 0.5.
-  for (const auto& e : r.events)
-    if (e.kind == "sign_slide") EXPECT_LT(e.t, 0.5 / 0.5 + 1e-9) << "joint " << e.component;
+  for (const auto& e : r.events) {
+    if (e.kind == "sign_slide") {
+      EXPECT_LT(e.t, 0.5 / 0.5 + 1e-9) << "joint " << e.component;
+    }
+  }
 }
 
 TEST(Baselines, AnftsmcNominalIdentity) {

@@ -38,35 +38,6 @@ std::string utc_now() {
 
 // Write `text` to `path` completely or not at all: a temporary file in the same directory,
 // flushed to disk, then renamed over the target.
-void write_atomic(const std::string& path, const std::string& text) {
-  std::string tmp = path + ".tmp.XXXXXX";
-  const int fd = mkstemp(tmp.data());
-  if (fd < 0) throw std::runtime_error(fmt::format("{}: cannot create a temporary file ({})", path, std::strerror(errno)));
-  std::size_t done = 0;
-  while (done < text.size()) {
-    const ssize_t w = ::write(fd, text.data() + done, text.size() - done);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      throw std::runtime_error(fmt::format("{}: write failed ({})", path, std::strerror(err)));
-    }
-    done += static_cast<std::size_t>(w);
-  }
-  fchmod(fd, 0644);
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
-    const int err = errno;
-    ::unlink(tmp.c_str());
-    throw std::runtime_error(fmt::format("{}: flush failed ({})", path, std::strerror(err)));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const int err = errno;
-    ::unlink(tmp.c_str());
-    throw std::runtime_error(fmt::format("{}: rename failed ({})", path, std::strerror(err)));
-  }
-}
-
 std::string base64(const std::string& in) {
   static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
@@ -279,9 +250,9 @@ void write_reports(const Report& r, const std::string& dir, const std::vector<st
   h << "</table>\n<h2>Scenario</h2>\n<pre>" << html_escape(sc.resolved_toml) << "</pre>\n</body></html>\n";
 
   const std::filesystem::path d(dir);
-  write_atomic((d / "report.json").string(), j.dump(2) + "\n");
-  write_atomic((d / "report.md").string(), md.str());
-  write_atomic((d / "report.html").string(), h.str());
+  data::write_file_atomic((d / "report.json").string(), j.dump(2) + "\n");
+  data::write_file_atomic((d / "report.md").string(), md.str());
+  data::write_file_atomic((d / "report.html").string(), h.str());
 }
 
 }  // namespace settle::verify
