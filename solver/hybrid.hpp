@@ -197,6 +197,7 @@ struct Statistics {
   long samples = 0;
   long sliding_entries = 0;    // filippov roots that started to slide
   long sliding_solves = 0;     // equivalent-value solves (each costs k + 1 right-hand sides)
+  long side_cycles = 0;        // events where the sides found no fixed point (see settle_all)
   std::map<std::string, long> events_by_kind;
   double wall_seconds = 0.0;
 };

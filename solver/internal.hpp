@@ -65,7 +65,9 @@ class Recorder {
   // After sides changed: every sliding root that no longer slides leaves.
   void reconcile_sliding(double t);
   // Filippov roots on their surface (|g| <= atol) but not sliding: the side from the flow.
-  void settle_filippov_by_flow(double t);
+  bool settle_filippov_by_flow(double t);
+  // settle(), reconcile_sliding() and settle_filippov_by_flow() to a fixed point.
+  void settle_all(double t);
   // The side the field takes a root to when it stops sliding without a usable value.
   int leaving_side(double t, std::size_t i);
   void rebuild_sliding();

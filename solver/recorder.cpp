@@ -1,4 +1,5 @@
 // settle/solver: event bookkeeping shared by every integration mode.
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -25,8 +26,7 @@ void Recorder::start(double t0) {
   summary = Summary{};
   summary.options = opts_;
   resolve_zero_sides(t0);
-  reconcile_sliding(t0);
-  settle_filippov_by_flow(t0);
+  settle_all(t0);
 }
 
 void Recorder::resolve_zero_sides(double t0) {
@@ -179,7 +179,7 @@ int Recorder::leaving_side(double t, std::size_t i) {
   return to;
 }
 
-void Recorder::settle_filippov_by_flow(double t) {
+bool Recorder::settle_filippov_by_flow(double t) {
   // A filippov root that is not sliding but sits on its surface to within atol (a located
   // crossing, a start on the surface, several crossings at one instant) takes its side from
   // the flow, not from the round-off sign of g: the side whose field moves g into it; both
@@ -187,6 +187,7 @@ void Recorder::settle_filippov_by_flow(double t) {
   const auto& specs = sys_.roots();
   g_.resize(specs.size());
   std::vector<double> r(specs.size(), 0.0);
+  bool any = false;
   for (std::size_t pass = 0; pass <= specs.size(); ++pass) {
     masked_roots(t, x.data(), g_.data());
     bool changed = false;
@@ -209,10 +210,34 @@ void Recorder::settle_filippov_by_flow(double t) {
       if (to == 0) ++summary.stats.sliding_entries;
       switch_side(t, i, to, false, to == 0 ? 0 : to);
       rebuild_sliding();
-      changed = true;
+      changed = any = true;
     }
-    if (!changed) return;
+    if (!changed) return any;
   }
+  return any;
+}
+
+void Recorder::settle_all(double t) {
+  // The other sides, the sliding set and the filippov sides decided by the flow depend on one
+  // another (a sign switch moves tau_c across a saturation edge, which changes what the next
+  // switch can do): iterate to a fixed point, bounded.
+  std::vector<std::vector<int>> seen;
+  for (std::size_t pass = 0; pass <= 2 * sys_.roots().size() + 2; ++pass) {
+    const std::vector<int> before = sides;
+    settle(t, true, false);
+    reconcile_sliding(t);
+    settle_filippov_by_flow(t);
+    if (sides == before) return;
+    // A cycle (a sign switch on its surface moving tau_c back and forth across a saturation
+    // edge): no consistent choice of sides exists at this instant. Stop on the sides whose
+    // continuous switches agree with their root values; the integrator resolves the rest by
+    // located crossings.
+    if (std::find(seen.begin(), seen.end(), sides) != seen.end()) break;
+    seen.push_back(sides);
+  }
+  ++summary.stats.side_cycles;
+  settle(t, true, false);
+  reconcile_sliding(t);
 }
 
 void Recorder::reconcile_sliding(double t) {
@@ -281,6 +306,9 @@ void Recorder::settle(double t, bool keep_on_zero, bool skip_plant) {
       if (specs[i].latched && sides[i] == specs[i].latch_side) continue;
       if ((held && !specs[i].plant) || (skip_plant && specs[i].plant)) continue;
       if (specs[i].filippov && (sides[i] == 0 || skip_[i])) continue;  // sliding / just left
+      // A filippov root on its surface (to atol) takes its side from the flow, not from the
+      // round-off sign of g (settle_filippov_by_flow); only continuous-mode events decide it.
+      if (specs[i].filippov && !held && opts_.mode == Mode::Continuous && std::abs(g_[i]) <= opts_.atol) continue;
       if (keep_on_zero && g_[i] == 0.0) continue;  // on the surface: keep the side it came from
       const int s = side_of(specs[i], g_[i]);
       if (s == sides[i]) continue;
@@ -356,9 +384,7 @@ bool Recorder::handle_roots(double t, const int* found) {
   lam_valid_ = false;
   // Every other side (and a found one, should another side's switch move its surface) is
   // checked against the new mode, and the sliding set against the new sides.
-  settle(t, true, false);
-  reconcile_sliding(t);
-  settle_filippov_by_flow(t);
+  settle_all(t);
   skip_.assign(specs.size(), 0);
   if (obs_) {
     prepare(t, x.data());
