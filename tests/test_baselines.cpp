@@ -133,12 +133,21 @@ TEST(Baselines, StartOnTheSurfaceConvergesUnderTighterTolerances) {
       return data::simulate(data::load_scenario(f, {std::string("controller.kind=\"") + kind + "\"", "solver.t_final=1.0",
                                                     std::string("solver.rtol=") + rtol, std::string("solver.atol=") + atol}));
     };
-    const auto a = run("1e-8", "1e-10"), b = run("1e-10", "1e-12");
-    ASSERT_TRUE(a.summary.ok() && b.summary.ok()) << kind;
-    for (int j = 0; j < 2; ++j) {
-      EXPECT_NEAR(a.metrics.iae[j], b.metrics.iae[j], 1e-6 * b.metrics.iae[j]) << kind << " joint " << j + 1;
-      // measured 2.7e-6 (AFNITSMC, whose sign leaves and re-enters at 100 Hz while k-hat adapts)
-      EXPECT_NEAR(a.metrics.isv_m[j], b.metrics.isv_m[j], 1e-5 * b.metrics.isv_m[j]) << kind << " joint " << j + 1;
+    // rtol 1e-9 / atol 1e-11 is the setting at which the side rules used to alternate at t0.
+    const auto b = run("1e-10", "1e-12");
+    ASSERT_TRUE(b.summary.ok()) << kind;
+    for (const auto& tol : {std::pair<const char*, const char*>{"1e-8", "1e-10"}, {"1e-9", "1e-11"}}) {
+      const auto a = run(tol.first, tol.second);
+      ASSERT_TRUE(a.summary.ok()) << kind;
+      for (int j = 0; j < 2; ++j) {
+        EXPECT_NEAR(a.metrics.iae[j], b.metrics.iae[j], 1e-6 * b.metrics.iae[j]) << kind << " rtol " << tol.first << " joint " << j + 1;
+        // measured 2.7e-6 (AFNITSMC, whose sign leaves and re-enters at 100 Hz while k-hat adapts)
+        EXPECT_NEAR(a.metrics.isv_m[j], b.metrics.isv_m[j], 1e-5 * b.metrics.isv_m[j]) << kind << " rtol " << tol.first << " joint " << j + 1;
+      }
+      // tau_m never exceeds the actuator limit (a saturation side left inconsistent would).
+      const auto* tm = a.trajectory.find("tau_m");
+      ASSERT_NE(tm, nullptr);
+      for (double v : tm->data) ASSERT_LE(std::abs(v), 30.0 + 1e-9) << kind << " rtol " << tol.first;
     }
   }
 }
