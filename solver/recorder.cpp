@@ -183,7 +183,9 @@ bool Recorder::settle_filippov_by_flow(double t) {
   // A filippov root that is not sliding but sits on its surface to within atol (a located
   // crossing, a start on the surface, several crossings at one instant) takes its side from
   // the flow, not from the round-off sign of g: the side whose field moves g into it; both
-  // sides pointing in: slide if it can; both pointing out: keep the side it has.
+  // sides pointing in: slide if it can; both pointing out: keep the side it has. Continuous
+  // mode only: sampled-data and fixed-step runs take every branch from the state.
+  if (opts_.mode != Mode::Continuous) return false;
   const auto& specs = sys_.roots();
   g_.resize(specs.size());
   std::vector<double> r(specs.size(), 0.0);
