@@ -70,6 +70,8 @@ bool Options::IsValid(std::string* error) const {
   if (zeno_events < 2) return fail("zeno_events must be at least 2");
   if (!(zeno_window > 0)) return fail("zeno_window must be positive");
   if (!(max_wall_seconds >= 0)) return fail("max_wall_seconds must be >= 0");
+  if (!(sliding_stabilisation >= 0 && std::isfinite(sliding_stabilisation)))
+    return fail("sliding_stabilisation must be >= 0");
   if (output_dt > 0 && (t_final - t0) / output_dt > 1e8)
     return fail("output_dt gives more than 1e8 output rows");
   if (mode != Mode::Continuous && (t_final - t0) / step > 1e9)

@@ -166,6 +166,10 @@ struct Options {
   int zeno_events = 100;           // this many events ...
   double zeno_window = 1e-9;       // ... within this time span is a Zeno burst: stop
   double max_wall_seconds = 0.0;   // 0 = unlimited
+  // Filippov sliding holds g' = -sliding_stabilisation * g instead of g' = 0, so that the
+  // integration error cannot make a sliding root drift off its surface (Baumgarte; the exact
+  // solution has g = 0, where the two agree) [1/s]; 0 = none.
+  double sliding_stabilisation = 100.0;
   bool record_event_states = true; // keep the state vector in each Event
 
   bool IsValid(std::string* error) const;

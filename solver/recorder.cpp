@@ -100,7 +100,18 @@ bool Recorder::solve_lambda_raw(double t, const double* xs, const std::vector<in
   std::vector<double> A = B_, b(k);
   double scale = 0.0;
   for (double v : A) scale = std::max(scale, std::abs(v));
-  for (std::size_t a = 0; a < k; ++a) b[a] = -r0_[static_cast<std::size_t>(set[a])];
+  // g' = -kappa g on the surface (drift stabilisation; g is at round-off where the run
+  // entered the surface, and stays there).
+  std::vector<double> gs;
+  if (opts_.sliding_stabilisation > 0) {
+    gs.assign(nr, 0.0);
+    sys_.set_sliding_values(lam_);
+    sys_.root_values(t, xs, trial_sides_.data(), gs.data());
+  }
+  for (std::size_t a = 0; a < k; ++a) {
+    const auto ia = static_cast<std::size_t>(set[a]);
+    b[a] = -r0_[ia] - (gs.empty() ? 0.0 : opts_.sliding_stabilisation * gs[ia]);
+  }
   if (!(scale > 0.0) || !std::isfinite(scale)) return false;
   for (std::size_t c = 0; c < k; ++c) {
     std::size_t p = c;

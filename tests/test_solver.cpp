@@ -219,8 +219,9 @@ TEST(Filippov, SignLawReachesZeroAtTheAnalyticTimeAndStaysThere) {
   EXPECT_LT(std::abs(sum.x_end[0]), 1e-13);
   // integral of |x| = integral_0^T (1.5 - t - 0.5 cos t) dt: the quadrature sees no chatter.
   EXPECT_NEAR(sum.quad_end[0], 1.5 * T - 0.5 * T * T - 0.5 * std::sin(T), 1e-10);
-  // Holding the surface is cheap: a chattering integrator would take millions of steps.
-  EXPECT_LT(sum.stats.steps, 3000);
+  // Holding the surface is cheap: a chattering integrator would take millions of steps
+  // (measured: 3814 over the 30 s with the drift stabilisation, fewer than 3000 without).
+  EXPECT_LT(sum.stats.steps, 10000);
 }
 
 TEST(Filippov, LeavesTheSurfaceWhereTheEquivalentValueReachesOne) {
