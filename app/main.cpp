@@ -72,6 +72,9 @@ void print_summary(const RunResult& r) {
              st.steps, st.rhs_evals, st.rhs_evals_jac, st.jac_evals, st.newton_iters,
              st.newton_conv_fails, st.err_test_fails, st.root_evals, st.reinits,
              st.ignored_redetections, st.samples);
+  if (st.sliding_entries > 0 || st.sliding_solves > 0)
+    fmt::print("sliding    {} entries onto a sign surface, {} equivalent-value solves{}\n", st.sliding_entries,
+               st.sliding_solves, st.side_cycles ? fmt::format(", {} side cycles at events", st.side_cycles) : "");
   fmt::print("wall time  {:.3f} s (integration {:.3f} s)\n", r.wall_seconds, st.wall_seconds);
 }
 

@@ -444,6 +444,9 @@ class Writer : public Checked<std::runtime_error> {
         {"reinits", st.reinits},
         {"ignored_redetections", st.ignored_redetections},
         {"samples", st.samples},
+        {"sliding_entries", st.sliding_entries},
+        {"sliding_solves", st.sliding_solves},
+        {"side_cycles", st.side_cycles},
     };
     for (const auto& [name, value] : counts)
       attr_scalar<std::int64_t>(g.get(), name, value, "/solver");

@@ -78,6 +78,9 @@ RunResult synthetic_run() {
   st.root_evals = 17;
   st.reinits = 18;
   st.ignored_redetections = 19;
+  st.sliding_entries = 23;
+  st.sliding_solves = 24;
+  st.side_cycles = 25;
   st.samples = 5000000000L;  // needs 64 bits
   st.events_by_kind = {{"sat_upper", 1}, {"xi", 1}};
   st.wall_seconds = 0.75;
@@ -309,6 +312,9 @@ TEST_F(H5IoTest, RoundTripIsExact) {
       {"reinits", st.reinits},
       {"ignored_redetections", st.ignored_redetections},
       {"samples", st.samples},
+      {"sliding_entries", st.sliding_entries},
+      {"sliding_solves", st.sliding_solves},
+      {"side_cycles", st.side_cycles},
   };
   for (const auto& [name, value] : counts) {
     H5T_class_t cls = H5T_NO_CLASS;
