@@ -61,6 +61,19 @@ std::string tool_script(const char* env_name, const std::string& file) {
   return env_or(env_name, std::string(SETTLE_SOURCE_DIR) + "/tools/" + file);
 }
 
+std::vector<std::string> written_figures(const std::string& out) {
+  std::vector<std::string> pngs;
+  std::size_t pos = 0;
+  while ((pos = out.find("wrote ", pos)) != std::string::npos) {
+    const auto end = out.find('\n', pos);
+    const std::filesystem::path p = out.substr(pos + 6, end == std::string::npos ? std::string::npos : end - pos - 6);
+    pos = end == std::string::npos ? out.size() : end;
+    if (p.extension() == ".png" && std::filesystem::exists(std::filesystem::path(p).replace_extension(".svg")))
+      pngs.push_back(p.string());
+  }
+  return pngs;
+}
+
 std::string last_line(const std::string& out) {
   const auto nl = out.find_last_not_of('\n');
   std::string last = nl == std::string::npos ? out : out.substr(0, nl + 1);

@@ -17,6 +17,10 @@ std::string python3();
 // A script of tools/: $<env_name> when set, else SETTLE_SOURCE_DIR/tools/<file>.
 std::string tool_script(const char* env_name, const std::string& file);
 
+// The figures a plot script reported: every "wrote PATH.png" line of its output whose
+// PATH.svg exists too (the scripts write each figure as PNG and SVG).
+std::vector<std::string> written_figures(const std::string& out);
+
 // The last non-empty line of a program's output (for one-line error messages).
 std::string last_line(const std::string& out);
 

@@ -58,16 +58,8 @@ std::vector<std::pair<std::string, std::string>> render_figures(const std::strin
     *note = fmt::format("Figures were not rendered: {} {} exited with {}{}", python, script, rc, last.empty() ? "" : " (" + last + ")");
     return figs;
   }
-  // The script prints "wrote DIR/NAME.png" for every figure.
-  std::size_t pos = 0;
-  while ((pos = out.find("wrote ", pos)) != std::string::npos) {
-    const auto end = out.find('\n', pos);
-    const std::string path = out.substr(pos + 6, end == std::string::npos ? std::string::npos : end - pos - 6);
-    pos = end == std::string::npos ? out.size() : end;
-    const fs::path p(path);
-    if (p.extension() != ".png") continue;
-    const std::string name = p.stem().string();
-    if (!fs::exists(fs::path(dir) / (name + ".svg"))) continue;
+  for (const auto& png : written_figures(out)) {
+    const std::string name = fs::path(png).stem().string();
     const auto c = captions().find(name);
     figs.emplace_back(name, c == captions().end() ? name : c->second);
   }
