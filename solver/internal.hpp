@@ -68,6 +68,8 @@ class Recorder {
   bool settle_filippov_by_flow(double t);
   // settle(), reconcile_sliding() and settle_filippov_by_flow() to a fixed point.
   void settle_all(double t);
+  // Whether the field moves g_i into the + side (consistent[0]) and the - side (consistent[1]).
+  void side_consistency(double t, std::size_t i, bool consistent[2]);
   // The side the field takes a root to when it stops sliding without a usable value.
   int leaving_side(double t, std::size_t i);
   void rebuild_sliding();

@@ -174,20 +174,28 @@ bool Recorder::try_slide(double t, const std::vector<int>& add) {
   return true;
 }
 
-int Recorder::leaving_side(double t, std::size_t i) {
-  // The side the field goes to with sign(g_i) = +-1 (others at their current values).
-  std::vector<double> lam = lam_good_;
-  lam.resize(sys_.roots().size(), 0.0);
-  trial_sides_ = sides;
+void Recorder::side_consistency(double t, std::size_t i, bool consistent[2]) {
+  // For sign(g_i) = +1 and -1 (others at their current sides and last solved values):
+  // does the field move g into that side?
   std::vector<double> r(sys_.roots().size(), 0.0);
-  int to = lam[i] >= 0.0 ? 1 : -1;
-  for (int cand : {+1, -1}) {
+  for (int c = 0; c < 2; ++c) {
+    const int cand = c == 0 ? 1 : -1;
+    trial_sides_ = sides;
     trial_sides_[i] = cand;
+    sys_.set_sliding_values(lam_good_);
     sys_.root_rates(t, x.data(), trial_sides_.data(), r.data());
-    if (cand * r[i] > 0.0) { to = cand; break; }
+    consistent[c] = cand * r[i] > 0.0;
   }
   sys_.set_sliding_values(lam_good_);
-  return to;
+}
+
+int Recorder::leaving_side(double t, std::size_t i) {
+  // The side the field goes to; when neither (or both) do, the side its last value reached.
+  bool consistent[2];
+  side_consistency(t, i, consistent);
+  if (consistent[0]) return 1;
+  if (consistent[1]) return -1;
+  return i < lam_good_.size() && lam_good_[i] < 0.0 ? -1 : 1;
 }
 
 bool Recorder::settle_filippov_by_flow(double t) {
@@ -199,22 +207,14 @@ bool Recorder::settle_filippov_by_flow(double t) {
   if (opts_.mode != Mode::Continuous) return false;
   const auto& specs = sys_.roots();
   g_.resize(specs.size());
-  std::vector<double> r(specs.size(), 0.0);
   bool any = false;
   for (std::size_t pass = 0; pass <= specs.size(); ++pass) {
     masked_roots(t, x.data(), g_.data());
     bool changed = false;
     for (std::size_t i = 0; i < specs.size(); ++i) {
       if (!specs[i].filippov || sides[i] == 0 || !(std::abs(g_[i]) <= opts_.atol)) continue;
-      int consistent[2] = {0, 0};  // +1 side, -1 side
-      for (int c = 0; c < 2; ++c) {
-        trial_sides_ = sides;
-        trial_sides_[i] = c == 0 ? 1 : -1;
-        sys_.set_sliding_values(lam_good_);
-        sys_.root_rates(t, x.data(), trial_sides_.data(), r.data());
-        consistent[c] = (c == 0 ? r[i] > 0.0 : r[i] < 0.0) ? 1 : 0;
-      }
-      sys_.set_sliding_values(lam_good_);
+      bool consistent[2];  // +1 side, -1 side
+      side_consistency(t, i, consistent);
       int to = sides[i];
       if (consistent[0] && !consistent[1]) to = 1;
       else if (consistent[1] && !consistent[0]) to = -1;
