@@ -66,9 +66,13 @@ double ApproachLawSystem::law(double s, double v, bool outer, double sign_s) con
   return 0.0;
 }
 
-double ApproachLawSystem::applied(const double* x, const int* sides) const {
+double ApproachLawSystem::unlimited(const double* x, const int* sides) const {
   const bool outer = root_xi_ >= 0 && sides[root_xi_] > 0;
-  const double u = law(x[0], twisting() ? x[1] : 0.0, outer, switch_value(sides, root_sign()));
+  return law(x[0], twisting() ? x[1] : 0.0, outer, switch_value(sides, root_sign()));
+}
+
+double ApproachLawSystem::applied(const double* x, const int* sides) const {
+  const double u = unlimited(x, sides);
   return root_sat_ >= 0 ? sat_branch(u, p_.u_max, sides[root_sat_], sides[root_sat_ + 1]) : u;
 }
 
@@ -113,8 +117,7 @@ void ApproachLawSystem::root_values(double t, const double* x, const int* sides,
   g[root_sign()] = x[0];
   if (root_xi_ >= 0) g[root_xi_] = std::abs(x[0]) - p_.eps;
   if (root_sat_ >= 0) {
-    const bool outer = root_xi_ >= 0 && sides[root_xi_] > 0;
-    const double u = law(x[0], twisting() ? x[1] : 0.0, outer, switch_value(sides, root_sign()));
+    const double u = unlimited(x, sides);
     g[root_sat_] = u - p_.u_max;
     g[root_sat_ + 1] = u + p_.u_max;
   }

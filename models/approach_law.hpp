@@ -33,6 +33,8 @@ class ApproachLawSystem final : public solver::HybridSystem {
 
   // The unsaturated law u at (s, v) with the Xi branch and the value of sign(s) given.
   double law(double s, double v, bool outer, double sign_s) const;
+  // The law u at (x, sides) before the output limit (branches and sign(s) from the sides).
+  double unlimited(const double* x, const int* sides) const;
   // The applied law sat(u) (the output limit on the branch of the sides) at (t, x, sides).
   double applied(const double* x, const int* sides) const;
   double delta(double t) const;
