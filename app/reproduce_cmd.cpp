@@ -105,6 +105,11 @@ struct Outcome {
   double t_conv = kNaN;    // first output row with |s| <= kConvLevel
   double s_band = kNaN;    // max |s| over the second half of the run
   bool ran() const { return error.empty(); }
+  // A check's status, "–" when the run has no such check.
+  std::string check(const std::string& id) const {
+    const auto it = checks.find(id);
+    return it == checks.end() ? "–" : it->second;
+  }
 };
 constexpr double kConvLevel = 1e-2;
 
@@ -438,7 +443,7 @@ std::vector<Verdict> verdicts(const std::vector<Outcome>& all, bool quick) {
     d.verdict = rate_parts({best(r)});
     d.evidence.push_back(fmt::format("Time to reach s = 0 (located sign_slide / sta_hold event): {}; {}.", r.list, place_text(r, "CFFOP")));
     if (const auto* o = find(all, "fig3", "cffop"))
-      d.evidence.push_back(fmt::format("approach.theorem2 on the CFFOP run: {} (exact quadrature {}).", o->checks.count("approach.theorem2") ? o->checks.at("approach.theorem2") : "–", secs(o->t_exact)));
+      d.evidence.push_back(fmt::format("approach.theorem2 on the CFFOP run: {} (exact quadrature {}).", o->check("approach.theorem2"), secs(o->t_exact)));
     out.push_back(d);
   }
   {
@@ -505,10 +510,10 @@ std::vector<Verdict> verdicts(const std::vector<Outcome>& all, bool quick) {
     d.evidence.push_back(fmt::format("Overshoot, the largest |e1| after its first zero crossing: {}.", b.list));
     if (const auto* o = find(all, "case2", c2[0]))
       d.evidence.push_back(fmt::format("On the ASO run: reaching.theorem1 {}, lyapunov.inequality {}, aso.activity {}, saturation {}.",
-                                       o->checks.count("reaching.theorem1") ? o->checks.at("reaching.theorem1") : "–",
-                                       o->checks.count("lyapunov.inequality") ? o->checks.at("lyapunov.inequality") : "–",
-                                       o->checks.count("aso.activity") ? o->checks.at("aso.activity") : "–",
-                                       o->checks.count("saturation") ? o->checks.at("saturation") : "–"));
+                                       o->check("reaching.theorem1"),
+                                       o->check("lyapunov.inequality"),
+                                       o->check("aso.activity"),
+                                       o->check("saturation")));
     out.push_back(d);
   }
   {
@@ -519,7 +524,7 @@ std::vector<Verdict> verdicts(const std::vector<Outcome>& all, bool quick) {
       const auto* o = find(all, "case2", l);
       if (!o) { parts.push_back(-1); continue; }
       for (const char* id : {"switching.continuity", "chattering"}) {
-        const std::string st = o->checks.count(id) ? o->checks.at(id) : "–";
+        const std::string st = o->check(id);
         parts.push_back(st == "pass" ? 1 : st == "fail" || st == "warn" ? 0 : -1);
         d.evidence.push_back(fmt::format("{} on {}: {} ({}).", id, l, st, o->check_json.count(id) ? o->check_json.at(id).value("evidence", "") : ""));
       }
@@ -695,13 +700,9 @@ int run_reproduce(const ReproduceArgs& a) {
         fig_note = fmt::format("The paper figures were not rendered: reproduce_figs.py exited with {} ({}).", rc, last_line(cap));
         fmt::print(stderr, "settle: warning: {}\n", fig_note);
       }
-      std::size_t pos = 0;
-      while ((pos = cap.find("wrote ", pos)) != std::string::npos) {
-        const auto end = cap.find('\n', pos);
-        const fs::path p = cap.substr(pos + 6, end == std::string::npos ? std::string::npos : end - pos - 6);
-        pos = end == std::string::npos ? cap.size() : end;
-        if (p.extension() == ".png" && fs::exists(fs::path(p).replace_extension(".svg")))
-          figs.emplace_back(p.stem().string(), "figures/" + p.filename().string());
+      for (const auto& png : written_figures(cap)) {
+        const fs::path p(png);
+        figs.emplace_back(p.stem().string(), "figures/" + p.filename().string());
       }
     } else {
       fig_note = "Figures were not requested (--no-figures).";
