@@ -1,13 +1,18 @@
 // Helpers for tests that run the real settle executable.
 #pragma once
 
+#include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <vector>
 
 namespace settle_test {
 
@@ -27,6 +32,27 @@ inline Out sh(const std::string& cmd) {
 
 inline std::string bin() { return SETTLE_BINARY; }
 inline std::string scen(const char* n) { return std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/" + n + ".toml"; }
+
+// Run settle with `args` (output discarded), send `sig` after `after_ms`, and return its exit
+// status (-1 when it did not exit normally).
+inline int run_interrupted(const std::vector<std::string>& args, int after_ms, int sig = SIGINT) {
+  const pid_t pid = fork();
+  if (pid < 0) return -1;
+  if (pid == 0) {
+    std::vector<char*> argv = {const_cast<char*>(SETTLE_BINARY)};
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    freopen("/dev/null", "w", stdout);
+    freopen("/dev/null", "w", stderr);
+    execv(SETTLE_BINARY, argv.data());
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(after_ms));
+  kill(pid, sig);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
 
 inline std::string slurp(const std::filesystem::path& p) {
   std::ifstream f(p, std::ios::binary);

@@ -90,7 +90,7 @@ TEST(Cli, OutputPathIsCheckedBeforeTheRun) {
   const auto copy = (d / "s.toml").string();
   fs::copy_file(scen("paper_case1"), copy);
   const auto before = fs::file_size(copy);
-  for (const std::string out : {copy, d.string(), (d / "nodir" / "x.h5").string()}) {
+  for (const std::string& out : {copy, d.string(), (d / "nodir" / "x.h5").string()}) {
     const auto r = sh(bin() + " simulate " + copy + " -o " + out);
     EXPECT_EQ(r.code, 2) << out << ": " << r.text;
     EXPECT_NE(r.text.find("cannot write the run there"), std::string::npos) << r.text;
@@ -165,7 +165,9 @@ TEST(Cli, KillNineNeverLeavesAHalfWrittenFile) {
     std::ifstream in(h5);
     std::string s;
     in >> s;
-    if (s != "precious") EXPECT_EQ(h5_attr(h5, "complete"), "true") << "after kill at " << delay;
+    if (s != "precious") {
+      EXPECT_EQ(h5_attr(h5, "complete"), "true") << "after kill at " << delay;
+    }
   }
   fs::remove_all(d);
 }

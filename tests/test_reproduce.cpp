@@ -2,16 +2,12 @@
 // every link resolves, with the tables, figures and a verified run per experiment; an
 // interruption or a bad --out leaves what was there before.
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <set>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -116,21 +112,7 @@ TEST(Reproduce, InterruptedOrBadOutLeavesTheEarlierOutput) {
   fs::create_directories(out);
   std::ofstream(out / "index.html") << "earlier\n";
   std::ofstream(out / "manifest.json") << "{}\n";  // an earlier reproduction
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const std::string o = out.string();
-    freopen("/dev/null", "w", stdout);
-    freopen("/dev/null", "w", stderr);
-    execl(SETTLE_BINARY, SETTLE_BINARY, "reproduce", "--quick", "--out", o.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  kill(pid, SIGINT);
-  int st = 0;
-  waitpid(pid, &st, 0);
-  ASSERT_TRUE(WIFEXITED(st));
-  EXPECT_EQ(WEXITSTATUS(st), 130);
+  EXPECT_EQ(run_interrupted({"reproduce", "--quick", "--out", out.string()}, 1500), 130);
   EXPECT_EQ(slurp(out / "index.html"), "earlier\n");
   for (const auto& e : fs::directory_iterator(d)) EXPECT_EQ(e.path().filename(), "r") << "left behind: " << e.path();
   // --out naming a file: exit 2, the file untouched.

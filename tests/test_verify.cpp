@@ -3,17 +3,13 @@
 // saved-run input, --strict, bad input and interruption.
 #include <gtest/gtest.h>
 
-#include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -27,6 +23,7 @@ using settle_test::bin;
 using settle_test::Out;
 using settle_test::scen;
 using settle_test::sh;
+using settle_test::run_interrupted;
 using settle_test::slurp;
 fs::path tmpdir(const std::string& tag) {
   auto d = fs::temp_directory_path() / ("settle_verify_" + tag + "_" + std::to_string(::getpid()));
@@ -234,8 +231,11 @@ TEST(Verify, SavedRunAndStrict) {
   ASSERT_EQ(b.out.code, 0) << b.out.text;
   // The stored run was integrated without the verification roots (fewer restarts), so it
   // agrees with the scenario's located run to the tolerances, not bit for bit.
-  for (const auto& [id, st] : b.status)
-    if (id != "numerics.self_convergence") EXPECT_EQ(a.status.at(id), st) << id;
+  for (const auto& [id, st] : b.status) {
+    if (id != "numerics.self_convergence") {
+      EXPECT_EQ(a.status.at(id), st) << id;
+    }
+  }
   for (const char* id : {"switching.continuity", "saturation", "chattering"}) {
     const double x = a.check(id)["measured"]["value"].get<double>(), y = b.check(id)["measured"]["value"].get<double>();
     EXPECT_NEAR(x, y, 1e-3 * std::abs(y)) << id;
@@ -277,22 +277,7 @@ TEST(Verify, InterruptedWritesNoReport) {
   const auto d = tmpdir("sigint");
   fs::create_directories(d / "r");
   std::ofstream(d / "r" / "report.json") << "{\"earlier\": true}\n";
-  const pid_t pid = fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const std::string dir = (d / "r").string(), sc = scen("paper_case2_aso");
-    freopen("/dev/null", "w", stdout);
-    freopen("/dev/null", "w", stderr);
-    execl(SETTLE_BINARY, SETTLE_BINARY, "verify", sc.c_str(), "--report-dir", dir.c_str(), "--no-figures",
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  std::this_thread::sleep_for(std::chrono::milliseconds(700));
-  kill(pid, SIGINT);
-  int st = 0;
-  waitpid(pid, &st, 0);
-  ASSERT_TRUE(WIFEXITED(st));
-  EXPECT_EQ(WEXITSTATUS(st), 130);
+  EXPECT_EQ(run_interrupted({"verify", scen("paper_case2_aso"), "--report-dir", (d / "r").string(), "--no-figures"}, 700), 130);
   EXPECT_EQ(slurp(d / "r" / "report.json"), "{\"earlier\": true}\n");
   fs::remove_all(d);
 }
