@@ -73,6 +73,7 @@ target_link_libraries(settle_models PUBLIC settle_solver Eigen3::Eigen)
 add_library(settle_data STATIC
   data/scenario.cpp
   data/h5io.cpp
+  data/h5base.cpp
   data/files.cpp
   data/run.cpp
   ${SETTLE_REV_CPP})

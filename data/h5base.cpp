@@ -1,0 +1,123 @@
+// settle/data: the checked HDF5 layer (h5base.hpp).
+#include "data/h5base.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+
+#include "data/run.hpp"
+
+namespace settle::data::h5 {
+namespace {
+
+herr_t innermost_cb(unsigned, const H5E_error2_t* err, void* data) {
+  if (err && err->desc && *err->desc) *static_cast<std::string*>(data) = err->desc;
+  return 0;
+}
+
+std::string one_line(std::string s) {
+  for (char& c : s)
+    if (c == '\n' || c == '\r' || c == '\t') c = ' ';
+  return s;
+}
+
+// The most specific message on the default error stack (walked from the API call down to
+// the lowest layer, keeping the last). Must run before the next HDF5 call clears the stack.
+std::string hdf5_detail() {
+  std::string detail;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, innermost_cb, &detail);
+  return one_line(detail);
+}
+
+}  // namespace
+
+void silence_hdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+std::string call_failed(const std::string& call) {
+  std::string detail = hdf5_detail();
+  return detail.empty() ? call + " failed" : fmt::format("{} failed ({})", call, detail);
+}
+
+std::string iso8601_utc_now() {
+  std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+Handle WriterBase::create_file(const std::string& tmp) {
+  Handle fapl = open(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "H5Pcreate(file access)");
+#if H5_VERSION_GE(1, 10, 7)
+  // Use file locks where the file system has them; do not fail where it has not.
+  check(H5Pset_file_locking(fapl.get(), 1, 1), "H5Pset_file_locking");
+#endif
+  std::error_code rm_ec;
+  std::filesystem::remove(tmp, rm_ec);
+  Handle file = open(H5Fcreate(tmp.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get()), H5Fclose,
+                     fmt::format("H5Fcreate({})", tmp));
+  close(fapl, "H5Pclose(file access)");
+  return file;
+}
+
+void WriterBase::finish_file(Handle& file) {
+  check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), "H5Fflush");
+  close(file, "H5Fclose");
+}
+
+void write_published(const std::string& path, const std::function<void(const std::string&)>& build) {
+  silence_hdf5();
+  const std::string tmp = fmt::format("{}.tmp.{}", path, static_cast<long>(::getpid()));
+  try {
+    build(tmp);  // every handle is closed when build() returns or throws
+    publish_file(tmp, path);
+  } catch (...) {
+    std::remove(tmp.c_str());
+    throw;
+  }
+}
+
+Handle ReaderBase::open_file(const char* format, const char* version,
+                             std::map<std::string, std::string>* attributes) {
+  namespace fs = std::filesystem;
+  silence_hdf5();
+  std::error_code ec;
+  const fs::file_status st = fs::status(path_, ec);
+  if (ec && ec != std::errc::no_such_file_or_directory) fail(ec.message());
+  if (!fs::exists(st)) fail("no such file");
+  if (fs::is_directory(st)) fail("is a directory");
+  const htri_t is_h5 = H5Fis_hdf5(path_.c_str());
+  if (is_h5 < 0) fail_call("H5Fis_hdf5");
+  if (is_h5 == 0) fail("not an HDF5 file");
+
+  Handle fapl = open(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "H5Pcreate(file access)");
+#if H5_VERSION_GE(1, 10, 7)
+  check(H5Pset_file_locking(fapl.get(), 1, 1), "H5Pset_file_locking");
+#endif
+  Handle file = open(H5Fopen(path_.c_str(), H5F_ACC_RDONLY, fapl.get()), H5Fclose, "H5Fopen");
+  const hid_t f = file.get();
+
+  const htri_t has_format = H5Aexists(f, "format");
+  if (has_format < 0) fail_call("H5Aexists / attribute format");
+  if (has_format == 0) fail("no 'format' attribute");
+  std::string found;
+  if (!read_string_attr(f, "format", &found, "/")) fail("'format' is not a string");
+  if (found != format) fail(fmt::format("format is '{}', expected '{}'", found, format));
+
+  // A settle file from here on: problems are reported as a damaged one.
+  read_root_strings(f, attributes);
+  wrap_ = "damaged " + noun_;
+  const auto v = attributes->find("format_version");
+  if (v == attributes->end()) fail("no format_version attribute");
+  if (v->second != version) {
+    wrap_.clear();
+    fail(fmt::format("{} format_version '{}' is not supported (this build reads '{}')", noun_,
+                     v->second, version));
+  }
+  return file;
+}
+
+}  // namespace settle::data::h5
