@@ -38,7 +38,8 @@ void print_summary(const RunResult& r) {
              r.summary.t_end, sc.solver.t_final);
   if (!r.summary.message.empty()) fmt::print("           {}\n", r.summary.message);
   if (approach) {
-    fmt::print("\nintegral of |s|  {:.9g} s   s(t_end) = {:.9g}\n", r.metrics.iae.at(0),
+    fmt::print("\nintegral of |s|  {:.9g} s   integral of u^2  {:.9g} 1/s   s(t_end) = {:.9g}\n",
+               r.metrics.iae.at(0), r.metrics.isv_m.at(0),
                r.trajectory.states.at(0).data.empty() ? 0.0 : r.trajectory.states.at(0).data.back());
   } else {
     fmt::print("\nper joint                 ");

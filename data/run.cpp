@@ -92,9 +92,11 @@ RunResult simulate_approach(const Scenario& sc) {
   models::ApproachLawSystem sys(ap);
   ApproachRecorder rec(sys, run.trajectory);
   run.summary = solver::integrate(sys, sc.solver, &rec);
-  run.quadrature_names = {"IAE_s"};
+  run.quadrature_names = {"IAE_s", "ISV_u"};
   record_events(run.summary, sys.roots(), run.events);
-  run.metrics.iae.push_back(run.summary.quad_end.empty() ? 0.0 : run.summary.quad_end[0]);
+  const auto& q = run.summary.quad_end;
+  run.metrics.iae.push_back(q.size() > 0 ? q[0] : 0.0);
+  run.metrics.isv_m.push_back(q.size() > 1 ? q[1] : 0.0);  // the applied law is the input
   return run;
 }
 

@@ -108,8 +108,10 @@ int ApproachLawSystem::rhs(double t, const double* x, const int* sides, double* 
   return 0;
 }
 
-int ApproachLawSystem::quadrature_rhs(double, const double* x, const int*, double* qdot) {
+int ApproachLawSystem::quadrature_rhs(double t, const double* x, const int* sides, double* qdot) {
   qdot[0] = std::abs(x[0]);
+  const double u = held(sides) ? -delta(t) : applied(x, sides);
+  qdot[1] = u * u;
   return 0;
 }
 

@@ -22,7 +22,9 @@ class ApproachLawSystem final : public solver::HybridSystem {
  public:
   explicit ApproachLawSystem(const ApproachParams& p);
   std::size_t num_states() const override { return twisting() ? 2 : 1; }
-  std::size_t num_quadratures() const override { return 1; }  // integral of |s|
+  // The integrals of |s| (IAE) and of u^2 (ISV of the applied law, its equivalent value while
+  // s slides or super-twisting holds).
+  std::size_t num_quadratures() const override { return 2; }
   const std::vector<solver::RootSpec>& roots() const override { return roots_; }
   void initial_state(double, double* x) const override;
   std::string state_label(std::size_t i) const override { return i == 0 ? "s" : "v"; }

@@ -174,6 +174,26 @@ TEST(Saturation, EntryTimeMatchesAnalyticCrossing) {
   EXPECT_NEAR(sum.quad_end[0], 0.1 * (10.0 - 1.0) + T + 0.5 * T * T, 1e-9);
 }
 
+TEST(Quadratures, ExponentialLawIaeAndIsvMatchClosedForms) {
+  // s' = -rho1 s - rho2 sign(s) from s0 > 0, Delta = 0: s = (s0 + c) e^{-rho1 t} - c with
+  // c = rho2 / rho1 until it reaches 0 at T = ln(1 + s0 / c) / rho1, then it slides (u = 0).
+  // IAE = s0 / rho1 - c T and ISV = integral of u^2 = rho1 s0^2 / 2 + rho2 s0 (the tuning
+  // tests' analytic problem rests on these).
+  ApproachParams p;
+  p.law = settle::models::ReachingLaw::Exponential;
+  p.rho1 = 1.7;
+  p.rho2 = 0.6;
+  p.s0 = 1.3;
+  ApproachLawSystem sys(p);
+  auto sum = integrate_tight(sys, 3.0, 1e-11, 1e-14);
+  ASSERT_EQ(sum.status, settle::solver::Status::Ok) << sum.message;
+  ASSERT_EQ(sum.quad_end.size(), 2u);
+  const double c = p.rho2 / p.rho1, T = std::log(1.0 + p.s0 / c) / p.rho1;
+  ASSERT_LT(T, 3.0);
+  EXPECT_NEAR(sum.quad_end[0], p.s0 / p.rho1 - c * T, 1e-9);
+  EXPECT_NEAR(sum.quad_end[1], p.rho1 * p.s0 * p.s0 / 2 + p.rho2 * p.s0, 1e-9);
+}
+
 // --- the reaching-law library of the approach-law study (MODEL.md §12) ----------------------
 
 namespace {
