@@ -35,6 +35,8 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(Ceres REQUIRED)
+find_package(NLopt REQUIRED)
 
 # Version and git revision, recorded in every HDF5 file; the revision is read at every build.
 set(SETTLE_REV_CPP ${CMAKE_BINARY_DIR}/generated/git_revision.cpp)
@@ -89,12 +91,21 @@ add_library(settle_verify STATIC
 target_include_directories(settle_verify PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(settle_verify PUBLIC settle_data nlohmann_json::nlohmann_json Threads::Threads)
 
+# tuning/: gain auto-tuning over the simulations (settle tune): NLopt and Ceres.
+add_library(settle_tuning STATIC
+  tuning/spec.cpp
+  tuning/evaluate.cpp
+  tuning/optimize.cpp
+  tuning/history.cpp)
+target_include_directories(settle_tuning PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(settle_tuning PUBLIC settle_verify Ceres::ceres NLopt::nlopt Threads::Threads)
+
 if(SETTLE_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-add_executable(settle app/main.cpp app/verify_cmd.cpp app/process.cpp app/reproduce_cmd.cpp)
-target_link_libraries(settle PRIVATE settle_verify CLI11::CLI11 fmt::fmt)
+add_executable(settle app/main.cpp app/verify_cmd.cpp app/process.cpp app/reproduce_cmd.cpp app/tune_cmd.cpp)
+target_link_libraries(settle PRIVATE settle_tuning settle_verify CLI11::CLI11 fmt::fmt)
 # Where settle finds its figure script (tools/plot_run.py); SETTLE_PLOT_SCRIPT overrides it.
 target_compile_definitions(settle PRIVATE SETTLE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 

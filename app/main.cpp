@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "app/reproduce_cmd.hpp"
+#include "app/tune_cmd.hpp"
 #include "app/verify_cmd.hpp"
 #include "data/run.hpp"
 #include "data/scenario.hpp"
@@ -143,6 +144,18 @@ int main(int argc, char** argv) {
   rep->add_flag("!--no-figures", ra.figures, "do not render figures");
   rep->add_flag("-q,--quiet", ra.quiet, "no progress lines");
 
+  auto* tun = app.add_subcommand(
+      "tune", "Tune gains with NLopt or Ceres to minimise normalised IAE / ITAE / ISV; write tune.h5, STEM.best.toml, a summary and a convergence plot");
+  settle::app::TuneArgs ta;
+  tun->add_option("TUNING", ta.tuning, "tuning file (TOML; docs/tuning.md)")->required();
+  tun->add_option("-o,--output", ta.out, "the tuning record (default tune.h5, or the --resume file); "
+                                         "STEM.best.toml, STEM.summary.md and the plot go beside it");
+  tun->add_option("--resume", ta.resume, "continue an interrupted run from its record (same tuning file)");
+  tun->add_option("--pareto", ta.pareto, "trace the IAE-ISV front: N weight points, warm-started, each with the budget")
+      ->check(CLI::Range(1, 1000));
+  tun->add_flag("!--no-figures", ta.figures, "do not render the plot");
+  tun->add_flag("-q,--quiet", ta.quiet, "no progress lines");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -158,6 +171,10 @@ int main(int argc, char** argv) {
   if (*ver) {
     install_signal_handlers();
     return settle::app::run_verify(va);
+  }
+  if (*tun) {
+    install_signal_handlers();
+    return settle::app::run_tune(ta);
   }
   if (*rep) {
     install_signal_handlers();

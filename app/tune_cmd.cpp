@@ -1,0 +1,327 @@
+// settle/app: `settle tune TUNING.toml [-o tune.h5] [--resume tune.h5] [--pareto N]`.
+#include "app/tune_cmd.hpp"
+
+#include <fmt/core.h>
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "app/process.hpp"
+#include "data/run.hpp"
+#include "solver/hybrid.hpp"
+#include "tuning/history.hpp"
+#include "tuning/optimize.hpp"
+
+namespace settle::app {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace settle::tuning;
+
+std::string duration(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  if (s < 60) return fmt::format("{:.0f}s", s);
+  if (s < 3600) return fmt::format("{:.0f}m{:02.0f}s", std::floor(s / 60), std::fmod(s, 60));
+  return fmt::format("{:.0f}h{:02.0f}m", std::floor(s / 3600), std::floor(std::fmod(s, 3600) / 60));
+}
+
+// The output files beside tune.h5: STEM.best.toml, STEM.summary.md, STEM.convergence.png/.svg.
+std::string beside(const std::string& h5, const std::string& suffix) {
+  fs::path p(h5);
+  return (p.parent_path() / (p.stem().string() + suffix)).string();
+}
+
+// The mean over cases of each raw part (NaN where a case failed).
+std::vector<double> part_means(const std::vector<double>& raw, std::size_t cases, std::size_t parts) {
+  std::vector<double> m(parts, 0.0);
+  for (std::size_t i = 0; i < cases; ++i)
+    for (std::size_t p = 0; p < parts; ++p) m[p] += raw[i * parts + p] / static_cast<double>(cases);
+  return m;
+}
+
+// Objective of a set's raw parts normalised by the set's own start (mean or worst over cases).
+double set_objective(const Spec& spec, const std::vector<double>& raw, const std::vector<double>& start,
+                     std::size_t cases) {
+  const std::size_t P = spec.parts.size();
+  double mean = 0, worst = -INFINITY;
+  for (std::size_t i = 0; i < cases; ++i) {
+    double j = 0;
+    for (std::size_t p = 0; p < P; ++p) j += spec.parts[p].weight * raw[i * P + p] / start[i * P + p];
+    mean += j / static_cast<double>(cases);
+    worst = std::max(worst, j);
+  }
+  return spec.aggregate == Aggregate::Mean ? mean : worst;
+}
+
+// The held-out cases at the start and at the best point (simulated in parallel).
+SetSummary validate(const Spec& spec, const std::vector<double>& best_x, int threads) {
+  SetSummary s;
+  const std::size_t V = spec.validation.size(), P = spec.parts.size();
+  s.start.assign(V * P, NAN);
+  s.best.assign(V * P, NAN);
+  std::vector<CaseResult> res(2 * V);
+  parallel_for(2 * V, threads, [&](std::size_t j) {
+    res[j] = run_case(spec, spec.validation[j / 2], j % 2 ? best_x : spec.start(), false, {});
+  });
+  for (std::size_t i = 0; i < V; ++i) {
+    s.cases.push_back(spec.validation[i].name);
+    for (std::size_t k = 0; k < 2; ++k) {
+      const CaseResult& r = res[2 * i + k];
+      if (!r.ok) continue;
+      std::copy(r.raw.begin(), r.raw.end(), (k ? s.best : s.start).begin() + static_cast<long>(i * P));
+    }
+  }
+  if (V) {
+    s.start_objective = set_objective(spec, s.start, s.start, V);
+    s.best_objective = set_objective(spec, s.best, s.start, V);
+  }
+  return s;
+}
+
+std::string summary_table(const Spec& spec, const Summary& sum, const Evaluation& best, std::size_t evaluations) {
+  const std::size_t P = spec.parts.size();
+  std::string out = fmt::format("# settle tune: {}\n\n", spec.name);
+  out += fmt::format("Best of {} evaluations ({}{}): objective {:.6g} against {:.6g} at the start ({} over the training "
+                     "set; each part is normalised by its value at the start).\n\n",
+                     evaluations, to_string(spec.settings.algorithm),
+                     spec.settings.polish ? std::string(" + ") + to_string(spec.settings.polish_algorithm) : "",
+                     best.objective, sum.training.start_objective, spec.aggregate == Aggregate::Mean ? "mean" : "worst case");
+  out += "| parameter | start | best | bounds |\n|---|---|---|---|\n";
+  for (std::size_t i = 0; i < spec.params.size(); ++i) {
+    const Param& p = spec.params[i];
+    out += fmt::format("| {} | {:.6g} | {:.6g} | [{:g}, {:g}] {} |\n", p.name(), p.start, best.x[i], p.lower, p.upper,
+                       p.scale == Scale::Log ? "log" : "linear");
+  }
+  for (const auto* set : {&sum.training, &sum.validation}) {
+    const std::size_t C = set->cases.size();
+    if (C == 0) continue;
+    out += fmt::format("\n{} set ({} case{}), mean over cases:\n\n| part | weight | start | best | best / start |\n|---|---|---|---|---|\n",
+                       set == &sum.training ? "Training" : "Held-out", C, C == 1 ? "" : "s");
+    const auto s0 = part_means(set->start, C, P), s1 = part_means(set->best, C, P);
+    for (std::size_t p = 0; p < P; ++p)
+      out += fmt::format("| {} | {:g} | {:.6g} | {:.6g} | {:.4f} |\n", spec.parts[p].name(), spec.parts[p].weight, s0[p],
+                         s1[p], s1[p] / s0[p]);
+    out += fmt::format("| objective | | {:.6g} | {:.6g} | {:.4f} |\n", set->start_objective, set->best_objective,
+                       set->best_objective / set->start_objective);
+  }
+  return out;
+}
+
+std::string best_toml(const Spec& spec, const Evaluation& best, std::size_t index, double start_objective) {
+  const data::Scenario sc = spec.scenario({"", {}}, best.x);  // tuning.set is part of the base
+  std::string head = fmt::format(
+      "# Written by settle tune ({}) from {}: the base scenario {} (with tuning.set) and the tuned gains of evaluation {}\n"
+      "# (objective {:.6g}; {:.6g} at the start). Run it with settle simulate or settle verify.\n",
+      data::kVersion, spec.path, spec.base_path, index + 1, best.objective, start_objective);
+  for (const auto& o : spec.overrides(best.x)) head += "#   " + o + "\n";
+  return head + "\n" + sc.resolved_toml;
+}
+
+}  // namespace
+
+int run_tune(const TuneArgs& a) {
+  Spec spec;
+  try {
+    spec = load_spec(a.tuning);
+  } catch (const data::InputError& e) {
+    fmt::print(stderr, "settle: {}\n", e.what());
+    return 2;
+  }
+  const std::string out = !a.out.empty() ? a.out : !a.resume.empty() ? a.resume : "tune.h5";
+  {
+    std::error_code ec;
+    const fs::path o(out);
+    const fs::path dir = o.has_parent_path() ? o.parent_path() : fs::path(".");
+    std::string why;
+    if (fs::is_directory(o, ec)) why = "is a directory";
+    else if (!fs::is_directory(dir, ec)) why = "its directory " + dir.string() + " does not exist";
+    else if (fs::exists(o, ec) && fs::equivalent(o, a.tuning, ec)) why = "is the tuning file itself";
+    if (!why.empty()) {
+      fmt::print(stderr, "settle: -o {}: cannot write the tuning record there ({})\n", out, why);
+      return 2;
+    }
+  }
+  std::vector<Evaluation> replay;
+  Record rec;
+  if (!a.resume.empty()) {
+    try {
+      rec = read_record(a.resume);
+    } catch (const data::InputError& e) {
+      fmt::print(stderr, "settle: --resume {}\n", e.what());
+      return 2;
+    }
+    if (rec.tuning_text != spec.text) {
+      fmt::print(stderr, "settle: --resume {}: it was written by another tuning file (or {} changed since)\n",
+                 a.resume, a.tuning);
+      return 2;
+    }
+    replay = rec.evaluations;
+  }
+
+  Evaluator ev(spec, replay);
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    ev.measure_start();
+  } catch (const Stop& s) {
+    fmt::print(stderr, "settle: {} while simulating the start; nothing written\n", s.reason);
+    return 128 + solver::stop_requested();
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "settle: {}: {}\n", a.tuning, e.what());
+    return 3;
+  }
+  if (!a.resume.empty() && rec.start_raw != ev.start_raw()) {
+    fmt::print(stderr, "settle: --resume {}: the starting simulations differ from the record (a scenario file or "
+                       "settle changed)\n", a.resume);
+    return 2;
+  }
+
+  // Progress: a live line on a terminal, a plain line every 10 s otherwise; a checkpoint of
+  // tune.h5 at most every 5 s.
+  const bool tty = !a.quiet && ::isatty(fileno(stderr));
+  const int budget = a.pareto > 0 ? a.pareto * spec.settings.max_evaluations : spec.settings.max_evaluations;
+  auto last_print = t0, last_save = t0;
+  RunOutcome partial;
+  std::string checkpoint_error;
+  ev.on_evaluation = [&] {
+    const auto now = std::chrono::steady_clock::now();
+    const double elapsed = std::chrono::duration<double>(now - t0).count();
+    if (std::chrono::duration<double>(now - last_save).count() >= 5.0) {
+      last_save = now;
+      try {
+        write_record(out, spec, ev, partial, "running", {});
+      } catch (const std::exception& e) {
+        checkpoint_error = e.what();
+      }
+    }
+    if (a.quiet) return;
+    const bool plain_due = std::chrono::duration<double>(now - last_print).count() >= 10.0;
+    if (!tty && !plain_due) return;
+    last_print = now;
+    const std::size_t done = ev.history().size();
+    const std::size_t fresh = done - ev.replayed();
+    const double per = fresh ? elapsed / static_cast<double>(fresh) : NAN;
+    std::string parts;
+    const Evaluation* b = ev.best(ev.phase);
+    if (b) {
+      const auto m = part_means(b->raw, spec.training.size(), spec.parts.size());
+      const auto s = part_means(ev.start_raw(), spec.training.size(), spec.parts.size());
+      for (std::size_t p = 0; p < spec.parts.size(); ++p) parts += fmt::format(" {} {:.4g}", spec.parts[p].name(), m[p] / s[p]);
+    }
+    const std::string line = fmt::format(
+        "tune: {}/{} evaluations{}  best {}{}  elapsed {}  remaining ~{}", done, budget,
+        ev.replayed() ? fmt::format(" ({} replayed)", ev.replayed()) : "", b ? fmt::format("{:.6g}", b->objective) : "-",
+        parts.empty() ? "" : " (" + parts.substr(1) + ")", duration(elapsed),
+        duration(per * static_cast<double>(budget > static_cast<int>(done) ? budget - static_cast<int>(done) : 0)));
+    if (tty) fmt::print(stderr, "\r{:<110}", line);
+    else fmt::print(stderr, "{}\n", line);
+    std::fflush(stderr);
+  };
+
+  RunOutcome outcome;
+  try {
+    outcome = run_tuning(spec, ev, a.pareto);
+  } catch (const std::exception& e) {
+    if (tty) fmt::print(stderr, "\n");
+    fmt::print(stderr, "settle: {}\n", e.what());
+    return 1;
+  }
+  if (tty) fmt::print(stderr, "\n");
+  if (!checkpoint_error.empty()) fmt::print(stderr, "settle: warning: a checkpoint failed: {}\n", checkpoint_error);
+
+  const int sig = solver::stop_requested();
+  if (outcome.stopped && sig > 0) {
+    try {
+      write_record(out, spec, ev, outcome, "interrupted", {});
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "settle: {}\n", e.what());
+      return 1;
+    }
+    fmt::print(stderr, "settle: {} after {} evaluations; wrote {} (resume with --resume {})\n", outcome.stop_reason,
+               ev.history().size(), out, out);
+    return 128 + sig;
+  }
+  const std::string status = outcome.stopped ? "stopped" : "complete";
+
+  if (a.pareto > 0) {
+    try {
+      write_record(out, spec, ev, outcome, status, {});
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "settle: {}\n", e.what());
+      return 1;
+    }
+    fmt::print("settle tune --pareto: {} points, {} evaluations\n\n  lambda (ISV share)   ", outcome.phases.size(),
+               ev.history().size());
+    for (const Part& p : spec.parts) fmt::print("{:>12}", p.name() + "/start");
+    fmt::print("\n");
+    for (const auto& ph : outcome.phases) {
+      const Evaluation* b = nullptr;
+      for (const auto& e : ev.history())
+        if (e.phase == ph.phase && e.feasible(1e-6) && (!b || e.objective < b->objective)) b = &e;
+      fmt::print("  {:<21.4f}", ph.lambda.empty() ? NAN : ph.lambda[0]);
+      if (b) {
+        const auto m = part_means(b->raw, spec.training.size(), spec.parts.size());
+        const auto s = part_means(ev.start_raw(), spec.training.size(), spec.parts.size());
+        for (std::size_t p = 0; p < spec.parts.size(); ++p) fmt::print("{:>12.5f}", m[p] / s[p]);
+      } else {
+        fmt::print("  no feasible point");
+      }
+      fmt::print("\n");
+    }
+  } else {
+    const Evaluation* b = ev.best();
+    if (!b) {
+      try {
+        write_record(out, spec, ev, outcome, status, {});
+      } catch (const std::exception& e) {
+        fmt::print(stderr, "settle: {}\n", e.what());
+      }
+      fmt::print(stderr, "settle: no evaluation met every constraint ({} evaluations); wrote {}, no best scenario\n",
+                 ev.history().size(), out);
+      return 1;
+    }
+    const Evaluation best = *b;
+    const std::size_t index = static_cast<std::size_t>(b - ev.history().data());
+    Summary sum;
+    sum.present = true;
+    for (const auto& c : spec.training) sum.training.cases.push_back(c.name);
+    sum.training.start = ev.start_raw();
+    sum.training.best = best.raw;
+    sum.training.start_objective = set_objective(spec, ev.start_raw(), ev.start_raw(), spec.training.size());
+    sum.training.best_objective = best.objective;
+    sum.validation = validate(spec, best.x, ev.threads());
+    if (solver::stop_requested()) {
+      write_record(out, spec, ev, outcome, "interrupted", {});
+      fmt::print(stderr, "settle: interrupted while validating; wrote {}\n", out);
+      return 128 + solver::stop_requested();
+    }
+    const std::string md = summary_table(spec, sum, best, ev.history().size());
+    try {
+      write_record(out, spec, ev, outcome, status, sum);
+      data::write_file_atomic(beside(out, ".best.toml"), best_toml(spec, best, index, sum.training.start_objective));
+      data::write_file_atomic(beside(out, ".summary.md"), md);
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "settle: {}\n", e.what());
+      return 1;
+    }
+    fmt::print("{}\n", md);
+    for (const auto& ph : outcome.phases)
+      fmt::print("phase {} {}: {} evaluations, {}\n", ph.phase, ph.algorithm, ph.evaluations, ph.termination);
+    if (outcome.stopped) fmt::print("stopped: {}\n", outcome.stop_reason);
+    fmt::print("wrote {}\nwrote {}\nwrote {}\n", out, beside(out, ".best.toml"), beside(out, ".summary.md"));
+  }
+  if (a.figures) {
+    std::string log;
+    const int rc = run_capture({python3(), tool_script("SETTLE_TUNE_PLOT_SCRIPT", "plot_tune.py"), out,
+                                beside(out, a.pareto > 0 ? ".pareto" : ".convergence")},
+                               &log);
+    if (rc != 0) fmt::print(stderr, "settle: warning: no figure ({})\n", last_line(log));
+    for (const auto& f : written_figures(log)) fmt::print("wrote {} (and .svg)\n", f);
+  }
+  return 0;
+}
+
+}  // namespace settle::app

@@ -1,0 +1,349 @@
+// settle/tuning: evaluations, their parallel simulation and replay (evaluate.hpp).
+#include "tuning/evaluate.hpp"
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <stdexcept>
+#include <thread>
+
+#include "solver/hybrid.hpp"
+#include "verify/view.hpp"
+
+namespace settle::tuning {
+
+bool Evaluation::feasible(double tol) const {
+  if (status != EvalStatus::Ok) return false;
+  for (double c : constraints)
+    if (!(c <= tol)) return false;
+  return true;
+}
+
+void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& fn) {
+  std::size_t workers = threads > 0 ? static_cast<std::size_t>(threads) : std::max(1u, std::thread::hardware_concurrency());
+  workers = std::min(workers, n);
+  if (workers <= 1) {
+    for (std::size_t i = 0; i < n; ++i) fn(i);
+    return;
+  }
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr error;
+  std::mutex m;
+  std::vector<std::thread> pool;
+  for (std::size_t w = 0; w < workers; ++w)
+    pool.emplace_back([&] {
+      for (std::size_t i = next++; i < n; i = next++) {
+        try {
+          fn(i);
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(m);
+          if (!error) error = std::current_exception();
+        }
+      }
+    });
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+namespace {
+
+// The tracked error and the input of the objective: e1 and tau_m / tau_c for the arm, s and
+// the applied law u for the approach-law system.
+struct Signals {
+  const data::Channel* e = nullptr;
+  const data::Channel* u = nullptr;
+};
+
+Signals signals_of(const Spec& spec, const data::RunResult& run) {
+  const bool approach = spec.base.model == data::Model::ApproachLaw;
+  return {run.trajectory.find(approach ? "s" : "e1"), run.trajectory.find(approach ? "u" : spec.isv_of)};
+}
+
+const std::vector<double>& metric(const Spec& spec, const data::Metrics& m, const std::string& name) {
+  if (name == "iae") return m.iae;
+  if (name == "itae") return m.itae;
+  return spec.isv_of == "tau_c" && spec.base.model == data::Model::TwoLink ? m.isv_c : m.isv_m;
+}
+
+double part_value(const Spec& spec, const data::Metrics& m, const Part& p) {
+  const auto& v = metric(spec, m, p.metric);
+  if (p.joint >= 0) return v.at(static_cast<std::size_t>(p.joint));
+  double s = 0;
+  for (double x : v) s += x;
+  return s;
+}
+
+// Settling time into |e| <= band: from the located threshold events on the arm, from the
+// output rows on the approach-law system. A run that ends outside the band counts as 2 t_f.
+double settling_time(const Spec& spec, const data::RunResult& run, const Signals& sig, double band) {
+  const double tf = run.scenario.solver.t_final;
+  const auto& tr = run.trajectory;
+  const int n = sig.e ? sig.e->width() : 0;
+  if (!sig.e || tr.size() == 0) return 2 * tf;
+  double worst = tr.t.front();
+  if (spec.base.model == data::Model::TwoLink) {
+    const verify::View v = verify::make_view(run);
+    for (int i = 0; i < n; ++i) {
+      const auto t = verify::settled_after(v, "threshold_e1", i, std::abs(sig.e->data[static_cast<std::size_t>(i)]) <= band);
+      if (!t) return 2 * tf;
+      worst = std::max(worst, *t);
+    }
+    return worst;
+  }
+  for (std::size_t k = tr.size(); k-- > 0;)
+    if (std::abs(sig.e->data[k]) > band) return k + 1 < tr.size() ? tr.t[k + 1] : 2 * tf;
+  return worst;
+}
+
+}  // namespace
+
+CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& x, bool want_residuals,
+                    const std::vector<double>& start_raw) {
+  CaseResult out;
+  data::Scenario sc;
+  try {
+    sc = spec.scenario(c, x);
+  } catch (const std::exception& e) {
+    out.message = e.what();
+    return out;
+  }
+  std::vector<models::Threshold> thresholds;
+  if (sc.model == data::Model::TwoLink)
+    for (const auto& k : spec.constraints)
+      if (k.kind == Constraint::Kind::SettlingTime)
+        for (int i = 0; i < sc.plant.joints; ++i) thresholds.push_back({"e1", i, k.band});
+  data::RunResult run;
+  try {
+    run = data::simulate(sc, thresholds);
+  } catch (const std::exception& e) {
+    out.message = fmt::format("case {}: {}", c.name, e.what());
+    return out;
+  }
+  if (!run.summary.ok()) {
+    out.message = fmt::format("case {}: {}: {}", c.name, solver::to_string(run.summary.status), run.summary.message);
+    return out;
+  }
+  for (const Part& p : spec.parts) out.raw.push_back(part_value(spec, run.metrics, p));
+  for (double v : out.raw)
+    if (!std::isfinite(v)) {
+      out.message = fmt::format("case {}: an objective part is not finite", c.name);
+      return out;
+    }
+  const Signals sig = signals_of(spec, run);
+  const auto& tr = run.trajectory;
+  for (const Constraint& k : spec.constraints) {
+    double v = 0;
+    switch (k.kind) {
+      case Constraint::Kind::PeakError: {
+        double peak = 0;
+        for (std::size_t r = 0; r < tr.size() && sig.e; ++r)
+          if (tr.t[r] >= k.after)
+            for (int i = 0; i < sig.e->width(); ++i)
+              peak = std::max(peak, std::abs(sig.e->data[r * static_cast<std::size_t>(sig.e->width()) + static_cast<std::size_t>(i)]));
+        v = (peak - k.max) / k.max;
+        break;
+      }
+      case Constraint::Kind::SettlingTime: v = (settling_time(spec, run, sig, k.band) - k.max) / k.max; break;
+      case Constraint::Kind::SaturatedFraction: {
+        double f = 0;
+        for (double s : run.metrics.saturated_fraction) f = std::max(f, s);
+        v = (f - k.max) / k.max;
+        break;
+      }
+      case Constraint::Kind::Greater: v = -INFINITY; break;  // parameters only (Evaluator::finish)
+    }
+    out.constraint.push_back(v);
+  }
+  if (want_residuals) {
+    // Residuals whose squares sum to the case's weighted normalised objective, by the
+    // trapezoidal rule on the uniform output rows: sqrt(w |e| dt) for IAE, sqrt(w t |e| dt)
+    // for ITAE, sqrt(w dt) u for ISV, per joint and row.
+    std::vector<std::size_t> rows;
+    for (std::size_t r = 0; r < tr.size(); ++r)
+      if (tr.kind[r] == 0 && (rows.empty() || tr.t[r] > tr.t[rows.back()])) rows.push_back(r);
+    if (!sig.e || !sig.u || rows.size() < 2) {
+      out.message = fmt::format("case {}: the least-squares form needs uniform output rows (solver.output_rate > 0)", c.name);
+      return out;
+    }
+    const int n = sig.e->width();
+    for (std::size_t pi = 0; pi < spec.parts.size(); ++pi) {
+      const Part& p = spec.parts[pi];
+      const double scale = p.weight / start_raw[pi];
+      for (std::size_t k = 0; k < rows.size(); ++k) {
+        const double dt = 0.5 * (tr.t[rows[std::min(k + 1, rows.size() - 1)]] - tr.t[rows[k == 0 ? 0 : k - 1]]);
+        const double t = tr.t[rows[k]];
+        for (int i = 0; i < n; ++i) {
+          if (p.joint >= 0 && i != p.joint) continue;
+          const std::size_t at = rows[k] * static_cast<std::size_t>(n) + static_cast<std::size_t>(i);
+          const double e = std::abs(sig.e->data[at]);
+          if (p.metric == "iae") out.residuals.push_back(std::sqrt(scale * e * dt));
+          else if (p.metric == "itae") out.residuals.push_back(std::sqrt(scale * std::max(t, 0.0) * e * dt));
+          else out.residuals.push_back(std::sqrt(scale * dt) * sig.u->data[at]);
+        }
+      }
+    }
+  }
+  out.ok = true;
+  return out;
+}
+
+Evaluator::Evaluator(const Spec& spec, std::vector<Evaluation> replay)
+    : spec_(spec), replay_(std::move(replay)) {
+  for (const Part& p : spec.parts) weights.push_back(p.weight);
+  threads_ = spec.settings.threads > 0 ? spec.settings.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+void Evaluator::measure_start() {
+  const auto x = spec_.start();
+  const std::size_t S = spec_.training.size(), P = spec_.parts.size();
+  std::vector<CaseResult> res(S);
+  parallel_for(S, threads_, [&](std::size_t i) { res[i] = run_case(spec_, spec_.training[i], x, false, {}); });
+  if (solver::stop_requested()) throw Stop{fmt::format("interrupted by signal {}", solver::stop_requested())};
+  start_raw_.assign(S * P, 0.0);
+  for (std::size_t i = 0; i < S; ++i) {
+    if (!res[i].ok) throw std::runtime_error("the starting gains fail: " + res[i].message);
+    for (std::size_t p = 0; p < P; ++p) {
+      if (!(res[i].raw[p] > 0))
+        throw std::runtime_error(fmt::format("case {}: objective part {} is {} at the starting gains, so it cannot "
+                                             "normalise the objective; give it weight 0", spec_.training[i].name,
+                                             spec_.parts[p].name(), res[i].raw[p]));
+      start_raw_[i * P + p] = res[i].raw[p];
+    }
+  }
+}
+
+double Evaluator::combine(const std::vector<double>& raw) const {
+  const std::size_t S = spec_.training.size(), P = spec_.parts.size();
+  double mean = 0, worst = -INFINITY;
+  for (std::size_t i = 0; i < S; ++i) {
+    double j = 0;
+    for (std::size_t p = 0; p < P; ++p) j += weights[p] * raw[i * P + p] / start_raw_[i * P + p];
+    mean += j / static_cast<double>(S);
+    worst = std::max(worst, j);
+  }
+  return spec_.aggregate == Aggregate::Mean ? mean : worst;
+}
+
+Evaluation Evaluator::finish(const std::vector<double>& z, std::vector<CaseResult>& cases, double wall) const {
+  Evaluation ev;
+  ev.z = z;
+  for (std::size_t i = 0; i < z.size(); ++i) ev.x.push_back(from_unit(spec_.params[i], z[i]));
+  ev.wall = wall;
+  ev.phase = phase;
+  const std::size_t S = cases.size(), P = spec_.parts.size(), C = spec_.constraints.size();
+  ev.raw.assign(S * P, NAN);
+  ev.constraints.assign(C, -INFINITY);
+  bool ok = true;
+  for (std::size_t i = 0; i < S; ++i) {
+    if (!cases[i].ok) {
+      ok = false;
+      if (ev.message.empty()) ev.message = cases[i].message;
+      continue;
+    }
+    std::copy(cases[i].raw.begin(), cases[i].raw.end(), ev.raw.begin() + static_cast<long>(i * P));
+    for (std::size_t k = 0; k < C; ++k) ev.constraints[k] = std::max(ev.constraints[k], cases[i].constraint[k]);
+    ev.residuals.insert(ev.residuals.end(), cases[i].residuals.begin(), cases[i].residuals.end());
+  }
+  // Parameter conditions: max over components of rhs + margin - lhs (<= 0 when lhs > rhs + margin).
+  for (std::size_t k = 0; k < C; ++k) {
+    const Constraint& c = spec_.constraints[k];
+    if (c.kind != Constraint::Kind::Greater) continue;
+    const auto l = spec_.values(c.lhs, ev.x);
+    const auto r = c.rhs_is_key ? spec_.values(c.rhs, ev.x) : std::vector<double>{c.rhs_value};
+    double worst = -INFINITY;
+    for (std::size_t j = 0; j < std::max(l.size(), r.size()); ++j)
+      worst = std::max(worst, r[std::min(j, r.size() - 1)] + c.margin - l[std::min(j, l.size() - 1)]);
+    ev.constraints[k] = worst;
+  }
+  if (!ok) {
+    ev.status = EvalStatus::Failed;
+    ev.objective = spec_.penalty;
+    for (auto& c : ev.constraints) c = std::max(c, 1.0);
+    if (residual_count_ > 0) ev.residuals.assign(residual_count_, std::sqrt(spec_.penalty / static_cast<double>(residual_count_)));
+    else ev.residuals.clear();
+    return ev;
+  }
+  ev.objective = combine(ev.raw);
+  return ev;
+}
+
+std::vector<const Evaluation*> Evaluator::evaluate(const std::vector<std::vector<double>>& zs, bool want_residuals) {
+  // The replayed prefix first (in order), then the rest computed together.
+  std::vector<std::size_t> todo;
+  const std::size_t first = history_.size();
+  for (std::size_t k = 0; k < zs.size(); ++k) {
+    const std::size_t idx = first + k;
+    if (idx < replay_.size() && todo.empty()) {
+      const Evaluation& r = replay_[idx];
+      if (r.z != zs[k] || r.phase != phase || (want_residuals && r.residuals.empty() && r.status == EvalStatus::Ok))
+        throw std::runtime_error(fmt::format(
+            "cannot resume: evaluation {} of the record was at another point; the tuning file, its scenarios or "
+            "settle have changed since it was written", idx + 1));
+      history_.push_back(r);
+      ++replayed_;
+      if (want_residuals && residual_count_ == 0) residual_count_ = r.residuals.size();
+      if (on_evaluation) on_evaluation();
+      continue;
+    }
+    todo.push_back(k);
+  }
+  if (!todo.empty()) {
+    if (solver::stop_requested()) throw Stop{fmt::format("interrupted by signal {}", solver::stop_requested())};
+    const double budget = spec_.settings.max_wall;
+    if (budget > 0 && wall_used() >= budget)
+      throw Stop{fmt::format("max_wall reached ({:g} s of evaluations)", budget)};
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::size_t S = spec_.training.size();
+    std::vector<std::vector<CaseResult>> res(todo.size(), std::vector<CaseResult>(S));
+    parallel_for(todo.size() * S, threads_, [&](std::size_t j) {
+      const std::size_t k = todo[j / S], i = j % S;
+      std::vector<double> x;
+      for (std::size_t p = 0; p < zs[k].size(); ++p) x.push_back(from_unit(spec_.params[p], zs[k][p]));
+      std::vector<double> start(start_raw_.begin() + static_cast<long>(i * spec_.parts.size()),
+                                start_raw_.begin() + static_cast<long>((i + 1) * spec_.parts.size()));
+      res[j / S][i] = run_case(spec_, spec_.training[i], x, want_residuals, start);
+      // The mean over cases: each case's squares carry 1/S.
+      for (double& r : res[j / S][i].residuals) r /= std::sqrt(static_cast<double>(S));
+    });
+    // An interrupted simulation is not an evaluation: nothing of the batch is recorded.
+    if (solver::stop_requested()) throw Stop{fmt::format("interrupted by signal {}", solver::stop_requested())};
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
+                        static_cast<double>(todo.size());
+    for (std::size_t j = 0; j < todo.size(); ++j) {
+      Evaluation ev = finish(zs[todo[j]], res[j], wall);
+      if (want_residuals && ev.status == EvalStatus::Ok) {
+        if (residual_count_ == 0) residual_count_ = ev.residuals.size();
+        if (ev.residuals.size() != residual_count_) {
+          ev.status = EvalStatus::Failed;
+          ev.message = fmt::format("{} residuals instead of {} (the output grid changed)", ev.residuals.size(), residual_count_);
+          ev.objective = spec_.penalty;
+          ev.residuals.assign(residual_count_, std::sqrt(spec_.penalty / static_cast<double>(residual_count_)));
+        }
+      }
+      history_.push_back(std::move(ev));
+      if (on_evaluation) on_evaluation();
+    }
+  }
+  std::vector<const Evaluation*> out;
+  for (std::size_t k = 0; k < zs.size(); ++k) out.push_back(&history_[first + k]);
+  return out;
+}
+
+double Evaluator::wall_used() const {
+  double w = 0;
+  for (const auto& e : history_) w += e.wall;
+  return w;
+}
+
+const Evaluation* Evaluator::best(int from_phase) const {
+  const Evaluation* b = nullptr;
+  for (const auto& e : history_)
+    if (e.phase >= from_phase && e.feasible(1e-6) && (!b || e.objective < b->objective)) b = &e;
+  return b;
+}
+
+}  // namespace settle::tuning

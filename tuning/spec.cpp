@@ -1,0 +1,574 @@
+// settle/tuning: the tuning-file loader (spec.hpp; every key in docs/tuning.md).
+#include "tuning/spec.hpp"
+
+#include <fmt/core.h>
+
+#include <toml++/toml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace settle::tuning {
+
+using data::InputError;
+
+std::string Param::name() const {
+  return component < 0 ? key : fmt::format("{}[{}]", key, component + 1);
+}
+
+std::string Part::name() const { return joint < 0 ? metric : fmt::format("{}[{}]", metric, joint + 1); }
+
+std::string Constraint::name() const {
+  switch (kind) {
+    case Kind::PeakError: return fmt::format("peak |e1| after {:g} s <= {:g}", after, max);
+    case Kind::SettlingTime: return fmt::format("settling time into |e1| <= {:g} <= {:g} s", band, max);
+    case Kind::SaturatedFraction: return fmt::format("saturated fraction <= {:g}", max);
+    case Kind::Greater:
+      return fmt::format("{} > {}{}", lhs, rhs_is_key ? rhs : fmt::format("{:g}", rhs_value),
+                         margin != 0 ? fmt::format(" + {:g}", margin) : "");
+  }
+  return "";
+}
+
+namespace {
+
+struct AlgorithmName {
+  Algorithm a;
+  const char* name;
+};
+constexpr AlgorithmName kAlgorithms[] = {
+    {Algorithm::LnBobyqa, "LN_BOBYQA"},   {Algorithm::LnSbplx, "LN_SBPLX"},
+    {Algorithm::LnCobyla, "LN_COBYLA"},   {Algorithm::GnIsres, "GN_ISRES"},
+    {Algorithm::GnCrs2Lm, "GN_CRS2_LM"},  {Algorithm::GnDirectL, "GN_DIRECT_L"},
+    {Algorithm::CeresLm, "ceres_lm"},     {Algorithm::CeresDogleg, "ceres_dogleg"},
+};
+
+// Reads one TOML document with locations: every error names FILE:LINE and the dotted key.
+class Reader {
+ public:
+  Reader(std::string path) : path_(std::move(path)) {}
+
+  std::string at(const toml::node* n) const {
+    if (n && n->source().begin.line > 0) return fmt::format("{}:{}", path_, n->source().begin.line);
+    return path_;
+  }
+  [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& what) const {
+    throw InputError(fmt::format("{}: {}: {}", at(n), key, what));
+  }
+
+  // Unknown keys of a table, with the nearest allowed one.
+  void only(const toml::table& t, const std::string& prefix, const std::vector<std::string>& allowed) const {
+    for (const auto& [k, v] : t) {
+      const std::string key(k.str());
+      bool ok = false;
+      for (const auto& a : allowed) ok = ok || a == key;
+      if (ok) continue;
+      std::vector<std::string> full;
+      for (const auto& a : allowed) full.push_back(prefix + a);
+      const std::string hint = data::suggest_key(prefix + key, full);
+      fail(&v, prefix + key, "unknown key" + (hint.empty() ? "" : " (" + hint + ")"));
+    }
+  }
+
+  const toml::table* table(const toml::table& t, const std::string& k, const std::string& key) const {
+    const toml::node* n = t.get(k);
+    if (!n) return nullptr;
+    if (!n->is_table()) fail(n, key, "expected a table");
+    return n->as_table();
+  }
+
+  std::string str(const toml::table& t, const std::string& k, const std::string& key,
+                  const std::string& def, bool required = false) const {
+    const toml::node* n = t.get(k);
+    if (!n) {
+      if (required) fail(&t, key, "missing (required)");
+      return def;
+    }
+    if (!n->is_string()) fail(n, key, "expected a string");
+    return n->as_string()->get();
+  }
+
+  double num(const toml::table& t, const std::string& k, const std::string& key, double def,
+             bool required, double lo, bool lo_open, double hi = INFINITY, const std::string& range = "") const {
+    const toml::node* n = t.get(k);
+    if (!n) {
+      if (required) fail(&t, key, "missing (required)");
+      return def;
+    }
+    double v = 0;
+    if (n->is_integer()) v = static_cast<double>(n->as_integer()->get());
+    else if (n->is_floating_point()) v = n->as_floating_point()->get();
+    else fail(n, key, "expected a number");
+    if (!std::isfinite(v)) fail(n, key, fmt::format("expected a finite number (got {})", v));
+    if (lo_open ? !(v > lo) : !(v >= lo)) fail(n, key, fmt::format("expected {} (got {:g})", range, v));
+    if (!(v <= hi)) fail(n, key, fmt::format("expected {} (got {:g})", range, v));
+    return v;
+  }
+
+  long integer(const toml::table& t, const std::string& k, const std::string& key, long def, long lo,
+               long hi) const {
+    const toml::node* n = t.get(k);
+    if (!n) return def;
+    if (!n->is_integer()) fail(n, key, "expected an integer");
+    const long v = static_cast<long>(n->as_integer()->get());
+    if (v < lo || v > hi) fail(n, key, fmt::format("expected an integer in {}..{} (got {})", lo, hi, v));
+    return v;
+  }
+
+  bool boolean(const toml::table& t, const std::string& k, const std::string& key, bool def) const {
+    const toml::node* n = t.get(k);
+    if (!n) return def;
+    if (!n->is_boolean()) fail(n, key, "expected true or false");
+    return n->as_boolean()->get();
+  }
+
+  std::vector<std::string> strings(const toml::table& t, const std::string& k, const std::string& key) const {
+    std::vector<std::string> out;
+    const toml::node* n = t.get(k);
+    if (!n) return out;
+    if (!n->is_array()) fail(n, key, "expected an array of strings \"key=value\"");
+    for (const auto& e : *n->as_array()) {
+      if (!e.is_string()) fail(&e, key, "expected an array of strings \"key=value\"");
+      out.push_back(e.as_string()->get());
+    }
+    return out;
+  }
+
+  // A number or an array of numbers; its length in *len (0 for a scalar).
+  std::vector<double> numbers(const toml::node& n, const std::string& key, std::size_t* len) const {
+    std::vector<double> out;
+    auto one = [&](const toml::node& e) {
+      if (e.is_integer()) return static_cast<double>(e.as_integer()->get());
+      if (e.is_floating_point() && std::isfinite(e.as_floating_point()->get())) return e.as_floating_point()->get();
+      fail(&e, key, "expected a finite number or an array of them");
+    };
+    if (n.is_array()) {
+      for (const auto& e : *n.as_array()) out.push_back(one(e));
+      *len = out.size();
+    } else {
+      out.push_back(one(n));
+      *len = 0;
+    }
+    return out;
+  }
+
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+// The resolved value of a scenario key in a loaded scenario: a number or a vector of them.
+// Empty when the key is not numeric.
+std::vector<double> resolved_numbers(const data::Scenario& sc, const std::string& key, bool* found) {
+  toml::table t = toml::parse(sc.resolved_toml);
+  const toml::node_view<toml::node> v = t.at_path(key);
+  std::vector<double> out;
+  *found = static_cast<bool>(v);
+  if (!v) return out;
+  if (v.is_array()) {
+    for (const auto& e : *v.as_array()) {
+      if (e.is_integer()) out.push_back(static_cast<double>(e.as_integer()->get()));
+      else if (e.is_floating_point()) out.push_back(e.as_floating_point()->get());
+      else return {};
+    }
+    return out;
+  }
+  if (v.is_integer()) return {static_cast<double>(v.as_integer()->get())};
+  if (v.is_floating_point()) return {v.as_floating_point()->get()};
+  return out;
+}
+
+bool is_vector_key(const data::Scenario& sc, const std::string& key) {
+  toml::table t = toml::parse(sc.resolved_toml);
+  return t.at_path(key).is_array();
+}
+
+std::string fmt_num(double v) { return fmt::format("{:.17g}", v); }
+
+Case read_case(const Reader& r, const toml::node& n, const std::string& key, std::size_t index) {
+  if (!n.is_table()) r.fail(&n, key, "expected a table [[" + key + "]]");
+  const toml::table& t = *n.as_table();
+  r.only(t, key + ".", {"name", "set"});
+  Case c;
+  c.name = r.str(t, "name", key + ".name", fmt::format("{}{}", key, index + 1));
+  c.overrides = r.strings(t, "set", key + ".set");
+  return c;
+}
+
+}  // namespace
+
+const char* to_string(Algorithm a) {
+  for (const auto& e : kAlgorithms)
+    if (e.a == a) return e.name;
+  return "?";
+}
+bool is_global(Algorithm a) {
+  return a == Algorithm::GnIsres || a == Algorithm::GnCrs2Lm || a == Algorithm::GnDirectL;
+}
+bool is_ceres(Algorithm a) { return a == Algorithm::CeresLm || a == Algorithm::CeresDogleg; }
+bool takes_constraints(Algorithm a) { return a == Algorithm::LnCobyla || a == Algorithm::GnIsres; }
+
+double to_unit(const Param& p, double x) {
+  if (p.scale == Scale::Log) return std::log(x / p.lower) / std::log(p.upper / p.lower);
+  return (x - p.lower) / (p.upper - p.lower);
+}
+
+double from_unit(const Param& p, double z) {
+  // The bounds come back exactly at z = 0 and z = 1 (no round-off past them).
+  if (z <= 0) return p.lower;
+  if (z >= 1) return p.upper;
+  if (p.scale == Scale::Log) return p.lower * std::exp(z * std::log(p.upper / p.lower));
+  return p.lower + z * (p.upper - p.lower);
+}
+
+std::vector<double> Spec::start() const {
+  std::vector<double> x;
+  for (const auto& p : params) x.push_back(p.start);
+  return x;
+}
+
+std::vector<std::string> Spec::overrides(const std::vector<double>& x) const {
+  // One override per key, in the order of first appearance.
+  std::vector<std::string> keys;
+  std::map<std::string, std::vector<double>> values;
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    const Param& p = params[i];
+    auto it = values.find(p.key);
+    if (it == values.end()) {
+      bool found = false;
+      std::vector<double> v = p.width > 1 || p.component >= 0 ? resolved_numbers(base, p.key, &found)
+                                                              : std::vector<double>(1, 0.0);
+      if (v.empty()) v.assign(static_cast<std::size_t>(p.width), 0.0);
+      it = values.emplace(p.key, std::move(v)).first;
+      keys.push_back(p.key);
+    }
+    if (p.component >= 0) it->second[static_cast<std::size_t>(p.component)] = x[i];
+    else std::fill(it->second.begin(), it->second.end(), x[i]);
+  }
+  std::vector<std::string> out;
+  for (const auto& k : keys) {
+    const auto& v = values[k];
+    bool vec = false;
+    for (const auto& p : params) vec = vec || (p.key == k && (p.width > 1 || p.component >= 0));
+    if (!vec) {
+      out.push_back(k + "=" + fmt_num(v[0]));
+      continue;
+    }
+    std::string s = k + "=[";
+    for (std::size_t j = 0; j < v.size(); ++j) s += (j ? "," : "") + fmt_num(v[j]);
+    out.push_back(s + "]");
+  }
+  return out;
+}
+
+std::vector<double> Spec::values(const std::string& key, const std::vector<double>& x) const {
+  const data::Scenario sc = data::load_scenario(base_path, overrides(x));
+  bool found = false;
+  return resolved_numbers(sc, key, &found);
+}
+
+data::Scenario Spec::scenario(const Case& c, const std::vector<double>& x) const {
+  std::vector<std::string> ov = base_overrides;
+  ov.insert(ov.end(), c.overrides.begin(), c.overrides.end());
+  const auto px = overrides(x);
+  ov.insert(ov.end(), px.begin(), px.end());
+  return data::load_scenario(base_path, ov);
+}
+
+Spec load_spec(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw InputError(path + ": cannot read the tuning file (no such file)");
+  if (fs::is_directory(path, ec)) throw InputError(path + ": cannot read the tuning file (is a directory)");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot read the tuning file (permission denied or unreadable)");
+  std::stringstream buf;
+  buf << in.rdbuf();
+  Spec s;
+  s.path = path;
+  s.text = buf.str();
+  toml::table root;
+  try {
+    root = toml::parse(s.text, path);
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", path, e.source().begin.line,
+                                 e.source().begin.column, e.description()));
+  }
+  const Reader r(path);
+  r.only(root, "", {"tuning", "training", "validation", "param", "objective", "constraint", "algorithm"});
+
+  // [tuning]
+  const toml::table* tu = r.table(root, "tuning", "tuning");
+  if (!tu) r.fail(&root, "tuning", "missing (required: the [tuning] table with base = \"SCENARIO.toml\")");
+  r.only(*tu, "tuning.", {"name", "description", "base", "set"});
+  s.name = r.str(*tu, "name", "tuning.name", fs::path(path).stem().string());
+  s.description = r.str(*tu, "description", "tuning.description", "");
+  const std::string base = r.str(*tu, "base", "tuning.base", "", true);
+  s.base_path = fs::path(base).is_absolute() ? base : (fs::path(path).parent_path() / base).lexically_normal().string();
+  s.base_overrides = r.strings(*tu, "set", "tuning.set");
+  try {
+    s.base = data::load_scenario(s.base_path, s.base_overrides);
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{}: tuning.base: {}", r.at(tu->get("base")), e.what()));
+  }
+  const bool approach = s.base.model == data::Model::ApproachLaw;
+  const int joints = approach ? 1 : s.base.plant.joints;
+
+  // [[training]], [[validation]]
+  for (const char* set : {"training", "validation"}) {
+    auto& out = std::string(set) == "training" ? s.training : s.validation;
+    if (const toml::node* n = root.get(set)) {
+      if (!n->is_array_of_tables()) r.fail(n, set, fmt::format("expected an array of tables [[{}]]", set));
+      std::size_t i = 0;
+      for (const auto& e : *n->as_array()) out.push_back(read_case(r, e, set, i++));
+    }
+  }
+  if (s.training.empty()) s.training.push_back({"base", {}});
+  {
+    std::set<std::string> seen;
+    for (const auto* set : {&s.training, &s.validation})
+      for (const auto& c : *set)
+        if (!seen.insert(c.name).second)
+          throw InputError(fmt::format("{}: training/validation: the case name \"{}\" is used twice", path, c.name));
+  }
+
+  // [[param]]
+  const toml::node* pn = root.get("param");
+  if (!pn) r.fail(&root, "param", "missing (required: at least one [[param]] with key, lower, upper)");
+  if (!pn->is_array_of_tables()) r.fail(pn, "param", "expected an array of tables [[param]]");
+  std::set<std::string> tuned;
+  for (const auto& e : *pn->as_array()) {
+    const toml::table& t = *e.as_table();
+    r.only(t, "param.", {"key", "lower", "upper", "scale", "tie", "component", "start"});
+    Param p;
+    p.key = r.str(t, "key", "param.key", "", true);
+    bool found = false;
+    const std::vector<double> base_v = resolved_numbers(s.base, p.key, &found);
+    if (!found) {
+      std::vector<std::string> all;
+      for (const auto& [k, doc] : data::schema_keys()) all.push_back(k);
+      const std::string hint = data::suggest_key(p.key, all);
+      r.fail(t.get("key"), "param.key", fmt::format("\"{}\" is not a key of the base scenario{}", p.key,
+                                                    hint.empty() ? "" : " (" + hint + ")"));
+    }
+    if (base_v.empty()) r.fail(t.get("key"), "param.key", fmt::format("\"{}\" is not a numeric key", p.key));
+    const bool vec = is_vector_key(s.base, p.key);
+    p.width = static_cast<int>(base_v.size());
+    p.lower = r.num(t, "lower", "param.lower", 0, true, -INFINITY, false, INFINITY, "a finite number");
+    p.upper = r.num(t, "upper", "param.upper", 0, true, -INFINITY, false, INFINITY, "a finite number");
+    if (!(p.upper > p.lower)) r.fail(t.get("upper"), "param.upper", fmt::format("expected > param.lower = {:g} (got {:g})", p.lower, p.upper));
+    const std::string scale = r.str(t, "scale", "param.scale", "linear");
+    if (scale == "log") p.scale = Scale::Log;
+    else if (scale != "linear") r.fail(t.get("scale"), "param.scale", fmt::format("expected \"linear\" or \"log\" (got \"{}\")", scale));
+    if (p.scale == Scale::Log && !(p.lower > 0)) r.fail(t.get("lower"), "param.lower", "expected > 0 with scale = \"log\"");
+    const bool tie = r.boolean(t, "tie", "param.tie", true);
+    const long comp = r.integer(t, "component", "param.component", 0, 1, vec ? p.width : 0);
+    if (t.get("component") && !vec) r.fail(t.get("component"), "param.component", "the key is a scalar, not a vector");
+    if (t.get("component") && t.get("tie")) r.fail(t.get("component"), "param.component", "give either component or tie, not both");
+    // The parameters this entry makes: one (a scalar, a tied vector, one component) or one
+    // per component (tie = false).
+    std::vector<int> comps;
+    if (!vec) comps = {-1};
+    else if (comp > 0) comps = {static_cast<int>(comp - 1)};
+    else if (tie) comps = {-1};
+    else for (int j = 0; j < p.width; ++j) comps.push_back(j);
+    std::vector<double> starts;
+    if (const toml::node* sn = t.get("start")) {
+      std::size_t len = 0;
+      starts = r.numbers(*sn, "param.start", &len);
+      if (len != 0 && len != comps.size())
+        r.fail(sn, "param.start", fmt::format("expected a number or an array of {} (got {})", comps.size(), len));
+    }
+    for (std::size_t k = 0; k < comps.size(); ++k) {
+      Param q = p;
+      q.component = comps[k];
+      if (!vec) q.width = 1;
+      const std::string id = q.name();
+      // A key is tuned once: as a whole, or by distinct components.
+      bool twice = tuned.count(id) > 0 || tuned.count(q.key) > 0;
+      if (q.component < 0)
+        for (const auto& o : tuned) twice = twice || o.rfind(q.key + "[", 0) == 0;
+      tuned.insert(id);
+      if (twice)
+        r.fail(t.get("key"), "param.key", fmt::format("\"{}\" is tuned twice", id));
+      if (!starts.empty()) q.start = starts[starts.size() == 1 ? 0 : k];
+      else if (q.component >= 0) q.start = base_v[static_cast<std::size_t>(q.component)];
+      else {
+        q.start = base_v[0];
+        for (double v : base_v)
+          if (v != base_v[0])
+            r.fail(t.get("key"), "param.key",
+                   fmt::format("\"{}\" has different components in the base scenario; tie them with param.start or "
+                               "tune them with tie = false", q.key));
+      }
+      if (q.start < q.lower || q.start > q.upper)
+        r.fail(t.get(t.get("start") ? "start" : "key"), "param.start",
+               fmt::format("the start of {} = {:g} is outside [{:g}, {:g}]", id, q.start, q.lower, q.upper));
+      s.params.push_back(q);
+    }
+  }
+
+  // [objective]
+  const toml::table* ob = r.table(root, "objective", "objective");
+  static const toml::table empty;
+  const toml::table& o = ob ? *ob : empty;
+  r.only(o, "objective.", {"iae", "itae", "isv", "isv_of", "aggregate", "penalty"});
+  const std::map<std::string, double> defaults = {{"iae", 1.0}, {"itae", 0.0}, {"isv", 1.0}};
+  for (const char* m : {"iae", "itae", "isv"}) {
+    const std::string key = std::string("objective.") + m;
+    const toml::node* n = o.get(m);
+    if (!n) {
+      if (defaults.at(m) > 0) s.parts.push_back({m, -1, defaults.at(m)});
+      continue;
+    }
+    std::size_t len = 0;
+    const std::vector<double> w = r.numbers(*n, key, &len);
+    if (len != 0 && len != static_cast<std::size_t>(joints))
+      r.fail(n, key, fmt::format("expected a weight or an array of {} per-joint weights (got {})", joints, len));
+    for (std::size_t j = 0; j < w.size(); ++j) {
+      if (w[j] < 0) r.fail(n, key, fmt::format("expected weights >= 0 (got {:g})", w[j]));
+      if (w[j] > 0) s.parts.push_back({m, len ? static_cast<int>(j) : -1, w[j]});
+    }
+  }
+  if (s.parts.empty()) r.fail(ob ? ob : &root, "objective", "every weight is 0: nothing to minimise");
+  s.isv_of = r.str(o, "isv_of", "objective.isv_of", "tau_m");
+  if (s.isv_of != "tau_m" && s.isv_of != "tau_c")
+    r.fail(o.get("isv_of"), "objective.isv_of", fmt::format("expected \"tau_m\" or \"tau_c\" (got \"{}\")", s.isv_of));
+  if (approach && o.get("isv_of")) r.fail(o.get("isv_of"), "objective.isv_of", "the approach-law model has one input u");
+  if (approach)
+    for (const auto& p : s.parts)
+      if (p.metric == "itae") r.fail(o.get("itae"), "objective.itae", "the approach-law model records IAE and ISV only");
+  const std::string agg = r.str(o, "aggregate", "objective.aggregate", "mean");
+  if (agg == "worst") s.aggregate = Aggregate::Worst;
+  else if (agg != "mean") r.fail(o.get("aggregate"), "objective.aggregate", fmt::format("expected \"mean\" or \"worst\" (got \"{}\")", agg));
+  s.penalty = r.num(o, "penalty", "objective.penalty", 1e3, false, 0, true, INFINITY, "> 0");
+
+  // [[constraint]]
+  if (const toml::node* cn = root.get("constraint")) {
+    if (!cn->is_array_of_tables()) r.fail(cn, "constraint", "expected an array of tables [[constraint]]");
+    for (const auto& e : *cn->as_array()) {
+      const toml::table& t = *e.as_table();
+      Constraint c;
+      const std::string kind = r.str(t, "kind", "constraint.kind", "", true);
+      const double tf = s.base.solver.t_final;
+      if (kind == "peak_error") {
+        r.only(t, "constraint.", {"kind", "after", "max"});
+        c.kind = Constraint::Kind::PeakError;
+        c.after = r.num(t, "after", "constraint.after", 0, true, 0, false, tf, fmt::format("in [0, t_final = {:g}]", tf));
+        c.max = r.num(t, "max", "constraint.max", 0, true, 0, true, INFINITY, "> 0");
+      } else if (kind == "settling_time") {
+        r.only(t, "constraint.", {"kind", "band", "max"});
+        c.kind = Constraint::Kind::SettlingTime;
+        c.band = r.num(t, "band", "constraint.band", 0, true, 0, true, INFINITY, "> 0");
+        c.max = r.num(t, "max", "constraint.max", 0, true, 0, true, tf, fmt::format("in (0, t_final = {:g}]", tf));
+      } else if (kind == "saturated_fraction") {
+        r.only(t, "constraint.", {"kind", "max"});
+        if (approach) r.fail(&t, "constraint.kind", "saturated_fraction is defined for the arm only");
+        c.kind = Constraint::Kind::SaturatedFraction;
+        c.max = r.num(t, "max", "constraint.max", 0, true, 0, true, 1, "in (0, 1]");
+      } else if (kind == "greater") {
+        r.only(t, "constraint.", {"kind", "lhs", "rhs", "margin"});
+        c.kind = Constraint::Kind::Greater;
+        c.lhs = r.str(t, "lhs", "constraint.lhs", "", true);
+        bool found = false;
+        if (resolved_numbers(s.base, c.lhs, &found).empty())
+          r.fail(t.get("lhs"), "constraint.lhs", fmt::format("\"{}\" is not a numeric key of the base scenario", c.lhs));
+        const toml::node* rn = t.get("rhs");
+        if (!rn) r.fail(&t, "constraint.rhs", "missing (required: a scenario key or a number)");
+        if (rn->is_string()) {
+          c.rhs = rn->as_string()->get();
+          c.rhs_is_key = true;
+          const auto lv = resolved_numbers(s.base, c.lhs, &found);
+          const auto rv = resolved_numbers(s.base, c.rhs, &found);
+          if (rv.empty()) r.fail(rn, "constraint.rhs", fmt::format("\"{}\" is not a numeric key of the base scenario", c.rhs));
+          if (rv.size() != lv.size() && rv.size() != 1 && lv.size() != 1)
+            r.fail(rn, "constraint.rhs", fmt::format("{} has {} components, {} has {}", c.rhs, rv.size(), c.lhs, lv.size()));
+        } else {
+          c.rhs_value = r.num(t, "rhs", "constraint.rhs", 0, true, -INFINITY, false, INFINITY, "a finite number");
+        }
+        c.margin = r.num(t, "margin", "constraint.margin", 0, false, 0, false, INFINITY, ">= 0");
+      } else {
+        r.fail(t.get("kind"), "constraint.kind",
+               fmt::format("expected \"peak_error\", \"settling_time\", \"saturated_fraction\" or \"greater\" (got \"{}\")", kind));
+      }
+      s.constraints.push_back(c);
+    }
+  }
+
+  // [algorithm]
+  const toml::table* al = r.table(root, "algorithm", "algorithm");
+  const toml::table& a = al ? *al : empty;
+  r.only(a, "algorithm.", {"name", "polish", "polish_evaluations", "max_evaluations", "max_wall", "seed", "xtol_rel",
+                           "ftol_rel", "initial_step", "population", "threads", "ceres_step", "ceres_iterations"});
+  auto algorithm = [&](const char* k, const std::string& def) {
+    const std::string name = r.str(a, k, std::string("algorithm.") + k, def);
+    std::string all;
+    for (const auto& e : kAlgorithms) {
+      if (name == e.name) return e.a;
+      all += std::string(all.empty() ? "" : ", ") + "\"" + e.name + "\"";
+    }
+    r.fail(a.get(k), std::string("algorithm.") + k, fmt::format("expected one of {} (got \"{}\")", all, name));
+  };
+  Settings& st = s.settings;
+  st.algorithm = algorithm("name", "LN_BOBYQA");
+  if (a.get("polish")) {
+    st.polish = true;
+    st.polish_algorithm = algorithm("polish", "");
+    if (!is_global(st.algorithm))
+      r.fail(a.get("polish"), "algorithm.polish", "a polish follows a global algorithm (GN_*)");
+    if (is_global(st.polish_algorithm) || is_ceres(st.polish_algorithm))
+      r.fail(a.get("polish"), "algorithm.polish", "expected a local NLopt algorithm (LN_*)");
+  }
+  st.max_evaluations = static_cast<int>(r.integer(a, "max_evaluations", "algorithm.max_evaluations", 100, 1, 10000000));
+  st.polish_evaluations = static_cast<int>(r.integer(a, "polish_evaluations", "algorithm.polish_evaluations",
+                                                     st.polish ? st.max_evaluations / 4 : 0, 0, st.max_evaluations - 1));
+  if (a.get("polish_evaluations") && !st.polish)
+    r.fail(a.get("polish_evaluations"), "algorithm.polish_evaluations", "given without algorithm.polish");
+  st.max_wall = r.num(a, "max_wall", "algorithm.max_wall", 0, false, 0, false, INFINITY, ">= 0 (0 = no limit)");
+  st.seed = static_cast<unsigned>(r.integer(a, "seed", "algorithm.seed", 1, 0, 4294967295L));
+  st.xtol_rel = r.num(a, "xtol_rel", "algorithm.xtol_rel", 1e-4, false, 0, false, 1, "in [0, 1]");
+  st.ftol_rel = r.num(a, "ftol_rel", "algorithm.ftol_rel", 1e-6, false, 0, false, 1, "in [0, 1]");
+  st.initial_step = r.num(a, "initial_step", "algorithm.initial_step", 0.1, false, 0, true, 1, "in (0, 1]");
+  st.population = static_cast<int>(r.integer(a, "population", "algorithm.population", 0, 0, 100000));
+  st.threads = static_cast<int>(r.integer(a, "threads", "algorithm.threads", 0, 0, 256));
+  st.ceres_step = r.num(a, "ceres_step", "algorithm.ceres_step", 1e-3, false, 0, true, 0.1, "in (0, 0.1]");
+  st.ceres_iterations = static_cast<int>(r.integer(a, "ceres_iterations", "algorithm.ceres_iterations", 50, 1, 100000));
+  if (!s.constraints.empty()) {
+    for (Algorithm used : {st.algorithm, st.polish ? st.polish_algorithm : Algorithm::LnCobyla})
+      if (!takes_constraints(used))
+        r.fail(a.get("name") ? a.get("name") : &root, "algorithm.name",
+               fmt::format("{} takes bounds only, and the file has [[constraint]]s: use LN_COBYLA or GN_ISRES "
+                           "(and LN_COBYLA as the polish)", to_string(used)));
+  }
+  if (is_ceres(st.algorithm) && s.aggregate != Aggregate::Mean)
+    r.fail(o.get("aggregate"), "objective.aggregate", "Ceres minimises a sum of squares: it needs \"mean\"");
+
+  // Every case must load at the start and at each bound of each parameter (so that a bad
+  // key, value or combination fails here, not in the middle of a run).
+  std::vector<std::vector<double>> probes = {s.start()};
+  for (std::size_t i = 0; i < s.params.size(); ++i)
+    for (double b : {s.params[i].lower, s.params[i].upper}) {
+      auto x = s.start();
+      x[i] = b;
+      probes.push_back(x);
+    }
+  for (const auto* set : {&s.training, &s.validation})
+    for (const Case& c : *set)
+      for (std::size_t k = 0; k < probes.size(); ++k) {
+        try {
+          (void)s.scenario(c, probes[k]);
+        } catch (const InputError& e) {
+          const std::string at = k == 0 ? "the start" : fmt::format("{} = {:g}", s.params[(k - 1) / 2].name(), probes[k][(k - 1) / 2]);
+          throw InputError(fmt::format("{}: case \"{}\" at {}: {}", path, c.name, at, e.what()));
+        }
+      }
+  return s;
+}
+
+}  // namespace settle::tuning
