@@ -43,6 +43,17 @@ std::vector<double> part_means(const std::vector<double>& raw, std::size_t cases
   return m;
 }
 
+// The mean over cases of each part divided by its value at the start on the same case (the
+// normalised parts the objective combines; NaN where a case failed).
+std::vector<double> normalised_means(const Spec& spec, const std::vector<double>& raw, const std::vector<double>& start,
+                                     std::size_t cases) {
+  const std::size_t P = spec.parts.size();
+  std::vector<double> m(P, 0.0);
+  for (std::size_t i = 0; i < cases; ++i)
+    for (std::size_t p = 0; p < P; ++p) m[p] += raw[i * P + p] / start[i * P + p] / static_cast<double>(cases);
+  return m;
+}
+
 // Objective of a set's raw parts normalised by the set's own start (mean or worst over cases).
 double set_objective(const Spec& spec, const std::vector<double>& raw, const std::vector<double>& start,
                      std::size_t cases) {
@@ -71,7 +82,11 @@ SetSummary validate(const Spec& spec, const std::vector<double>& best_x, int thr
     s.cases.push_back(spec.validation[i].name);
     for (std::size_t k = 0; k < 2; ++k) {
       const CaseResult& r = res[2 * i + k];
-      if (!r.ok) continue;
+      if (!r.ok) {
+        s.failures += fmt::format("{}{} at the {}: {}", s.failures.empty() ? "" : "; ", spec.validation[i].name,
+                                  k ? "best point" : "start", r.message);
+        continue;
+      }
       std::copy(r.raw.begin(), r.raw.end(), (k ? s.best : s.start).begin() + static_cast<long>(i * P));
     }
   }
@@ -99,14 +114,27 @@ std::string summary_table(const Spec& spec, const Summary& sum, const Evaluation
   for (const auto* set : {&sum.training, &sum.validation}) {
     const std::size_t C = set->cases.size();
     if (C == 0) continue;
-    out += fmt::format("\n{} set ({} case{}), mean over cases:\n\n| part | weight | start | best | best / start |\n|---|---|---|---|---|\n",
+    out += fmt::format("\n{} set ({} case{}): means over the cases; \"normalised\" is the mean of best / start per case\n\n"
+                       "| part | weight | start | best | normalised |\n|---|---|---|---|---|\n",
                        set == &sum.training ? "Training" : "Held-out", C, C == 1 ? "" : "s");
     const auto s0 = part_means(set->start, C, P), s1 = part_means(set->best, C, P);
+    const auto nm = normalised_means(spec, set->best, set->start, C);
     for (std::size_t p = 0; p < P; ++p)
       out += fmt::format("| {} | {:g} | {:.6g} | {:.6g} | {:.4f} |\n", spec.parts[p].name(), spec.parts[p].weight, s0[p],
-                         s1[p], s1[p] / s0[p]);
-    out += fmt::format("| objective | | {:.6g} | {:.6g} | {:.4f} |\n", set->start_objective, set->best_objective,
-                       set->best_objective / set->start_objective);
+                         s1[p], nm[p]);
+    out += fmt::format("| objective | | {:.6g} | {:.6g} | |\n", set->start_objective, set->best_objective);
+    out += "\n| case | " ;
+    for (std::size_t p = 0; p < P; ++p) out += fmt::format("{} start | {} best | ", spec.parts[p].name(), spec.parts[p].name());
+    out += "\n|---|";
+    for (std::size_t p = 0; p < 2 * P; ++p) out += "---|";
+    out += "\n";
+    for (std::size_t i = 0; i < C; ++i) {
+      out += "| " + set->cases[i] + " | ";
+      for (std::size_t p = 0; p < P; ++p)
+        out += fmt::format("{:.6g} | {:.6g} | ", set->start[i * P + p], set->best[i * P + p]);
+      out += "\n";
+    }
+    if (!set->failures.empty()) out += "\nFailed: " + set->failures + "\n";
   }
   return out;
 }
@@ -207,9 +235,8 @@ int run_tune(const TuneArgs& a) {
     std::string parts;
     const Evaluation* b = ev.best(ev.phase);
     if (b) {
-      const auto m = part_means(b->raw, spec.training.size(), spec.parts.size());
-      const auto s = part_means(ev.start_raw(), spec.training.size(), spec.parts.size());
-      for (std::size_t p = 0; p < spec.parts.size(); ++p) parts += fmt::format(" {} {:.4g}", spec.parts[p].name(), m[p] / s[p]);
+      const auto r = normalised_means(spec, b->raw, ev.start_raw(), spec.training.size());
+      for (std::size_t p = 0; p < spec.parts.size(); ++p) parts += fmt::format(" {} {:.4g}", spec.parts[p].name(), r[p]);
     }
     const std::string line = fmt::format(
         "tune: {}/{} evaluations{}  best {}{}  elapsed {}  remaining ~{}", done, budget,

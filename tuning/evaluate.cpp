@@ -154,7 +154,8 @@ CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& 
         v = (f - k.max) / k.max;
         break;
       }
-      case Constraint::Kind::Greater: v = -INFINITY; break;  // parameters only (Evaluator::finish)
+      case Constraint::Kind::Greater:  // parameters only (Evaluator::finish)
+      case Constraint::Kind::Part: v = -INFINITY; break;  // needs the start (Evaluator::finish)
     }
     out.constraint.push_back(v);
   }
@@ -163,8 +164,10 @@ CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& 
     // trapezoidal rule on the uniform output rows: sqrt(w |e| dt) for IAE, sqrt(w t |e| dt)
     // for ITAE, sqrt(w dt) u for ISV, per joint and row.
     std::vector<std::size_t> rows;
+    // The uniform rows, with the start and end rows (kinds 0, 3, 4), once per time.
     for (std::size_t r = 0; r < tr.size(); ++r)
-      if (tr.kind[r] == 0 && (rows.empty() || tr.t[r] > tr.t[rows.back()])) rows.push_back(r);
+      if ((tr.kind[r] == 0 || tr.kind[r] == 3 || tr.kind[r] == 4) && (rows.empty() || tr.t[r] > tr.t[rows.back()]))
+        rows.push_back(r);
     if (!sig.e || !sig.u || rows.size() < 2) {
       out.message = fmt::format("case {}: the least-squares form needs uniform output rows (solver.output_rate > 0)", c.name);
       return out;
@@ -247,6 +250,13 @@ Evaluation Evaluator::finish(const std::vector<double>& z, std::vector<CaseResul
     std::copy(cases[i].raw.begin(), cases[i].raw.end(), ev.raw.begin() + static_cast<long>(i * P));
     for (std::size_t k = 0; k < C; ++k) ev.constraints[k] = std::max(ev.constraints[k], cases[i].constraint[k]);
     ev.residuals.insert(ev.residuals.end(), cases[i].residuals.begin(), cases[i].residuals.end());
+  }
+  // Part bounds: the part over its start, worst case.
+  for (std::size_t k = 0; k < C && ok; ++k) {
+    const Constraint& c = spec_.constraints[k];
+    if (c.kind != Constraint::Kind::Part) continue;
+    for (std::size_t i = 0; i < S; ++i)
+      ev.constraints[k] = std::max(ev.constraints[k], ev.raw[i * P + c.part_index] / start_raw_[i * P + c.part_index] - c.max);
   }
   // Parameter conditions: max over components of rhs + margin - lhs (<= 0 when lhs > rhs + margin).
   for (std::size_t k = 0; k < C; ++k) {

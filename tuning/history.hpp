@@ -19,6 +19,7 @@ struct SetSummary {
   std::vector<std::string> cases;
   std::vector<double> start, best;  // cases x parts; NaN where a simulation failed
   double start_objective = 0, best_objective = 0;
+  std::string failures;             // the simulations that failed, with why ("" = none)
 };
 
 struct Summary {

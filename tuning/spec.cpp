@@ -28,6 +28,7 @@ std::string Constraint::name() const {
     case Kind::PeakError: return fmt::format("peak |e1| after {:g} s <= {:g}", after, max);
     case Kind::SettlingTime: return fmt::format("settling time into |e1| <= {:g} <= {:g} s", band, max);
     case Kind::SaturatedFraction: return fmt::format("saturated fraction <= {:g}", max);
+    case Kind::Part: return fmt::format("{} / start <= {:g} on every case", part, max);
     case Kind::Greater:
       return fmt::format("{} > {}{}", lhs, rhs_is_key ? rhs : fmt::format("{:g}", rhs_value),
                          margin != 0 ? fmt::format(" + {:g}", margin) : "");
@@ -493,9 +494,24 @@ Spec load_spec(const std::string& path) {
           c.rhs_value = r.num(t, "rhs", "constraint.rhs", 0, true, -INFINITY, false, INFINITY, "a finite number");
         }
         c.margin = r.num(t, "margin", "constraint.margin", 0, false, 0, false, INFINITY, ">= 0");
+      } else if (kind == "part") {
+        r.only(t, "constraint.", {"kind", "part", "max"});
+        c.kind = Constraint::Kind::Part;
+        c.part = r.str(t, "part", "constraint.part", "", true);
+        bool found = false;
+        std::string names;
+        for (std::size_t p = 0; p < s.parts.size(); ++p) {
+          names += (p ? ", " : "") + ("\"" + s.parts[p].name() + "\"");
+          if (s.parts[p].name() == c.part) {
+            c.part_index = p;
+            found = true;
+          }
+        }
+        if (!found) r.fail(t.get("part"), "constraint.part", fmt::format("expected a part of the objective: {} (got \"{}\")", names, c.part));
+        c.max = r.num(t, "max", "constraint.max", 0, true, 0, true, INFINITY, "> 0");
       } else {
         r.fail(t.get("kind"), "constraint.kind",
-               fmt::format("expected \"peak_error\", \"settling_time\", \"saturated_fraction\" or \"greater\" (got \"{}\")", kind));
+               fmt::format("expected \"peak_error\", \"settling_time\", \"saturated_fraction\", \"greater\" or \"part\" (got \"{}\")", kind));
       }
       s.constraints.push_back(c);
     }

@@ -46,12 +46,14 @@ struct Part {
 enum class Aggregate { Mean, Worst };
 
 struct Constraint {
-  enum class Kind { PeakError, SettlingTime, SaturatedFraction, Greater } kind = Kind::PeakError;
+  enum class Kind { PeakError, SettlingTime, SaturatedFraction, Greater, Part } kind = Kind::PeakError;
   double after = 0, band = 0, max = 0;   // peak_error: after, max; settling_time: band, max
   std::string lhs, rhs;                  // greater: scenario keys (rhs may be a number)
   double rhs_value = 0;                  // greater: rhs when it is a number
   bool rhs_is_key = false;
   double margin = 0;
+  std::string part;                      // part: an objective part's name ("iae", "isv[2]")
+  std::size_t part_index = 0;            // part: its index in Spec::parts
   std::string name() const;              // e.g. "peak_error(after 2 s) <= 0.01"
 };
 

@@ -1,0 +1,394 @@
+// settle tune: the analytic tuning problem through the real pipeline (tuning file -> spec ->
+// parallel simulations -> NLopt / Ceres -> record), an active constraint, resume, failures.
+//
+// The problem (tests/tuning/analytic.toml): the exponential reaching law
+// s' = -rho1 s - rho2 sign(s), s(0) = s0 = 2, rho2 = 1, tuned in rho1. In closed form (checked
+// against the simulation in Quadratures.ExponentialLawIaeAndIsvMatchClosedForms)
+//   IAE(rho1) = s0/rho1 - rho2/rho1^2 ln(1 + rho1 s0/rho2),   ISV(rho1) = rho1 s0^2/2 + rho2 s0,
+// and the objective J = IAE/IAE(1) + 0.25 ISV/ISV(1) has one minimum, found here by golden
+// section on the closed form, independently of settle.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <regex>
+
+#include "cli_helpers.hpp"
+#include "solver/hybrid.hpp"
+#include "tuning/history.hpp"
+#include "tuning/optimize.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace settle::tuning;
+using settle_test::bin;
+using settle_test::sh;
+using settle_test::slurp;
+
+constexpr double kS0 = 2.0, kRho2 = 1.0, kWisv = 0.25;
+
+double iae(double r) { return kS0 / r - kRho2 / (r * r) * std::log(1 + r * kS0 / kRho2); }
+double isv(double r) { return r * kS0 * kS0 / 2 + kRho2 * kS0; }
+double J(double r) { return iae(r) / iae(1.0) + kWisv * isv(r) / isv(1.0); }
+
+double golden(const std::function<double(double)>& f, double a, double b) {
+  const double g = (std::sqrt(5.0) - 1) / 2;
+  for (int i = 0; i < 200; ++i) {
+    const double c = b - g * (b - a), d = a + g * (b - a);
+    (f(c) < f(d) ? b : a) = f(c) < f(d) ? d : c;
+  }
+  return 0.5 * (a + b);
+}
+
+double rho_opt() { return golden(J, 0.1, 20.0); }
+
+// s(t) of the exponential law before it reaches 0.
+double s_at(double r, double t) { return (kS0 + kRho2 / r) * std::exp(-r * t) - kRho2 / r; }
+
+fs::path scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("settle_tune_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d / name;
+}
+
+// The analytic tuning file with the algorithm section replaced and extra text appended.
+std::string analytic(const std::string& algorithm_toml, const std::string& extra = "") {
+  std::string t = slurp(std::string(SETTLE_SOURCE_DIR) + "/tests/tuning/analytic.toml");
+  t = std::regex_replace(t, std::regex("base = \"[^\"]*\""),
+                         "base = \"" + std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/approach_fig3.toml\"");
+  t = t.substr(0, t.find("[algorithm]"));
+  return t + extra + "\n[algorithm]\n" + algorithm_toml + "\n";
+}
+
+Spec spec_of(const std::string& name, const std::string& text) {
+  const fs::path p = scratch(name + ".toml");
+  std::ofstream(p) << text;
+  return load_spec(p.string());
+}
+
+double tuned_rho(const Evaluator& ev) {
+  const Evaluation* b = ev.best();
+  EXPECT_NE(b, nullptr);
+  return b ? b->x.at(0) : NAN;
+}
+
+struct Family {
+  const char* name;
+  const char* algorithm;  // the [algorithm] table's body
+  double rel_tol;         // on rho1 against the closed-form optimum
+  double j_tol = 1e-9;    // on J(rho1) - J(rho*) (J is flat: J'' rho*^2 / J = 0.2)
+};
+
+class AnalyticOptimum : public ::testing::TestWithParam<Family> {};
+
+TEST_P(AnalyticOptimum, ReachesTheClosedFormOptimum) {
+  const Family& f = GetParam();
+  const Spec spec = spec_of(f.name, analytic(f.algorithm));
+  Evaluator ev(spec);
+  ev.measure_start();
+  // The start is the normalisation: J(start) = 1 + 0.25.
+  ASSERT_EQ(ev.start_raw().size(), 2u);
+  EXPECT_NEAR(ev.start_raw()[0], iae(1.0), 1e-8);
+  EXPECT_NEAR(ev.start_raw()[1], isv(1.0), 4e-8);  // the quadratures at rtol 1e-10
+  const RunOutcome out = run_tuning(spec, ev);
+  ASSERT_FALSE(out.stopped) << out.stop_reason;
+  const double r = tuned_rho(ev), r_opt = rho_opt();
+  EXPECT_NEAR(r / r_opt - 1.0, 0.0, f.rel_tol) << f.name << ": rho1 = " << r << ", closed form " << r_opt
+                                                << " after " << ev.history().size() << " evaluations";
+  EXPECT_NEAR(ev.best()->objective, J(r), 1e-7);  // the recorded objective is the closed form's
+  EXPECT_LE(J(r) - J(r_opt), f.j_tol) << f.name;
+  EXPECT_LE(static_cast<int>(ev.history().size()), spec.settings.max_evaluations);
+  for (const auto& ph : out.phases) EXPECT_FALSE(ph.termination.empty());
+}
+
+// Local derivative-free, global (alone and with a polish), and Ceres' least-squares form.
+// Ceres minimises the trapezoidal sum of squares on the 1024 Hz rows, not the quadrature: the
+// two differ by ~3e-5 of J, and J is so flat at its minimum that this moves the optimum by 1 %
+// in rho1 (measured 1.0-1.2 %) while J there is within 5e-5 of J(rho*). Its Gauss-Newton model
+// of sqrt(|s| dt) residuals is poor where s is small, so it also takes many more evaluations.
+INSTANTIATE_TEST_SUITE_P(
+    Families, AnalyticOptimum,
+    ::testing::Values(
+        Family{"LN_BOBYQA", "name = \"LN_BOBYQA\"\nmax_evaluations = 60\nxtol_rel = 1e-7\nftol_rel = 1e-12", 2e-5},
+        Family{"LN_SBPLX", "name = \"LN_SBPLX\"\nmax_evaluations = 80\nxtol_rel = 1e-7\nftol_rel = 1e-12", 2e-5},
+        Family{"LN_COBYLA", "name = \"LN_COBYLA\"\nmax_evaluations = 60\nxtol_rel = 1e-7\nftol_rel = 1e-12", 2e-5},
+        Family{"GN_DIRECT_L", "name = \"GN_DIRECT_L\"\nmax_evaluations = 80\nxtol_rel = 1e-7\nftol_rel = 1e-12", 1e-3, 1e-7},
+        Family{"GN_CRS2_LM_polish",
+               "name = \"GN_CRS2_LM\"\npolish = \"LN_BOBYQA\"\nmax_evaluations = 100\npolish_evaluations = 40\n"
+               "xtol_rel = 1e-7\nftol_rel = 1e-12\nseed = 7",
+               2e-5},
+        Family{"GN_ISRES", "name = \"GN_ISRES\"\nmax_evaluations = 300\nseed = 3\nxtol_rel = 1e-7\nftol_rel = 1e-12", 2e-2, 1e-5},
+        Family{"ceres_lm", "name = \"ceres_lm\"\nmax_evaluations = 400\nceres_iterations = 200\nxtol_rel = 1e-9\nftol_rel = 1e-12",
+               2e-2, 1e-4},
+        Family{"ceres_dogleg",
+               "name = \"ceres_dogleg\"\nmax_evaluations = 400\nceres_iterations = 200\nxtol_rel = 1e-9\nftol_rel = 1e-12", 2e-2,
+               1e-4}),
+    [](const ::testing::TestParamInfo<Family>& i) { return std::string(i.param.name); });
+
+TEST(Tuning, LeastSquaresResidualsSumToTheObjective) {
+  // The Ceres form: sum of squared residuals = the weighted normalised objective, by the
+  // trapezoidal rule on the output rows (to O(dt^2) away from the kink where s reaches 0).
+  const Spec spec = spec_of("residuals", analytic("name = \"ceres_lm\"\nmax_evaluations = 3"));
+  Evaluator ev(spec);
+  ev.measure_start();
+  for (double z : {0.2, 0.5, 0.7}) {
+    const Evaluation& e = ev.evaluate(std::vector<double>{z}, true);
+    double sum = 0;
+    for (double r : e.residuals) sum += r * r;
+    EXPECT_NEAR(sum / e.objective - 1.0, 0.0, 3e-3) << "z = " << z << " rho1 = " << e.x[0];
+  }
+}
+
+TEST(Tuning, ActiveConstraintIsMetAtTheOptimum) {
+  // |s| after 0.25 s at most 0.5: s(0.25) = 0.5 needs rho1 >= rho_min > rho*, so the
+  // constrained optimum is rho_min (s(0.25) decreases in rho1).
+  double lo = 0.1, hi = 20.0;
+  for (int i = 0; i < 200; ++i) {
+    const double m = 0.5 * (lo + hi);
+    (s_at(m, 0.25) > 0.5 ? lo : hi) = m;
+  }
+  const double rho_min = 0.5 * (lo + hi);
+  ASSERT_GT(rho_min, 1.1 * rho_opt());
+  const std::string c = "[[constraint]]\nkind = \"peak_error\"\nafter = 0.25\nmax = 0.5\n";
+  for (const char* alg : {"name = \"LN_COBYLA\"\nmax_evaluations = 80\nxtol_rel = 1e-8\nftol_rel = 1e-12",
+                          "name = \"GN_ISRES\"\npolish = \"LN_COBYLA\"\nmax_evaluations = 300\npolish_evaluations = 80\n"
+                          "xtol_rel = 1e-8\nftol_rel = 1e-12\nseed = 5"}) {
+    const Spec spec = spec_of("constrained", analytic(alg, c));
+    Evaluator ev(spec);
+    ev.measure_start();
+    run_tuning(spec, ev);
+    const Evaluation* b = ev.best();
+    ASSERT_NE(b, nullptr) << alg;
+    EXPECT_NEAR(b->x[0] / rho_min - 1.0, 0.0, 1e-4) << alg;
+    EXPECT_LE(b->constraints.at(0), 1e-6) << alg;  // respected (normalised: (peak - 0.5) / 0.5)
+    EXPECT_GT(b->objective, J(rho_opt()));         // the constraint costs something
+    // Infeasible points were visited and never chosen.
+    bool saw_infeasible = false;
+    for (const auto& e : ev.history()) saw_infeasible = saw_infeasible || e.constraints.at(0) > 1e-3;
+    EXPECT_TRUE(saw_infeasible) << alg;
+  }
+}
+
+TEST(Tuning, ParameterConditionConstraint) {
+  // rho1 > rho2 + 3 (a "greater" condition between scenario keys): active, since rho* < 4.
+  ASSERT_LT(rho_opt(), 4.0);
+  const std::string c = "[[constraint]]\nkind = \"greater\"\nlhs = \"approach.rho1\"\nrhs = \"approach.rho2\"\nmargin = 3.0\n";
+  const Spec spec = spec_of("greater", analytic("name = \"LN_COBYLA\"\nmax_evaluations = 80\nxtol_rel = 1e-9", c));
+  Evaluator ev(spec);
+  ev.measure_start();
+  run_tuning(spec, ev);
+  ASSERT_NE(ev.best(), nullptr);
+  EXPECT_NEAR(ev.best()->x[0], 4.0, 1e-6);
+}
+
+std::vector<Evaluation> uninterrupted(const Spec& spec) {
+  Evaluator ev(spec);
+  ev.measure_start();
+  run_tuning(spec, ev);
+  return ev.history();
+}
+
+void expect_same_history(const std::vector<Evaluation>& a, const std::vector<Evaluation>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].z, b[i].z) << "evaluation " << i;
+    EXPECT_EQ(a[i].objective, b[i].objective) << "evaluation " << i;  // bit for bit
+    EXPECT_EQ(a[i].raw, b[i].raw) << "evaluation " << i;
+    EXPECT_EQ(a[i].residuals, b[i].residuals) << "evaluation " << i;
+    EXPECT_EQ(a[i].phase, b[i].phase) << "evaluation " << i;
+  }
+}
+
+TEST(Tuning, ResumeGivesTheSameHistoryAsAnUninterruptedRun) {
+  // For a global method with a seed and a polish, and for Ceres: stop after k evaluations
+  // (as SIGINT does), write the record, read it back, resume, and compare with a run that was
+  // never stopped.
+  for (const char* alg : {"name = \"GN_CRS2_LM\"\npolish = \"LN_BOBYQA\"\nmax_evaluations = 70\npolish_evaluations = 30\nseed = 11",
+                          "name = \"ceres_lm\"\nmax_evaluations = 40"}) {
+    const Spec spec = spec_of("resume", analytic(alg));
+    const auto full = uninterrupted(spec);
+    ASSERT_GT(full.size(), 30u);
+    Evaluator ev(spec);
+    ev.measure_start();
+    ev.on_evaluation = [&] {
+      if (ev.history().size() == 25) settle::solver::request_stop(SIGINT);
+    };
+    const RunOutcome out = run_tuning(spec, ev);
+    settle::solver::clear_stop_request();
+    ASSERT_TRUE(out.stopped);
+    // The batch that was running when the stop came is kept when it completed (Ceres
+    // evaluates its Jacobian's points together).
+    const std::size_t cut = ev.history().size();
+    EXPECT_GE(cut, 25u);
+    ASSERT_LT(cut, full.size());
+    const fs::path rec = scratch("resume.h5");
+    write_record(rec.string(), spec, ev, out, "interrupted", {});
+    const Record r = read_record(rec.string());
+    EXPECT_EQ(r.status, "interrupted");
+    EXPECT_EQ(r.tuning_text, spec.text);
+    ASSERT_EQ(r.evaluations.size(), cut);
+    Evaluator resumed(spec, r.evaluations);
+    resumed.measure_start();
+    EXPECT_EQ(resumed.start_raw(), r.start_raw);
+    const RunOutcome done = run_tuning(spec, resumed);
+    EXPECT_FALSE(done.stopped);
+    EXPECT_EQ(resumed.replayed(), cut);
+    expect_same_history(full, resumed.history());
+  }
+}
+
+TEST(Tuning, ResumeRefusesAHistoryThatDiverges) {
+  const Spec spec = spec_of("diverge", analytic("name = \"LN_BOBYQA\"\nmax_evaluations = 20"));
+  auto h = uninterrupted(spec);
+  h[3].z[0] += 1e-9;  // the record says the optimiser went elsewhere
+  Evaluator ev(spec, h);
+  ev.measure_start();
+  EXPECT_THROW(run_tuning(spec, ev), std::runtime_error);
+}
+
+TEST(Tuning, FailedSimulationIsRecordedAndPenalised) {
+  // In rk4 mode with a 20 ms step the law is unstable for rho1 > 139 (|R(-rho1 h)| > 1 for
+  // rho1 h > 2.785): the run overflows and fails. GN_DIRECT_L samples the whole box
+  // [0.1, 10000] (log), so some evaluations fail; they carry the penalty and the run goes on.
+  std::string text = analytic("name = \"GN_DIRECT_L\"\npolish = \"LN_BOBYQA\"\nmax_evaluations = 80\npolish_evaluations = 30\n"
+                              "xtol_rel = 1e-7\nftol_rel = 1e-12");
+  text = std::regex_replace(text, std::regex("upper = 20.0"), "upper = 10000.0");
+  text = std::regex_replace(text, std::regex("\"solver.atol=1e-12\"\\]"),
+                            "\"solver.atol=1e-12\", \"solver.mode=\\\"rk4\\\"\", \"solver.step=0.02\"]");
+  const Spec spec = spec_of("failing", text);
+  Evaluator ev(spec);
+  ev.measure_start();
+  const RunOutcome out = run_tuning(spec, ev);
+  EXPECT_FALSE(out.stopped);
+  int failed = 0;
+  for (const auto& e : ev.history())
+    if (e.status == EvalStatus::Failed) {
+      ++failed;
+      EXPECT_EQ(e.objective, spec.penalty);
+      EXPECT_GT(e.x[0], 139.0);  // only where rk4 is unstable
+      EXPECT_NE(e.message.find("non-finite"), std::string::npos) << e.message;
+    }
+  EXPECT_GT(failed, 0);
+  ASSERT_NE(ev.best(), nullptr);
+  EXPECT_EQ(ev.best()->status, EvalStatus::Ok);
+  // The best is the lowest successful evaluation, below the start (rk4 at 20 ms steps is not
+  // the exact law, so its optimum is not rho*).
+  for (const auto& e : ev.history())
+    if (e.status == EvalStatus::Ok) {
+      EXPECT_LE(ev.best()->objective, e.objective);
+    }
+  EXPECT_LT(ev.best()->objective, 1.25);
+  // And the record keeps them.
+  const fs::path rec = scratch("failing.h5");
+  write_record(rec.string(), spec, ev, out, "complete", {});
+  const Record r = read_record(rec.string());
+  int failed_in_record = 0;
+  for (const auto& e : r.evaluations) failed_in_record += e.status == EvalStatus::Failed;
+  EXPECT_EQ(failed_in_record, failed);
+}
+
+// --- through the executable --------------------------------------------------------------
+
+std::string write_file(const std::string& name, const std::string& text) {
+  const fs::path p = scratch(name);
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+TEST(TuneCli, WritesRecordBestScenarioSummaryAndPlot) {
+  const std::string t = write_file("cli.toml", analytic("name = \"LN_BOBYQA\"\nmax_evaluations = 40\nxtol_rel = 1e-7"));
+  const fs::path h5 = scratch("cli.h5");
+  const auto r = sh(bin() + " tune " + t + " -o " + h5.string() + " -q");
+  ASSERT_EQ(r.code, 0) << r.text;
+  for (const char* suffix : {".h5", ".best.toml", ".summary.md", ".convergence.png", ".convergence.svg"})
+    EXPECT_TRUE(fs::exists(scratch(std::string("cli") + suffix))) << suffix << "\n" << r.text;
+  // best.toml runs, and gives the recorded best objective's IAE.
+  const auto sim = sh(bin() + " simulate " + scratch("cli.best.toml").string());
+  ASSERT_EQ(sim.code, 0) << sim.text;
+  const Record rec = read_record(h5.string());
+  EXPECT_EQ(rec.status, "complete");
+  const Evaluation* best = nullptr;
+  for (const auto& e : rec.evaluations)
+    if (!best || e.objective < best->objective) best = &e;
+  ASSERT_NE(best, nullptr);
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(sim.text, m, std::regex("integral of \\|s\\|  ([0-9.e+-]+)"))) << sim.text;
+  EXPECT_NEAR(std::stod(m[1]), best->raw.at(0), 1e-7 * best->raw.at(0));
+  // h5py reads it (the layout of docs/tuning.md).
+  const auto py = sh(std::string(SETTLE_PYTHON3) + " -c \"import h5py; f = h5py.File('" + h5.string() +
+                     "'); print(f.attrs['format'], f['evaluations/x'].shape, f['best'].attrs['index'])\"");
+  EXPECT_EQ(py.code, 0) << py.text;
+  EXPECT_NE(py.text.find("settle-tune"), std::string::npos) << py.text;
+}
+
+TEST(TuneCli, InterruptedRunResumesToTheSameResult) {
+  // A slower problem (tight tolerances, 10 s): SIGINT mid-run leaves a complete record marked
+  // interrupted (exit 130); --resume finishes it with the uninterrupted run's best point.
+  std::string text = analytic("name = \"LN_SBPLX\"\nmax_evaluations = 120\nthreads = 1");
+  text = std::regex_replace(text, std::regex("\"solver.rtol=1e-10\", \"solver.atol=1e-12\""),
+                            "\"solver.rtol=1e-12\", \"solver.atol=1e-14\", \"solver.t_final=40.0\"");
+  const std::string t = write_file("int.toml", text);
+  const std::string full = scratch("full.h5").string(), part = scratch("part.h5").string();
+  ASSERT_EQ(sh(bin() + " tune " + t + " -o " + full + " -q --no-figures").code, 0);
+  const Record ref = read_record(full);
+  int code = -1;
+  for (int ms : {300, 150, 600}) {  // an interrupt that lands mid-run
+    fs::remove(part);
+    code = settle_test::run_interrupted({"tune", t, "-o", part, "-q", "--no-figures"}, ms);
+    if (code == 130 && fs::exists(part)) break;
+  }
+  ASSERT_EQ(code, 130);
+  const Record cut = read_record(part);
+  EXPECT_EQ(cut.status, "interrupted");
+  ASSERT_LT(cut.evaluations.size(), ref.evaluations.size());
+  const auto r = sh(bin() + " tune " + t + " --resume " + part + " -q --no-figures");
+  ASSERT_EQ(r.code, 0) << r.text;
+  const Record done = read_record(part);
+  EXPECT_EQ(done.status, "complete");
+  expect_same_history(ref.evaluations, done.evaluations);
+}
+
+TEST(TuneCli, BadTuningFilesAreOneLineErrors) {
+  struct Bad {
+    const char* what;
+    std::string text;
+    const char* expect;
+  };
+  const std::string ok = analytic("name = \"LN_BOBYQA\"");
+  const std::vector<Bad> cases = {
+      {"unknown key", std::regex_replace(ok, std::regex("scale = \"log\""), "scale = \"log\"\nlowr = 1.0"), "param.lowr: unknown key (did you mean param.lower?)"},
+      {"bad key", std::regex_replace(ok, std::regex("approach.rho1"), "approach.rho9"), "is not a key of the base scenario"},
+      {"bounds", std::regex_replace(ok, std::regex("upper = 20.0"), "upper = 0.05"), "param.upper: expected > param.lower"},
+      {"start outside", std::regex_replace(ok, std::regex("start = 1.0"), "start = 50.0"), "outside [0.1, 20]"},
+      {"algorithm", std::regex_replace(ok, std::regex("LN_BOBYQA"), "LN_NEWUOA"), "algorithm.name: expected one of"},
+      {"constraint with BOBYQA", analytic("name = \"LN_BOBYQA\"", "[[constraint]]\nkind = \"peak_error\"\nafter = 1.0\nmax = 0.1\n"), "takes bounds only"},
+      {"no weights", std::regex_replace(ok, std::regex("iae = 1.0\nisv = 0.25"), "iae = 0.0\nisv = 0.0"), "every weight is 0"},
+      {"syntax", "[tuning\nbase = 1", "TOML syntax error"},
+      {"missing base", "[tuning]\nname = \"x\"\n", "tuning.base: missing (required)"},
+      {"log scale", std::regex_replace(ok, std::regex("lower = 0.1"), "lower = -1.0"), "param.lower: expected > 0 with scale = \"log\""},
+      {"a bound the scenario refuses",
+       std::regex_replace(ok, std::regex("key = \"approach.rho1\"\nlower = 0.1\nupper = 20.0\nscale = \"log\"\nstart = 1.0"),
+                          "key = \"approach.rho2\"\nlower = 0.0\nupper = 2.0"),
+       "at approach.rho2 = 0: "},
+      {"vector length", std::regex_replace(ok, std::regex("isv = 0.25"), "isv = [0.25, 1.0]"), "expected a weight or an array of 1"},
+      {"resume of another file", "", ""},
+  };
+  for (const auto& c : cases) {
+    if (!*c.expect) continue;
+    ASSERT_NE(c.text, ok) << c.what << ": the substitution did not apply";
+    const std::string t = write_file("bad.toml", c.text);
+    const fs::path h5 = scratch("bad.h5");
+    fs::remove(h5);
+    const auto r = sh(bin() + " tune " + t + " -o " + h5.string() + " -q --no-figures");
+    EXPECT_EQ(r.code, 2) << c.what << ": " << r.text;
+    EXPECT_NE(r.text.find(c.expect), std::string::npos) << c.what << ": " << r.text;
+    EXPECT_EQ(std::count(r.text.begin(), r.text.end(), '\n'), 1) << c.what << ": " << r.text;
+    EXPECT_FALSE(fs::exists(h5)) << c.what;
+  }
+}
+
+}  // namespace
