@@ -143,6 +143,7 @@ int main(int argc, char** argv) {
   rep->add_flag("--quick", ra.quick, "shortened variant for CI: arm experiments to t = 2 s, no per-run figures");
   rep->add_flag("!--no-figures", ra.figures, "do not render figures");
   rep->add_flag("-q,--quiet", ra.quiet, "no progress lines");
+  rep->add_option("--fair", ra.fair, "include this ranking.csv of tools/fair_compare.sh (the fair comparison of the tuned controllers) as a table");
 
   auto* tun = app.add_subcommand(
       "tune", "Tune gains with NLopt or Ceres to minimise normalised IAE / ITAE / ISV; write tune.h5, STEM.best.toml, a summary and a convergence plot");

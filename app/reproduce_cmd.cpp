@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <functional>
 #include <limits>
 #include <map>
@@ -580,8 +581,52 @@ std::string verdict_class(const std::string& v) {
 
 }  // namespace
 
+// The fair comparison's ranking (tools/fair_compare.py's ranking.csv) as a table. Throws
+// std::runtime_error naming what is wrong with the file.
+Table fair_table(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw std::runtime_error("no such file");
+  std::ifstream in(path);
+  std::string line;
+  auto split = [](const std::string& l) {
+    std::vector<std::string> v;
+    std::size_t a = 0;
+    for (std::size_t b = l.find(','); ; b = l.find(',', a)) {
+      v.push_back(l.substr(a, b == std::string::npos ? std::string::npos : b - a));
+      if (b == std::string::npos) break;
+      a = b + 1;
+    }
+    return v;
+  };
+  Table t{"fair_comparison", "Fair comparison (tools/fair_compare.sh): every controller tuned on the same terms, "
+                             "ranked on the held-out cases (values / the reference's start)", {}, {}};
+  if (!std::getline(in, line)) throw std::runtime_error("empty");
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  t.header = split(line);
+  if (t.header.size() < 3 || t.header[0] != "rank" || t.header[1] != "controller")
+    throw std::runtime_error("not a ranking.csv of tools/fair_compare.py (its header starts rank,controller)");
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    auto row = split(line);
+    if (row.size() != t.header.size())
+      throw std::runtime_error(fmt::format("row {} has {} fields, the header {}", t.rows.size() + 2, row.size(), t.header.size()));
+    t.rows.push_back(std::move(row));
+  }
+  return t;
+}
+
 int run_reproduce(const ReproduceArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
+  std::optional<Table> fair;
+  if (!a.fair.empty()) {
+    try {
+      fair = fair_table(a.fair);
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "settle: --fair {}: {}\n", a.fair, e.what());
+      return 2;
+    }
+  }
   const std::string given = a.out.empty() ? std::string("reproduce") : a.out;
   std::error_code ec;
   // Normalised (a trailing slash, "x/./y"), and never ".", ".." or "/": the directory is
@@ -667,6 +712,7 @@ int run_reproduce(const ReproduceArgs& a) {
   std::vector<Table> tables = {approach_table(all),
                                index_table(all, "case1", "Case 1 (Figure 9): IAE, ITAE and ISV per controller and mode"),
                                index_table(all, "case2", "Case 2 (Figure 16): IAE, ITAE and ISV with and without the ASO, per mode")};
+  if (fair) tables.push_back(*fair);
   json manifest = {{"quick", a.quick}, {"experiments", json::array()}};
   for (const auto& o : all) {
     json j = {{"id", o.e.id}, {"group", o.e.group}, {"label", o.e.label}, {"mode", o.e.mode}, {"ran", o.ran()},

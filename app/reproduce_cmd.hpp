@@ -11,6 +11,7 @@ struct ReproduceArgs {
   bool quick = false;             // shortened arm runs (t_final 2 s), no per-run figures
   bool figures = true;            // render the paper figures (and per-run figures unless quick)
   bool quiet = false;             // no progress lines
+  std::string fair;               // a ranking.csv of tools/fair_compare.py to include ("" = none)
 };
 
 // Returns the process exit code: 0 when every experiment ran (whatever its checks found),

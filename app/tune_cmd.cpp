@@ -111,6 +111,18 @@ std::string summary_table(const Spec& spec, const Summary& sum, const Evaluation
     out += fmt::format("| {} | {:.6g} | {:.6g} | [{:g}, {:g}] {} |\n", p.name(), p.start, best.x[i], p.lower, p.upper,
                        p.scale == Scale::Log ? "log" : "linear");
   }
+  if (!sum.gates.empty()) {
+    out += "\nGates (settle verify on the base scenario, best feasible evaluations first):\n\n| evaluation | objective |";
+    for (const auto& g : spec.gates) out += " " + g.check + " |";
+    out += " chosen |\n|---|---|";
+    for (std::size_t k = 0; k <= spec.gates.size(); ++k) out += "---|";
+    out += "\n";
+    for (const auto& t : sum.gates) {
+      out += fmt::format("| {} | {:.6g} |", t.index + 1, t.objective);
+      for (const auto& st : t.statuses) out += " " + st + " |";
+      out += t.passed ? " yes |\n" : " |\n";
+    }
+  }
   for (const auto* set : {&sum.training, &sum.validation}) {
     const std::size_t C = set->cases.size();
     if (C == 0) continue;
@@ -299,21 +311,39 @@ int run_tune(const TuneArgs& a) {
       fmt::print("\n");
     }
   } else {
-    const Evaluation* b = ev.best();
+    Summary sum;
+    const Evaluation* b = nullptr;
+    try {
+      b = select_best(spec, ev, &sum.gates, [&](const std::string& line) {
+        if (!a.quiet) fmt::print(stderr, "tune: {}\n", line);
+      });
+    } catch (const Stop& s) {
+      write_record(out, spec, ev, outcome, "interrupted", {});
+      fmt::print(stderr, "settle: {} while verifying the candidates; wrote {}\n", s.reason, out);
+      return 128 + solver::stop_requested();
+    }
+    for (const auto& t : sum.gates) {
+      std::string st;
+      for (std::size_t k = 0; k < t.statuses.size(); ++k) st += fmt::format(" {} {}", spec.gates[k].check, t.statuses[k]);
+      fmt::print("gate: evaluation {} (objective {:.6g}):{}{}\n", t.index + 1, t.objective, st, t.passed ? " -> chosen" : "");
+    }
     if (!b) {
       try {
-        write_record(out, spec, ev, outcome, status, {});
+        Summary none;
+        none.gates = sum.gates;
+        write_record(out, spec, ev, outcome, status, none);
       } catch (const std::exception& e) {
         fmt::print(stderr, "settle: {}\n", e.what());
       }
-      fmt::print(stderr, "settle: no evaluation met every constraint ({} evaluations); wrote {}, no best scenario\n",
+      fmt::print(stderr, "settle: no evaluation met every constraint{} ({} evaluations); wrote {}, no best scenario\n",
+                 sum.gates.empty() ? "" : fmt::format(" and gate ({} candidates verified)", sum.gates.size()),
                  ev.history().size(), out);
       return 1;
     }
     const Evaluation best = *b;
     const std::size_t index = static_cast<std::size_t>(b - ev.history().data());
-    Summary sum;
     sum.present = true;
+    sum.best = b;
     for (const auto& c : spec.training) sum.training.cases.push_back(c.name);
     sum.training.start = ev.start_raw();
     sum.training.best = best.raw;

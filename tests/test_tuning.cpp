@@ -15,11 +15,13 @@
 #include <fstream>
 #include <functional>
 #include <regex>
+#include <set>
 
 #include "cli_helpers.hpp"
 #include "solver/hybrid.hpp"
 #include "tuning/history.hpp"
 #include "tuning/optimize.hpp"
+#include "verify/verify.hpp"
 
 namespace {
 
@@ -128,6 +130,21 @@ INSTANTIATE_TEST_SUITE_P(
                "name = \"ceres_dogleg\"\nmax_evaluations = 400\nceres_iterations = 200\nxtol_rel = 1e-9\nftol_rel = 1e-12", 2e-2,
                1e-4}),
     [](const ::testing::TestParamInfo<Family>& i) { return std::string(i.param.name); });
+
+TEST(Tuning, TheStartPointReproducesTheNormalisationExactly) {
+  // A local method's first point is the start: its z maps back to the start bit for bit, so
+  // its simulations are those of the normalisation and its parts are exactly 1 (the
+  // simulations move by ~1e-6 under a 1-ulp change of a gain, enough to make a constraint
+  // "no worse than the start" fail at the start itself).
+  const Spec spec = spec_of("start", analytic("name = \"LN_BOBYQA\"\nmax_evaluations = 5"));
+  Evaluator ev(spec);
+  ev.measure_start();
+  run_tuning(spec, ev);
+  ASSERT_FALSE(ev.history().empty());
+  EXPECT_EQ(ev.history()[0].x, spec.start());
+  EXPECT_EQ(ev.history()[0].raw, ev.start_raw());
+  EXPECT_EQ(ev.history()[0].objective, 1.25);
+}
 
 TEST(Tuning, LeastSquaresResidualsSumToTheObjective) {
   // The Ceres form: sum of squared residuals = the weighted normalised objective, by the
@@ -375,7 +392,10 @@ TEST(TuneCli, BadTuningFilesAreOneLineErrors) {
                           "key = \"approach.rho2\"\nlower = 0.0\nupper = 2.0"),
        "at approach.rho2 = 0: "},
       {"vector length", std::regex_replace(ok, std::regex("isv = 0.25"), "isv = [0.25, 1.0]"), "expected a weight or an array of 1"},
-      {"resume of another file", "", ""},
+      {"gate", analytic("name = \"LN_BOBYQA\"", "[[constraint]]\nkind = \"verify\"\ncheck = \"reaching.theorem\"\n"),
+       "constraint.check: \"reaching.theorem\" is not a verify check (did you mean reaching.theorem1?)"},
+      {"part constraint", analytic("name = \"LN_COBYLA\"", "[[constraint]]\nkind = \"part\"\npart = \"itae\"\nmax = 1.0\n"),
+       "constraint.part: expected a part of the objective: \"iae\", \"isv\" (got \"itae\")"},
   };
   for (const auto& c : cases) {
     if (!*c.expect) continue;
@@ -389,6 +409,159 @@ TEST(TuneCli, BadTuningFilesAreOneLineErrors) {
     EXPECT_EQ(std::count(r.text.begin(), r.text.end(), '\n'), 1) << c.what << ": " << r.text;
     EXPECT_FALSE(fs::exists(h5)) << c.what;
   }
+}
+
+TEST(Tuning, CheckIdsAreTheReportsChecks) {
+  // The gates' check names (validated when the tuning file loads) are the verifier's ids.
+  settle::verify::Input in;
+  in.path = settle_test::scen("approach_fig3");
+  in.scenario = settle::data::load_scenario(in.path);
+  const auto rep = settle::verify::verify(in, settle::verify::Tolerances());
+  std::vector<std::string> ids;
+  for (const auto& c : rep.checks) ids.push_back(c.id);
+  EXPECT_EQ(ids, settle::verify::check_ids());
+}
+
+TEST(Tuning, VerifyGatesChooseTheFirstCandidateThatPasses) {
+  const std::string alg = "name = \"LN_BOBYQA\"\nmax_evaluations = 30";
+  // A gate every candidate passes (the exact reaching time holds for any rho1): the best.
+  {
+    const Spec spec = spec_of("gate_pass", analytic(alg, "[[constraint]]\nkind = \"verify\"\ncheck = \"approach.theorem2\"\n"));
+    ASSERT_EQ(spec.gates.size(), 1u);
+    EXPECT_TRUE(spec.constraints.empty());  // a gate is not an optimiser constraint
+    Evaluator ev(spec);
+    ev.measure_start();
+    run_tuning(spec, ev);
+    std::vector<GateTrial> trials;
+    const Evaluation* b = select_best(spec, ev, &trials);
+    ASSERT_EQ(trials.size(), 1u);
+    EXPECT_TRUE(trials[0].passed);
+    EXPECT_EQ(trials[0].statuses.at(0), "pass");
+    EXPECT_EQ(b, ev.best());
+  }
+  // A gate no candidate passes (settling is n/a on the approach-law system): none is chosen,
+  // after the stated number of distinct candidates; through the executable, exit 1, a record
+  // with /gates and no /best, and no best scenario.
+  const std::string text = analytic(alg, "[[constraint]]\nkind = \"verify\"\ncheck = \"tracking.settling\"\ncandidates = 2\n");
+  const Spec spec = spec_of("gate_fail", text);
+  Evaluator ev(spec);
+  ev.measure_start();
+  run_tuning(spec, ev);
+  std::vector<GateTrial> trials;
+  EXPECT_EQ(select_best(spec, ev, &trials), nullptr);
+  ASSERT_EQ(trials.size(), 2u);
+  EXPECT_NE(ev.history()[trials[0].index].x, ev.history()[trials[1].index].x);
+  EXPECT_LE(trials[0].objective, trials[1].objective);
+  EXPECT_EQ(trials[0].statuses.at(0), "n/a");
+  const std::string t = write_file("gate_fail.toml", text);
+  const std::string h5 = scratch("gate_fail.h5").string();
+  const auto r = sh(bin() + " tune " + t + " -o " + h5 + " -q --no-figures");
+  EXPECT_EQ(r.code, 1) << r.text;
+  EXPECT_NE(r.text.find("no evaluation met every constraint and gate (2 candidates verified)"), std::string::npos) << r.text;
+  EXPECT_FALSE(fs::exists(scratch("gate_fail.best.toml")));
+  const auto py = sh(std::string(SETTLE_PYTHON3) + " -c \"import h5py; f = h5py.File('" + h5 +
+                     "'); print('best' in f, list(f['gates/passed'][:]), f['gates/status'].asstr()[0])\"");
+  EXPECT_NE(py.text.find("False [0, 0] tracking.settling=n/a"), std::string::npos) << py.text;
+}
+
+TEST(ShippedTuningFiles, LoadAndTheFairRecipeIsFair) {
+  // Every shipped tuning file loads (every case at the start and at every bound), and the
+  // fair-comparison recipe tunes every controller on the same terms.
+  const fs::path dir = fs::path(SETTLE_SOURCE_DIR) / "data" / "tuning";
+  for (const char* f : {"case1_cffop.toml", "case2_aso.toml"}) EXPECT_NO_THROW(load_spec((dir / f).string())) << f;
+  std::vector<Spec> fair;
+  for (const auto& e : fs::directory_iterator(dir / "fair")) fair.push_back(load_spec(e.path().string()));
+  ASSERT_EQ(fair.size(), 5u);
+  std::set<std::string> kinds;
+  for (const Spec& s : fair) {
+    kinds.insert(settle::models::to_string(s.base.controller.kind));
+    EXPECT_EQ(s.base_path, fair[0].base_path);
+    auto same_cases = [](const std::vector<Case>& a, const std::vector<Case>& b) {
+      if (a.size() != b.size()) return false;
+      for (std::size_t i = 0; i < a.size(); ++i)
+        if (a[i].name != b[i].name || a[i].overrides != b[i].overrides) return false;
+      return true;
+    };
+    EXPECT_TRUE(same_cases(s.training, fair[0].training)) << s.name;
+    EXPECT_TRUE(same_cases(s.validation, fair[0].validation)) << s.name;
+    ASSERT_EQ(s.parts.size(), fair[0].parts.size()) << s.name;
+    for (std::size_t p = 0; p < s.parts.size(); ++p) {
+      EXPECT_EQ(s.parts[p].name(), fair[0].parts[p].name()) << s.name;
+      EXPECT_EQ(s.parts[p].weight, fair[0].parts[p].weight) << s.name;
+    }
+    EXPECT_EQ(s.isv_of, fair[0].isv_of);
+    EXPECT_EQ(s.settings.algorithm, fair[0].settings.algorithm) << s.name;
+    EXPECT_EQ(s.settings.max_evaluations, fair[0].settings.max_evaluations) << s.name;
+    EXPECT_EQ(s.settings.xtol_rel, fair[0].settings.xtol_rel) << s.name;
+    EXPECT_EQ(s.settings.ftol_rel, fair[0].settings.ftol_rel) << s.name;
+    EXPECT_EQ(s.settings.initial_step, fair[0].settings.initial_step) << s.name;
+    EXPECT_GE(s.validation.size(), 2u);
+  }
+  EXPECT_EQ(kinds.size(), 5u);  // the three CFFOP variants and both baselines
+}
+
+TEST(TuneCli, ResumeAndReproduceRefuseForeignFiles) {
+  const std::string t = write_file("foreign.toml", analytic("name = \"LN_BOBYQA\"\nmax_evaluations = 5"));
+  const std::string other = write_file("other.toml", analytic("name = \"LN_BOBYQA\"\nmax_evaluations = 6"));
+  const std::string h5 = scratch("foreign.h5").string();
+  ASSERT_EQ(sh(bin() + " tune " + other + " -o " + h5 + " -q --no-figures").code, 0);
+  const std::string before = slurp(h5);
+  // A record of another tuning file.
+  auto r = sh(bin() + " tune " + t + " --resume " + h5 + " -q --no-figures");
+  EXPECT_EQ(r.code, 2) << r.text;
+  EXPECT_NE(r.text.find("written by another tuning file"), std::string::npos) << r.text;
+  EXPECT_EQ(slurp(h5), before);  // untouched
+  // A settle run file is not a tuning record.
+  const std::string run = scratch("run.h5").string();
+  ASSERT_EQ(sh(bin() + " simulate " + settle_test::scen("approach_fig3") + " -o " + run).code, 0);
+  r = sh(bin() + " tune " + t + " --resume " + run + " -q --no-figures");
+  EXPECT_EQ(r.code, 2) << r.text;
+  EXPECT_NE(r.text.find("not a settle tuning record (format is 'settle-run', expected 'settle-tune')"), std::string::npos) << r.text;
+  // reproduce --fair with a file that is not a ranking, before any run.
+  r = sh(bin() + " reproduce --fair " + t + " --out " + scratch("rep").string() + " -q");
+  EXPECT_EQ(r.code, 2) << r.text;
+  EXPECT_NE(r.text.find("--fair"), std::string::npos) << r.text;
+  EXPECT_FALSE(fs::exists(scratch("rep")));
+}
+
+TEST(TuneCli, FairCompareRanksOnTheHeldOutCasesAgainstOneReference) {
+  // Two "controllers" of the approach-law system (the exponential law, and the fast power
+  // law) tuned on the same terms, ranked by tools/fair_compare.py.
+  const std::string validation = "[[validation]]\nname = \"s0_small\"\nset = [\"approach.s0=1.5\"]\n"
+                                 "[[validation]]\nname = \"s0_large\"\nset = [\"approach.s0=3.0\"]\n";
+  const std::string alg = "name = \"LN_BOBYQA\"\nmax_evaluations = 30";
+  const std::string a = write_file("fair_a.toml", analytic(alg, validation));
+  std::string tb = analytic(alg, validation);
+  const std::string law = "approach.law=\\\"exponential\\\"";  // as the file writes it: "approach.law=\"exponential\""
+  ASSERT_NE(tb.find(law), std::string::npos);
+  tb.replace(tb.find(law), law.size(), "approach.law=\\\"fast_power\\\"");
+  tb = std::regex_replace(tb, std::regex("name = \"analytic\""), "name = \"analytic_fast_power\"");
+
+  const std::string b = write_file("fair_b.toml", tb);
+  const std::string ha = scratch("fair_a.h5").string(), hb = scratch("fair_b.h5").string();
+  ASSERT_EQ(sh(bin() + " tune " + a + " -o " + ha + " -q --no-figures").code, 0);
+  ASSERT_EQ(sh(bin() + " tune " + b + " -o " + hb + " -q --no-figures").code, 0);
+  const fs::path out = scratch("fair_out");
+  fs::create_directories(out);
+  const std::string script = std::string(SETTLE_SOURCE_DIR) + "/tools/fair_compare.py";
+  const auto r = sh(std::string(SETTLE_PYTHON3) + " " + script + " " + out.string() + " " + ha + " " + hb);
+  ASSERT_EQ(r.code, 0) << r.text;
+  const std::string md = slurp(out / "ranking.md");
+  EXPECT_NE(md.find("| 1 | "), std::string::npos) << md;
+  EXPECT_NE(md.find("analytic_fast_power"), std::string::npos) << md;
+  // The two laws differ, and the tuned ones beat their starts.
+  EXPECT_EQ(md.find("| 1.0035 | 1.2500 | 0.5028 | 1.0000 | 2.0026 | 1.0000 | 9 |\n| 2 | analytic_fast_power | 1.0035"), std::string::npos) << md;
+  // The reference at its start is exactly 1 per part.
+  EXPECT_NE(md.find("| 1.0000 |"), std::string::npos) << md;
+  EXPECT_TRUE(fs::exists(out / "ranking.csv"));
+  // A record of another recipe (other weights) is refused.
+  std::string tc = std::regex_replace(analytic(alg, validation), std::regex("isv = 0.25"), "isv = 0.5");
+  const std::string c = write_file("fair_c.toml", tc);
+  const std::string hc = scratch("fair_c.h5").string();
+  ASSERT_EQ(sh(bin() + " tune " + c + " -o " + hc + " -q --no-figures").code, 0);
+  const auto bad = sh(std::string(SETTLE_PYTHON3) + " " + script + " " + out.string() + " " + ha + " " + hc);
+  EXPECT_EQ(bad.code, 1) << bad.text;
+  EXPECT_NE(bad.text.find("not the same recipe"), std::string::npos) << bad.text;
 }
 
 }  // namespace

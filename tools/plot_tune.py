@@ -16,6 +16,8 @@ import sys
 
 import numpy as np
 
+from tune_record import open_record, text
+
 
 def die(msg):
     print(f"plot_tune.py: {msg}", file=sys.stderr)
@@ -42,28 +44,18 @@ def save(fig, stem):
         print(f"wrote {path}")
 
 
-def text(v):
-    return v.decode() if isinstance(v, bytes) else str(v)
-
-
 def main():
     if len(sys.argv) != 3:
         die("usage: plot_tune.py TUNE.h5 STEM")
     path, stem = sys.argv[1], sys.argv[2]
     try:
-        import h5py
+        import h5py  # noqa: F401 (tune_record uses it)
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError as e:
         die(f"needs h5py and matplotlib ({e})")
-    try:
-        f = h5py.File(path, "r")
-    except OSError as e:
-        die(f"{path}: cannot read ({e})")
-    with f:
-        if text(f.attrs.get("format", "")) != "settle-tune":
-            die(f"{path}: not a settle tuning record")
+    with open_record(path, die) as f:
         ev = f["evaluations"]
         obj = ev["objective"][:]
         status = ev["status"][:]

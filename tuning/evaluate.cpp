@@ -234,7 +234,7 @@ double Evaluator::combine(const std::vector<double>& raw) const {
 Evaluation Evaluator::finish(const std::vector<double>& z, std::vector<CaseResult>& cases, double wall) const {
   Evaluation ev;
   ev.z = z;
-  for (std::size_t i = 0; i < z.size(); ++i) ev.x.push_back(from_unit(spec_.params[i], z[i]));
+  ev.x = spec_.values_at(z);
   ev.wall = wall;
   ev.phase = phase;
   const std::size_t S = cases.size(), P = spec_.parts.size(), C = spec_.constraints.size();
@@ -251,12 +251,17 @@ Evaluation Evaluator::finish(const std::vector<double>& z, std::vector<CaseResul
     for (std::size_t k = 0; k < C; ++k) ev.constraints[k] = std::max(ev.constraints[k], cases[i].constraint[k]);
     ev.residuals.insert(ev.residuals.end(), cases[i].residuals.begin(), cases[i].residuals.end());
   }
-  // Part bounds: the part over its start, worst case.
+  // Part bounds: the part over its start, on every case (the worst) or on their mean.
   for (std::size_t k = 0; k < C && ok; ++k) {
     const Constraint& c = spec_.constraints[k];
     if (c.kind != Constraint::Kind::Part) continue;
-    for (std::size_t i = 0; i < S; ++i)
-      ev.constraints[k] = std::max(ev.constraints[k], ev.raw[i * P + c.part_index] / start_raw_[i * P + c.part_index] - c.max);
+    double mean = 0, worst = -INFINITY;
+    for (std::size_t i = 0; i < S; ++i) {
+      const double r = ev.raw[i * P + c.part_index] / start_raw_[i * P + c.part_index];
+      mean += r / static_cast<double>(S);
+      worst = std::max(worst, r);
+    }
+    ev.constraints[k] = (c.every ? worst : mean) - c.max;
   }
   // Parameter conditions: max over components of rhs + margin - lhs (<= 0 when lhs > rhs + margin).
   for (std::size_t k = 0; k < C; ++k) {
@@ -311,8 +316,7 @@ std::vector<const Evaluation*> Evaluator::evaluate(const std::vector<std::vector
     std::vector<std::vector<CaseResult>> res(todo.size(), std::vector<CaseResult>(S));
     parallel_for(todo.size() * S, threads_, [&](std::size_t j) {
       const std::size_t k = todo[j / S], i = j % S;
-      std::vector<double> x;
-      for (std::size_t p = 0; p < zs[k].size(); ++p) x.push_back(from_unit(spec_.params[p], zs[k][p]));
+      const std::vector<double> x = spec_.values_at(zs[k]);
       std::vector<double> start(start_raw_.begin() + static_cast<long>(i * spec_.parts.size()),
                                 start_raw_.begin() + static_cast<long>((i + 1) * spec_.parts.size()));
       res[j / S][i] = run_case(spec_, spec_.training[i], x, want_residuals, start);

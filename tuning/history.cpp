@@ -152,13 +152,41 @@ class Writer : public WriterBase {
       write_vector(g.get(), "lambda", lambda, "/phases/lambda", false);
       close(g, "H5Gclose /phases");
     }
-    if (const Evaluation* b = ev.best()) {
+    // With gates, only a final record names a best (the first candidate that passed them).
+    if (const Evaluation* b = sum.present ? sum.best : sum.gates.empty() && spec.gates.empty() ? ev.best() : nullptr) {
       Handle g = create_group(f, "best", "/best");
       attr_scalar<std::int64_t>(g.get(), "index", b - h.data(), "/best");
       attr_scalar<double>(g.get(), "objective", b->objective, "/best");
       write_vector(g.get(), "z", b->z, "/best/z", false);
       write_vector(g.get(), "x", b->x, "/best/x", false);
       close(g, "H5Gclose /best");
+    }
+    if (!sum.gates.empty()) {
+      Handle g = create_group(f, "gates", "/gates");
+      std::vector<std::int64_t> index;
+      std::vector<double> obj;
+      std::vector<std::int8_t> passed;
+      std::vector<std::string> status, why, checks;
+      for (const auto& gt : spec.gates) checks.push_back(gt.check);
+      for (const auto& t : sum.gates) {
+        index.push_back(static_cast<std::int64_t>(t.index));
+        obj.push_back(t.objective);
+        passed.push_back(t.passed ? 1 : 0);
+        std::string st, wh;
+        for (std::size_t k = 0; k < t.statuses.size(); ++k) {
+          st += (k ? "; " : "") + checks[k] + "=" + t.statuses[k];
+          wh += (k ? " | " : "") + t.explanations[k];
+        }
+        status.push_back(st);
+        why.push_back(wh);
+      }
+      write_strings(g.get(), "checks", checks, "/gates/checks", false);
+      write_vector(g.get(), "evaluation", index, "/gates/evaluation", false);
+      write_vector(g.get(), "objective", obj, "/gates/objective", false);
+      write_vector(g.get(), "passed", passed, "/gates/passed", false);
+      write_strings(g.get(), "status", status, "/gates/status", false);
+      write_strings(g.get(), "explanation", why, "/gates/explanation", false);
+      close(g, "H5Gclose /gates");
     }
     if (sum.present) {
       Handle g = create_group(f, "summary", "/summary");

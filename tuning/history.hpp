@@ -25,6 +25,8 @@ struct SetSummary {
 struct Summary {
   bool present = false;
   SetSummary training, validation;
+  std::vector<GateTrial> gates;     // the candidates verified against the gates, in order
+  const Evaluation* best = nullptr; // the chosen best (ev.best() when there are no gates)
 };
 
 struct Record {

@@ -5,11 +5,13 @@
 #include <fmt/core.h>
 #include <nlopt.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <optional>
 
 #include "solver/hybrid.hpp"
+#include "verify/verify.hpp"
 
 namespace settle::tuning {
 namespace {
@@ -269,6 +271,49 @@ std::vector<double> start_z(const Spec& spec) {
 }
 
 }  // namespace
+
+const Evaluation* select_best(const Spec& spec, const Evaluator& ev, std::vector<GateTrial>* trials,
+                              const std::function<void(const std::string&)>& progress) {
+  if (spec.gates.empty()) return ev.best();
+  const auto& h = ev.history();
+  std::vector<std::size_t> order;
+  for (std::size_t i = 0; i < h.size(); ++i)
+    if (h[i].feasible(1e-6)) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return h[a].objective < h[b].objective; });
+  int limit = 0;
+  for (const Gate& g : spec.gates) limit = std::max(limit, g.candidates);
+  std::vector<std::vector<double>> seen;
+  for (std::size_t i : order) {
+    if (static_cast<int>(seen.size()) >= limit) break;
+    if (std::find(seen.begin(), seen.end(), h[i].x) != seen.end()) continue;
+    seen.push_back(h[i].x);
+    verify::Input in;
+    in.kind = verify::Input::Kind::Scenario;
+    in.path = spec.base_path;
+    in.scenario = spec.scenario({"", {}}, h[i].x);
+    if (progress) progress(fmt::format("verifying evaluation {} (objective {:.6g})", i + 1, h[i].objective));
+    const verify::Report rep = verify::verify(in, verify::Tolerances());
+    if (rep.interrupted || solver::stop_requested()) throw Stop{fmt::format("interrupted by signal {}", solver::stop_requested())};
+    GateTrial t;
+    t.index = i;
+    t.objective = h[i].objective;
+    t.passed = true;
+    for (const Gate& g : spec.gates) {
+      std::string status = "n/a", why = "the check is not in the report";
+      for (const auto& c : rep.checks)
+        if (c.id == g.check) {
+          status = verify::to_string(c.status);
+          why = c.explanation;
+        }
+      t.statuses.push_back(status);
+      t.explanations.push_back(why);
+      t.passed = t.passed && (status == "pass" || (g.allow_warn && status == "warn"));
+    }
+    trials->push_back(t);
+    if (t.passed) return &h[i];
+  }
+  return nullptr;
+}
 
 std::vector<double> pareto_weights(const Spec& spec, double lambda) {
   std::vector<double> w;

@@ -8,6 +8,7 @@
 // parallel. Every point goes through the Evaluator, so it is recorded (and replayed on resume).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,21 @@ struct RunOutcome {
 // whole budget. Evaluator::measure_start() must have run. Throws std::runtime_error for a
 // resume that does not match its record.
 RunOutcome run_tuning(const Spec& spec, Evaluator& ev, int pareto_points = 0);
+
+// One candidate verified against the tuning file's gates (kind = "verify" constraints).
+struct GateTrial {
+  std::size_t index = 0;                  // into the history
+  double objective = 0;
+  std::vector<std::string> statuses;      // per gate: "pass", "warn", "fail", "n/a"
+  std::vector<std::string> explanations;  // per gate: the check's one-sentence explanation
+  bool passed = false;
+};
+
+// The best evaluation: the lowest feasible objective, or with gates the first of the lowest
+// (up to the gates' candidates, distinct parameter vectors) whose base scenario passes every
+// gate in settle verify. nullptr when none qualifies. Throws Stop when interrupted.
+const Evaluation* select_best(const Spec& spec, const Evaluator& ev, std::vector<GateTrial>* trials,
+                              const std::function<void(const std::string&)>& progress = {});
 
 // The weights of Pareto point lambda: error parts (IAE, ITAE) x (1 - lambda), ISV x lambda.
 std::vector<double> pareto_weights(const Spec& spec, double lambda);

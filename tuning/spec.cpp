@@ -5,6 +5,7 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +13,8 @@
 #include <map>
 #include <set>
 #include <sstream>
+
+#include "verify/verify.hpp"
 
 namespace settle::tuning {
 
@@ -28,7 +31,7 @@ std::string Constraint::name() const {
     case Kind::PeakError: return fmt::format("peak |e1| after {:g} s <= {:g}", after, max);
     case Kind::SettlingTime: return fmt::format("settling time into |e1| <= {:g} <= {:g} s", band, max);
     case Kind::SaturatedFraction: return fmt::format("saturated fraction <= {:g}", max);
-    case Kind::Part: return fmt::format("{} / start <= {:g} on every case", part, max);
+    case Kind::Part: return fmt::format("{} / start <= {:g} ({})", part, max, every ? "every case" : "mean over cases");
     case Kind::Greater:
       return fmt::format("{} > {}{}", lhs, rhs_is_key ? rhs : fmt::format("{:g}", rhs_value),
                          margin != 0 ? fmt::format(" + {:g}", margin) : "");
@@ -231,6 +234,15 @@ double from_unit(const Param& p, double z) {
 std::vector<double> Spec::start() const {
   std::vector<double> x;
   for (const auto& p : params) x.push_back(p.start);
+  return x;
+}
+
+std::vector<double> Spec::values_at(const std::vector<double>& z) const {
+  std::vector<double> x;
+  for (std::size_t i = 0; i < z.size(); ++i) {
+    const Param& p = params[i];
+    x.push_back(z[i] == to_unit(p, p.start) ? p.start : from_unit(p, z[i]));
+  }
   return x;
 }
 
@@ -494,8 +506,24 @@ Spec load_spec(const std::string& path) {
           c.rhs_value = r.num(t, "rhs", "constraint.rhs", 0, true, -INFINITY, false, INFINITY, "a finite number");
         }
         c.margin = r.num(t, "margin", "constraint.margin", 0, false, 0, false, INFINITY, ">= 0");
+      } else if (kind == "verify") {
+        r.only(t, "constraint.", {"kind", "check", "allow_warn", "candidates"});
+        Gate g;
+        g.check = r.str(t, "check", "constraint.check", "", true);
+        const auto& ids = verify::check_ids();
+        if (std::find(ids.begin(), ids.end(), g.check) == ids.end()) {
+          const std::string hint = data::suggest_key(g.check, ids);
+          std::string all;
+          for (const auto& i : ids) all += (all.empty() ? "" : ", ") + i;
+          r.fail(t.get("check"), "constraint.check",
+                 fmt::format("\"{}\" is not a verify check{} (the checks: {})", g.check, hint.empty() ? "" : " (" + hint + ")", all));
+        }
+        g.allow_warn = r.boolean(t, "allow_warn", "constraint.allow_warn", false);
+        g.candidates = static_cast<int>(r.integer(t, "candidates", "constraint.candidates", 5, 1, 1000));
+        s.gates.push_back(g);
+        continue;
       } else if (kind == "part") {
-        r.only(t, "constraint.", {"kind", "part", "max"});
+        r.only(t, "constraint.", {"kind", "part", "max", "over"});
         c.kind = Constraint::Kind::Part;
         c.part = r.str(t, "part", "constraint.part", "", true);
         bool found = false;
@@ -509,9 +537,13 @@ Spec load_spec(const std::string& path) {
         }
         if (!found) r.fail(t.get("part"), "constraint.part", fmt::format("expected a part of the objective: {} (got \"{}\")", names, c.part));
         c.max = r.num(t, "max", "constraint.max", 0, true, 0, true, INFINITY, "> 0");
+        const std::string over = r.str(t, "over", "constraint.over", "every");
+        if (over != "every" && over != "mean")
+          r.fail(t.get("over"), "constraint.over", fmt::format("expected \"every\" or \"mean\" (got \"{}\")", over));
+        c.every = over == "every";
       } else {
         r.fail(t.get("kind"), "constraint.kind",
-               fmt::format("expected \"peak_error\", \"settling_time\", \"saturated_fraction\", \"greater\" or \"part\" (got \"{}\")", kind));
+               fmt::format("expected \"peak_error\", \"settling_time\", \"saturated_fraction\", \"greater\", \"part\" or \"verify\" (got \"{}\")", kind));
       }
       s.constraints.push_back(c);
     }

@@ -45,6 +45,16 @@ struct Part {
 
 enum class Aggregate { Mean, Worst };
 
+// A verify check the chosen gains must pass ([[constraint]] kind = "verify"). Checks need
+// whole verification runs (reruns at tighter tolerances, the 1 ms settings), too costly for
+// every evaluation, so they gate the choice instead: the feasible evaluations are verified in
+// order of objective, on the base scenario, and the first that passes every gate is the best.
+struct Gate {
+  std::string check;       // a verify::check_ids() id
+  bool allow_warn = false; // a warn counts as a pass
+  int candidates = 5;      // how many of the best evaluations to try
+};
+
 struct Constraint {
   enum class Kind { PeakError, SettlingTime, SaturatedFraction, Greater, Part } kind = Kind::PeakError;
   double after = 0, band = 0, max = 0;   // peak_error: after, max; settling_time: band, max
@@ -54,6 +64,7 @@ struct Constraint {
   double margin = 0;
   std::string part;                      // part: an objective part's name ("iae", "isv[2]")
   std::size_t part_index = 0;            // part: its index in Spec::parts
+  bool every = true;                     // part: on every case (false: on the mean over cases)
   std::string name() const;              // e.g. "peak_error(after 2 s) <= 0.01"
 };
 
@@ -93,6 +104,7 @@ struct Spec {
   Aggregate aggregate = Aggregate::Mean;
   double penalty = 1e3;
   std::vector<Constraint> constraints;
+  std::vector<Gate> gates;
   Settings settings;
 
   // The scenario overrides that set the parameters to x (one per key; a per-component
@@ -101,6 +113,9 @@ struct Spec {
   // The scenario of a set case at parameters x (base overrides, case overrides, x).
   data::Scenario scenario(const Case& c, const std::vector<double>& x) const;
   std::vector<double> start() const;
+  // The parameter values at scaled z; the start's z gives the start exactly (no round-off
+  // through log and exp, which would move the simulations by their parameter sensitivity).
+  std::vector<double> values_at(const std::vector<double>& z) const;
   // The value(s) of a numeric scenario key in the base scenario at parameters x.
   std::vector<double> values(const std::string& key, const std::vector<double>& x) const;
 };

@@ -1014,6 +1014,14 @@ CheckResult check_gap(const Setup& S, const View& v, const data::Scenario& sc, c
 }  // namespace
 
 // ---------------------------------------------------------------------------------------
+const std::vector<std::string>& check_ids() {
+  static const std::vector<std::string> ids = {
+      "params.conditions", "switching.continuity", "reaching.theorem1", "lyapunov.inequality",
+      "tracking.settling", "approach.theorem2", "aso.activity", "nn.health",
+      "chattering", "saturation", "numerics.self_convergence", "numerics.fixed_step_gap"};
+  return ids;
+}
+
 Report verify(const Input& input, const Tolerances& tol, const std::function<void(const std::string&)>& progress) {
   auto say = [&](const std::string& s) { if (progress) progress(s); };
   Report R;

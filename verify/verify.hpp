@@ -86,6 +86,9 @@ struct Report {
   int count(Status s) const;
 };
 
+// The ids of the checks, in the order of Report::checks.
+const std::vector<std::string>& check_ids();
+
 // Progress lines ("verify: ...") go to `progress` when it is set.
 Report verify(const Input& input, const Tolerances& tol,
               const std::function<void(const std::string&)>& progress = {});
