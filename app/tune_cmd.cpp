@@ -163,12 +163,17 @@ std::string best_toml(const Spec& spec, const Evaluation& best, std::size_t inde
 
 }  // namespace
 
-int run_tune(const TuneArgs& a) {
+int tune_main(const TuneArgs& a) {
   Spec spec;
   try {
     spec = load_spec(a.tuning);
   } catch (const data::InputError& e) {
     fmt::print(stderr, "settle: {}\n", e.what());
+    return 2;
+  }
+  if (a.pareto > 0 && (!spec.gates.empty() || spec.settings.polish)) {
+    fmt::print(stderr, "settle: {}: --pareto runs the main algorithm only: remove {} (a front has no single best point "
+                       "to verify or polish)\n", a.tuning, !spec.gates.empty() ? "the verify constraints" : "algorithm.polish");
     return 2;
   }
   const std::string out = !a.out.empty() ? a.out : !a.resume.empty() ? a.resume : "tune.h5";
@@ -223,13 +228,15 @@ int run_tune(const TuneArgs& a) {
   // tune.h5 at most every 5 s.
   const bool tty = !a.quiet && ::isatty(fileno(stderr));
   const int budget = a.pareto > 0 ? a.pareto * spec.settings.max_evaluations : spec.settings.max_evaluations;
-  auto last_print = t0, last_save = t0;
+  // No checkpoint while the record is being replayed: the file being resumed is not
+  // overwritten by a shorter one.
+  auto last_print = t0, last_save = std::chrono::steady_clock::now();
   RunOutcome partial;
   std::string checkpoint_error;
   ev.on_evaluation = [&] {
     const auto now = std::chrono::steady_clock::now();
     const double elapsed = std::chrono::duration<double>(now - t0).count();
-    if (std::chrono::duration<double>(now - last_save).count() >= 5.0) {
+    if (ev.history().size() > replay.size() && std::chrono::duration<double>(now - last_save).count() >= 5.0) {
       last_save = now;
       try {
         write_record(out, spec, ev, partial, "running", {});
@@ -245,7 +252,7 @@ int run_tune(const TuneArgs& a) {
     const std::size_t fresh = done - ev.replayed();
     const double per = fresh ? elapsed / static_cast<double>(fresh) : NAN;
     std::string parts;
-    const Evaluation* b = ev.best(ev.phase);
+    const Evaluation* b = ev.phase >= 2 ? ev.best_in(ev.phase) : ev.best();  // a Pareto point, or main + polish
     if (b) {
       const auto r = normalised_means(spec, b->raw, ev.start_raw(), spec.training.size());
       for (std::size_t p = 0; p < spec.parts.size(); ++p) parts += fmt::format(" {} {:.4g}", spec.parts[p].name(), r[p]);
@@ -297,14 +304,11 @@ int run_tune(const TuneArgs& a) {
     for (const Part& p : spec.parts) fmt::print("{:>12}", p.name() + "/start");
     fmt::print("\n");
     for (const auto& ph : outcome.phases) {
-      const Evaluation* b = nullptr;
-      for (const auto& e : ev.history())
-        if (e.phase == ph.phase && e.feasible(1e-6) && (!b || e.objective < b->objective)) b = &e;
+      const Evaluation* b = ev.best_in(ph.phase);
       fmt::print("  {:<21.4f}", ph.lambda.empty() ? NAN : ph.lambda[0]);
       if (b) {
-        const auto m = part_means(b->raw, spec.training.size(), spec.parts.size());
-        const auto s = part_means(ev.start_raw(), spec.training.size(), spec.parts.size());
-        for (std::size_t p = 0; p < spec.parts.size(); ++p) fmt::print("{:>12.5f}", m[p] / s[p]);
+        const auto m = normalised_means(spec, b->raw, ev.start_raw(), spec.training.size());
+        for (std::size_t p = 0; p < spec.parts.size(); ++p) fmt::print("{:>12.5f}", m[p]);
       } else {
         fmt::print("  no feasible point");
       }
@@ -379,6 +383,19 @@ int run_tune(const TuneArgs& a) {
     for (const auto& f : written_figures(log)) fmt::print("wrote {} (and .svg)\n", f);
   }
   return 0;
+}
+
+int run_tune(const TuneArgs& a) {
+  try {
+    return tune_main(a);
+  } catch (const data::InputError& e) {
+    fmt::print(stderr, "settle: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    // Anything else (a verification or a write that failed): one line, never a crash.
+    fmt::print(stderr, "settle: tune: {}\n", e.what());
+    return 1;
+  }
 }
 
 }  // namespace settle::app

@@ -16,6 +16,7 @@
 #include <functional>
 #include <regex>
 #include <set>
+#include <sstream>
 
 #include "cli_helpers.hpp"
 #include "solver/hybrid.hpp"
@@ -55,6 +56,12 @@ fs::path scratch(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("settle_tune_" + std::to_string(::getpid()));
   fs::create_directories(d);
   return d / name;
+}
+
+std::string write_file(const std::string& name, const std::string& text) {
+  const fs::path p = scratch(name);
+  std::ofstream(p) << text;
+  return p.string();
 }
 
 // The analytic tuning file with the algorithm section replaced and extra text appended.
@@ -202,6 +209,54 @@ TEST(Tuning, ParameterConditionConstraint) {
   EXPECT_NEAR(ev.best()->x[0], 4.0, 1e-6);
 }
 
+TEST(Tuning, ParameterConditionSeesTheTuningSet) {
+  // rho1 > rho2 + 3 with tuning.set raising rho2 to 2: the condition reads the base with
+  // tuning.set, so the optimum moves to rho1 = 5 (the unconstrained one is below it).
+  const std::string c = "[[constraint]]\nkind = \"greater\"\nlhs = \"approach.rho1\"\nrhs = \"approach.rho2\"\nmargin = 3.0\n";
+  std::string text = analytic("name = \"LN_COBYLA\"\nmax_evaluations = 80\nxtol_rel = 1e-9", c);
+  text = std::regex_replace(text, std::regex("\"solver.t_final=4.0\""), "\"solver.t_final=4.0\", \"approach.rho2=2.0\"");
+  const Spec spec = spec_of("greater_set", text);
+  Evaluator ev(spec);
+  ev.measure_start();
+  run_tuning(spec, ev);
+  ASSERT_NE(ev.best(), nullptr);
+  EXPECT_NEAR(ev.best()->x[0], 5.0, 1e-6);
+}
+
+TEST(Tuning, ParetoSweepTracesTheFront) {
+  // lambda_k = k / 4, k = 1..3: each point minimises (1 - l) IAE/IAE0 + l 0.25 ISV/ISV0, whose
+  // optimum is known in closed form; the points move along the front (IAE up, ISV down).
+  const Spec spec = spec_of("pareto", analytic("name = \"LN_BOBYQA\"\nmax_evaluations = 40\nxtol_rel = 1e-7\nftol_rel = 1e-12"));
+  Evaluator ev(spec);
+  ev.measure_start();
+  const RunOutcome out = run_tuning(spec, ev, 3);
+  ASSERT_EQ(out.phases.size(), 3u);
+  double last_rho = INFINITY;
+  for (int k = 1; k <= 3; ++k) {
+    const PhaseResult& ph = out.phases[static_cast<std::size_t>(k - 1)];
+    EXPECT_EQ(ph.phase, k + 1);
+    ASSERT_EQ(ph.lambda.size(), 1u);
+    const double l = ph.lambda[0];
+    EXPECT_DOUBLE_EQ(l, k / 4.0);
+    const double r_opt = golden([&](double r) { return (1 - l) * iae(r) / iae(1.0) + l * kWisv * isv(r) / isv(1.0); }, 0.1, 20.0);
+    const Evaluation* b = ev.best_in(k + 1);
+    ASSERT_NE(b, nullptr);
+    EXPECT_NEAR(b->x[0] / r_opt - 1.0, 0.0, 1e-4) << "lambda " << l;
+    EXPECT_LT(b->x[0], last_rho);  // more ISV weight: a gentler law
+    last_rho = b->x[0];
+  }
+  // Through the executable: the front's plot, no best scenario, no /best.
+  const std::string t = write_file("pareto.toml", spec.text);
+  const std::string h5 = scratch("pareto.h5").string();
+  const auto r = sh(bin() + " tune " + t + " -o " + h5 + " -q --pareto 3");
+  ASSERT_EQ(r.code, 0) << r.text;
+  EXPECT_TRUE(fs::exists(scratch("pareto.pareto.png")));
+  EXPECT_FALSE(fs::exists(scratch("pareto.best.toml")));
+  const auto py = sh(std::string(SETTLE_PYTHON3) + " -c \"import h5py; f = h5py.File('" + h5 +
+                     "'); print('best' in f, list(f['phases/lambda'][:]))\"");
+  EXPECT_NE(py.text.find("False [0.25, 0.5, 0.75]"), std::string::npos) << py.text;
+}
+
 std::vector<Evaluation> uninterrupted(const Spec& spec) {
   Evaluator ev(spec);
   ev.measure_start();
@@ -217,8 +272,14 @@ void expect_same_history(const std::vector<Evaluation>& a, const std::vector<Eva
     EXPECT_EQ(a[i].raw, b[i].raw) << "evaluation " << i;
     EXPECT_EQ(a[i].residuals, b[i].residuals) << "evaluation " << i;
     EXPECT_EQ(a[i].phase, b[i].phase) << "evaluation " << i;
+    EXPECT_EQ(a[i].x, b[i].x) << "evaluation " << i;
+    EXPECT_EQ(a[i].constraints, b[i].constraints) << "evaluation " << i;
+    EXPECT_EQ(a[i].status, b[i].status) << "evaluation " << i;
   }
 }
+
+// Two training cases (the record's (cases, parts) arrays must read back as such).
+const char* kTwoCases = "[[training]]\nname = \"s0_2\"\n[[training]]\nname = \"s0_3\"\nset = [\"approach.s0=3.0\"]\n";
 
 TEST(Tuning, ResumeGivesTheSameHistoryAsAnUninterruptedRun) {
   // For a global method with a seed and a polish, and for Ceres: stop after k evaluations
@@ -226,7 +287,8 @@ TEST(Tuning, ResumeGivesTheSameHistoryAsAnUninterruptedRun) {
   // never stopped.
   for (const char* alg : {"name = \"GN_CRS2_LM\"\npolish = \"LN_BOBYQA\"\nmax_evaluations = 70\npolish_evaluations = 30\nseed = 11",
                           "name = \"ceres_lm\"\nmax_evaluations = 40"}) {
-    const Spec spec = spec_of("resume", analytic(alg));
+    const Spec spec = spec_of("resume", analytic(alg, kTwoCases));
+    ASSERT_EQ(spec.training.size(), 2u);
     const auto full = uninterrupted(spec);
     ASSERT_GT(full.size(), 30u);
     Evaluator ev(spec);
@@ -255,6 +317,14 @@ TEST(Tuning, ResumeGivesTheSameHistoryAsAnUninterruptedRun) {
     EXPECT_FALSE(done.stopped);
     EXPECT_EQ(resumed.replayed(), cut);
     expect_same_history(full, resumed.history());
+    // The same best point and the same termination as the run never stopped.
+    Evaluator again(spec);
+    again.measure_start();
+    const RunOutcome ref = run_tuning(spec, again);
+    ASSERT_NE(resumed.best(), nullptr);
+    EXPECT_EQ(resumed.best() - resumed.history().data(), again.best() - again.history().data());
+    ASSERT_EQ(done.phases.size(), ref.phases.size());
+    for (std::size_t k = 0; k < ref.phases.size(); ++k) EXPECT_EQ(done.phases[k].termination, ref.phases[k].termination);
   }
 }
 
@@ -310,12 +380,6 @@ TEST(Tuning, FailedSimulationIsRecordedAndPenalised) {
 
 // --- through the executable --------------------------------------------------------------
 
-std::string write_file(const std::string& name, const std::string& text) {
-  const fs::path p = scratch(name);
-  std::ofstream(p) << text;
-  return p.string();
-}
-
 TEST(TuneCli, WritesRecordBestScenarioSummaryAndPlot) {
   const std::string t = write_file("cli.toml", analytic("name = \"LN_BOBYQA\"\nmax_evaluations = 40\nxtol_rel = 1e-7"));
   const fs::path h5 = scratch("cli.h5");
@@ -345,7 +409,7 @@ TEST(TuneCli, WritesRecordBestScenarioSummaryAndPlot) {
 TEST(TuneCli, InterruptedRunResumesToTheSameResult) {
   // A slower problem (tight tolerances, 10 s): SIGINT mid-run leaves a complete record marked
   // interrupted (exit 130); --resume finishes it with the uninterrupted run's best point.
-  std::string text = analytic("name = \"LN_SBPLX\"\nmax_evaluations = 120\nthreads = 1");
+  std::string text = analytic("name = \"LN_SBPLX\"\nmax_evaluations = 120\nthreads = 1", kTwoCases);
   text = std::regex_replace(text, std::regex("\"solver.rtol=1e-10\", \"solver.atol=1e-12\""),
                             "\"solver.rtol=1e-12\", \"solver.atol=1e-14\", \"solver.t_final=40.0\"");
   const std::string t = write_file("int.toml", text);
@@ -367,6 +431,13 @@ TEST(TuneCli, InterruptedRunResumesToTheSameResult) {
   const Record done = read_record(part);
   EXPECT_EQ(done.status, "complete");
   expect_same_history(ref.evaluations, done.evaluations);
+  // The same best point and termination reason in both files.
+  auto tail = [&](const std::string& f) {
+    return sh(std::string(SETTLE_PYTHON3) + " -c \"import h5py; f = h5py.File('" + f +
+              "'); print(f['best'].attrs['index'], list(f['phases/termination'].asstr()[:]))\"").text;
+  };
+  EXPECT_EQ(tail(full), tail(part));
+  EXPECT_NE(tail(full).find("NLOPT_"), std::string::npos) << tail(full);
 }
 
 TEST(TuneCli, BadTuningFilesAreOneLineErrors) {
@@ -390,7 +461,13 @@ TEST(TuneCli, BadTuningFilesAreOneLineErrors) {
       {"a bound the scenario refuses",
        std::regex_replace(ok, std::regex("key = \"approach.rho1\"\nlower = 0.1\nupper = 20.0\nscale = \"log\"\nstart = 1.0"),
                           "key = \"approach.rho2\"\nlower = 0.0\nupper = 2.0"),
-       "at approach.rho2 = 0: "},
+       "bad.toml:11: param.lower: case \"base\" is refused at approach.rho2 = 0: "},
+      {"two settling constraints",
+       analytic("name = \"LN_COBYLA\"", "[[constraint]]\nkind = \"settling_time\"\nband = 0.1\nmax = 2.0\n"
+                                        "[[constraint]]\nkind = \"settling_time\"\nband = 0.01\nmax = 3.0\n"),
+       "constraint.kind: one settling_time constraint at most"},
+      {"ceres without output rows", std::regex_replace(analytic("name = \"ceres_lm\""), std::regex("solver.output_rate=1024.0"), "solver.output_rate=0.0"),
+       "algorithm.name: Ceres' residuals are taken on the uniform output rows"},
       {"vector length", std::regex_replace(ok, std::regex("isv = 0.25"), "isv = [0.25, 1.0]"), "expected a weight or an array of 1"},
       {"gate", analytic("name = \"LN_BOBYQA\"", "[[constraint]]\nkind = \"verify\"\ncheck = \"reaching.theorem\"\n"),
        "constraint.check: \"reaching.theorem\" is not a verify check (did you mean reaching.theorem1?)"},
@@ -398,7 +475,6 @@ TEST(TuneCli, BadTuningFilesAreOneLineErrors) {
        "constraint.part: expected a part of the objective: \"iae\", \"isv\" (got \"itae\")"},
   };
   for (const auto& c : cases) {
-    if (!*c.expect) continue;
     ASSERT_NE(c.text, ok) << c.what << ": the substitution did not apply";
     const std::string t = write_file("bad.toml", c.text);
     const fs::path h5 = scratch("bad.h5");
@@ -549,8 +625,23 @@ TEST(TuneCli, FairCompareRanksOnTheHeldOutCasesAgainstOneReference) {
   const std::string md = slurp(out / "ranking.md");
   EXPECT_NE(md.find("| 1 | "), std::string::npos) << md;
   EXPECT_NE(md.find("analytic_fast_power"), std::string::npos) << md;
-  // The two laws differ, and the tuned ones beat their starts.
-  EXPECT_EQ(md.find("| 1.0035 | 1.2500 | 0.5028 | 1.0000 | 2.0026 | 1.0000 | 9 |\n| 2 | analytic_fast_power | 1.0035"), std::string::npos) << md;
+  // The two laws differ, and each tuned one beats its own start on the reference's scale.
+  std::istringstream csv(slurp(out / "ranking.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("rank,controller,J_best,J_start,", 0), 0u) << line;
+  std::vector<double> j_best;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
+    ASSERT_GE(f.size(), 4u) << line;
+    EXPECT_LT(std::stod(f[2]), std::stod(f[3])) << line;
+    j_best.push_back(std::stod(f[2]));
+  }
+  ASSERT_EQ(j_best.size(), 2u);
+  EXPECT_LT(j_best[0], j_best[1]);  // ranked
+  EXPECT_GT(j_best[1] - j_best[0], 1e-3);  // the laws differ
   // The reference at its start is exactly 1 per part.
   EXPECT_NE(md.find("| 1.0000 |"), std::string::npos) << md;
   EXPECT_TRUE(fs::exists(out / "ranking.csv"));

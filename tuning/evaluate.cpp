@@ -102,7 +102,7 @@ double settling_time(const Spec& spec, const data::RunResult& run, const Signals
 }  // namespace
 
 CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& x, bool want_residuals,
-                    const std::vector<double>& start_raw) {
+                    const std::vector<double>& start_raw, const std::vector<double>& weights) {
   CaseResult out;
   data::Scenario sc;
   try {
@@ -175,7 +175,7 @@ CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& 
     const int n = sig.e->width();
     for (std::size_t pi = 0; pi < spec.parts.size(); ++pi) {
       const Part& p = spec.parts[pi];
-      const double scale = p.weight / start_raw[pi];
+      const double scale = (weights.empty() ? p.weight : weights[pi]) / start_raw[pi];
       for (std::size_t k = 0; k < rows.size(); ++k) {
         const double dt = 0.5 * (tr.t[rows[std::min(k + 1, rows.size() - 1)]] - tr.t[rows[k == 0 ? 0 : k - 1]]);
         const double t = tr.t[rows[k]];
@@ -263,12 +263,25 @@ Evaluation Evaluator::finish(const std::vector<double>& z, std::vector<CaseResul
     }
     ev.constraints[k] = (c.every ? worst : mean) - c.max;
   }
-  // Parameter conditions: max over components of rhs + margin - lhs (<= 0 when lhs > rhs + margin).
-  for (std::size_t k = 0; k < C; ++k) {
+  // Parameter conditions: max over components of rhs + margin - lhs (<= 0 when lhs > rhs + margin),
+  // on the base scenario at x (failed evaluations keep their violation).
+  for (std::size_t k = 0; k < C && ok; ++k) {
     const Constraint& c = spec_.constraints[k];
     if (c.kind != Constraint::Kind::Greater) continue;
-    const auto l = spec_.values(c.lhs, ev.x);
-    const auto r = c.rhs_is_key ? spec_.values(c.rhs, ev.x) : std::vector<double>{c.rhs_value};
+    std::vector<double> l, r;
+    try {
+      l = spec_.values(c.lhs, ev.x);
+      r = c.rhs_is_key ? spec_.values(c.rhs, ev.x) : std::vector<double>{c.rhs_value};
+    } catch (const std::exception& e) {
+      ok = false;
+      ev.message = e.what();
+      break;
+    }
+    if (l.empty() || r.empty()) {
+      ok = false;
+      ev.message = fmt::format("constraint {}: no value", c.name());
+      break;
+    }
     double worst = -INFINITY;
     for (std::size_t j = 0; j < std::max(l.size(), r.size()); ++j)
       worst = std::max(worst, r[std::min(j, r.size() - 1)] + c.margin - l[std::min(j, l.size() - 1)]);
@@ -319,7 +332,7 @@ std::vector<const Evaluation*> Evaluator::evaluate(const std::vector<std::vector
       const std::vector<double> x = spec_.values_at(zs[k]);
       std::vector<double> start(start_raw_.begin() + static_cast<long>(i * spec_.parts.size()),
                                 start_raw_.begin() + static_cast<long>((i + 1) * spec_.parts.size()));
-      res[j / S][i] = run_case(spec_, spec_.training[i], x, want_residuals, start);
+      res[j / S][i] = run_case(spec_, spec_.training[i], x, want_residuals, start, weights);
       // The mean over cases: each case's squares carry 1/S.
       for (double& r : res[j / S][i].residuals) r /= std::sqrt(static_cast<double>(S));
     });
@@ -351,6 +364,13 @@ double Evaluator::wall_used() const {
   double w = 0;
   for (const auto& e : history_) w += e.wall;
   return w;
+}
+
+const Evaluation* Evaluator::best_in(int phase) const {
+  const Evaluation* b = nullptr;
+  for (const auto& e : history_)
+    if (e.phase == phase && e.feasible(1e-6) && (!b || e.objective < b->objective)) b = &e;
+  return b;
 }
 
 const Evaluation* Evaluator::best(int from_phase) const {

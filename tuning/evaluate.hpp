@@ -35,7 +35,7 @@ struct Evaluation {
   EvalStatus status = EvalStatus::Ok;
   std::string message;             // why a simulation failed
   double wall = 0;                 // s
-  int phase = 0;                   // 0 main, 1 polish, k + 2: Pareto point k
+  int phase = 0;                   // 0 main, 1 polish, k + 1: Pareto point k (k = 1..N)
   bool feasible(double tol = 0) const;
 };
 
@@ -48,9 +48,10 @@ struct CaseResult {
   std::vector<double> residuals;   // when asked
 };
 
-// Simulate one case at x and measure it (thread-safe).
-CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& x, bool want_residuals,
-                    const std::vector<double>& start_raw);
+// Simulate one case at x and measure it (thread-safe). The residuals (want_residuals) carry
+// weights[p] / start_raw[p] for part p.
+CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& x, bool want_residuals = false,
+                    const std::vector<double>& start_raw = {}, const std::vector<double>& weights = {});
 
 // Run fn(i) for i in [0, n) on up to `threads` threads (0: the hardware's).
 void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& fn);
@@ -88,6 +89,8 @@ class Evaluator {
   double wall_used() const;
   // The best feasible evaluation of the current phase set (nullptr: none yet).
   const Evaluation* best(int from_phase = 0) const;
+  // The best feasible evaluation of one phase (a Pareto point).
+  const Evaluation* best_in(int phase) const;
   int threads() const { return threads_; }
   std::size_t residual_count() const { return residual_count_; }
   std::function<void()> on_evaluation;  // after each evaluation is recorded (progress, checkpoints)

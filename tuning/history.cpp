@@ -152,8 +152,12 @@ class Writer : public WriterBase {
       write_vector(g.get(), "lambda", lambda, "/phases/lambda", false);
       close(g, "H5Gclose /phases");
     }
-    // With gates, only a final record names a best (the first candidate that passed them).
-    if (const Evaluation* b = sum.present ? sum.best : sum.gates.empty() && spec.gates.empty() ? ev.best() : nullptr) {
+    // With gates, only a final record names a best (the first candidate that passed them); a
+    // Pareto sweep has none (its points minimise different weights).
+    bool pareto = false;
+    for (const auto& e : h) pareto = pareto || e.phase >= 2;
+    const Evaluation* chosen = sum.present ? sum.best : sum.gates.empty() && spec.gates.empty() ? ev.best() : nullptr;
+    if (const Evaluation* b = pareto ? nullptr : chosen) {
       Handle g = create_group(f, "best", "/best");
       attr_scalar<std::int64_t>(g.get(), "index", b - h.data(), "/best");
       attr_scalar<double>(g.get(), "objective", b->objective, "/best");
@@ -257,6 +261,7 @@ class Reader : public ReaderBase {
     const auto raw = read_all<double>(dr.get(), dims, "/evaluations/raw");
     close(dr, "H5Dclose /evaluations/raw");
     const std::size_t SP = dims.size() == 3 ? static_cast<std::size_t>(dims[1] * dims[2]) : 0;
+    const std::vector<hsize_t> dims_raw = dims;
     Handle dc = open_dataset(f, "evaluations/constraints", "/evaluations/constraints", &dims);
     const auto cons = read_all<double>(dc.get(), dims, "/evaluations/constraints");
     close(dc, "H5Dclose /evaluations/constraints");
@@ -288,8 +293,12 @@ class Reader : public ReaderBase {
       e.phase = ph[i];
       r.evaluations.push_back(std::move(e));
     }
-    std::size_t sr = 0;
-    r.start_raw = mat("objective/start_raw", SP, &sr);
+    // (cases, parts): the rows of /evaluations/raw's second and third dimensions.
+    std::size_t cases = 0;
+    const std::size_t P = SP && dims_raw.size() == 3 ? static_cast<std::size_t>(dims_raw[2]) : 0;
+    r.start_raw = mat("objective/start_raw", P, &cases);
+    if (P && cases != static_cast<std::size_t>(dims_raw[1]))
+      fail(fmt::format("/objective/start_raw has {} cases, /evaluations/raw {}", cases, dims_raw[1]));
     close(file, "H5Fclose");
     return r;
   }

@@ -2,6 +2,7 @@
 #include "tuning/optimize.hpp"
 
 #include <ceres/ceres.h>
+#include <glog/logging.h>
 #include <fmt/core.h>
 #include <nlopt.hpp>
 
@@ -249,6 +250,9 @@ std::string run_ceres(const Spec& spec, Evaluator& ev, Algorithm alg, std::vecto
   o.num_threads = 1;
   o.logging_type = ceres::SILENT;
   o.minimizer_progress_to_stdout = false;
+  // Ceres reports a failed evaluation (our stop, the budget) through glog on stderr; settle
+  // says why itself.
+  FLAGS_minloglevel = google::GLOG_FATAL;
   StopCallback cb(&stop, &error);
   o.callbacks.push_back(&cb);
   ceres::Solver::Summary summary;
@@ -350,7 +354,7 @@ RunOutcome run_tuning(const Spec& spec, Evaluator& ev, int pareto_points) {
       const double lambda = static_cast<double>(k) / (pareto_points + 1);
       ev.weights = pareto_weights(spec, lambda);
       if (!phase(k + 1, st.algorithm, z, st.max_evaluations, {lambda})) break;
-      if (const Evaluation* b = ev.best(k + 1)) z = b->z;  // warm start of the next point
+      if (const Evaluation* b = ev.best_in(k + 1)) z = b->z;  // warm start of the next point
     }
     ev.weights.clear();
     for (const Part& p : spec.parts) ev.weights.push_back(p.weight);

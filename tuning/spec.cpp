@@ -202,6 +202,7 @@ Case read_case(const Reader& r, const toml::node& n, const std::string& key, std
   Case c;
   c.name = r.str(t, "name", key + ".name", fmt::format("{}{}", key, index + 1));
   c.overrides = r.strings(t, "set", key + ".set");
+  c.line = static_cast<int>(t.source().begin.line);
   return c;
 }
 
@@ -281,7 +282,7 @@ std::vector<std::string> Spec::overrides(const std::vector<double>& x) const {
 }
 
 std::vector<double> Spec::values(const std::string& key, const std::vector<double>& x) const {
-  const data::Scenario sc = data::load_scenario(base_path, overrides(x));
+  const data::Scenario sc = scenario({"", {}}, x);
   bool found = false;
   return resolved_numbers(sc, key, &found);
 }
@@ -348,7 +349,8 @@ Spec load_spec(const std::string& path) {
     for (const auto* set : {&s.training, &s.validation})
       for (const auto& c : *set)
         if (!seen.insert(c.name).second)
-          throw InputError(fmt::format("{}: training/validation: the case name \"{}\" is used twice", path, c.name));
+          throw InputError(fmt::format("{}:{}: {}.name: the case name \"{}\" is used twice", path, c.line,
+                                       set == &s.training ? "training" : "validation", c.name));
   }
 
   // [[param]]
@@ -361,6 +363,7 @@ Spec load_spec(const std::string& path) {
     r.only(t, "param.", {"key", "lower", "upper", "scale", "tie", "component", "start"});
     Param p;
     p.key = r.str(t, "key", "param.key", "", true);
+    p.line = static_cast<int>(t.source().begin.line);
     bool found = false;
     const std::vector<double> base_v = resolved_numbers(s.base, p.key, &found);
     if (!found) {
@@ -381,8 +384,8 @@ Spec load_spec(const std::string& path) {
     else if (scale != "linear") r.fail(t.get("scale"), "param.scale", fmt::format("expected \"linear\" or \"log\" (got \"{}\")", scale));
     if (p.scale == Scale::Log && !(p.lower > 0)) r.fail(t.get("lower"), "param.lower", "expected > 0 with scale = \"log\"");
     const bool tie = r.boolean(t, "tie", "param.tie", true);
-    const long comp = r.integer(t, "component", "param.component", 0, 1, vec ? p.width : 0);
     if (t.get("component") && !vec) r.fail(t.get("component"), "param.component", "the key is a scalar, not a vector");
+    const long comp = r.integer(t, "component", "param.component", 0, 1, vec ? p.width : 0);
     if (t.get("component") && t.get("tie")) r.fail(t.get("component"), "param.component", "give either component or tie, not both");
     // The parameters this entry makes: one (a scalar, a tied vector, one component) or one
     // per component (tie = false).
@@ -470,6 +473,10 @@ Spec load_spec(const std::string& path) {
       Constraint c;
       const std::string kind = r.str(t, "kind", "constraint.kind", "", true);
       const double tf = s.base.solver.t_final;
+      if (kind == "settling_time")
+        for (const auto& o : s.constraints)
+          if (o.kind == Constraint::Kind::SettlingTime)
+            r.fail(t.get("kind"), "constraint.kind", "one settling_time constraint at most (their located levels would mix)");
       if (kind == "peak_error") {
         r.only(t, "constraint.", {"kind", "after", "max"});
         c.kind = Constraint::Kind::PeakError;
@@ -596,6 +603,9 @@ Spec load_spec(const std::string& path) {
   }
   if (is_ceres(st.algorithm) && s.aggregate != Aggregate::Mean)
     r.fail(o.get("aggregate"), "objective.aggregate", "Ceres minimises a sum of squares: it needs \"mean\"");
+  if (is_ceres(st.algorithm) && !(s.base.solver.output_dt > 0))
+    r.fail(a.get("name"), "algorithm.name",
+           "Ceres' residuals are taken on the uniform output rows: the base needs solver.output_rate > 0");
 
   // Every case must load at the start and at each bound of each parameter (so that a bad
   // key, value or combination fails here, not in the middle of a run).
@@ -612,8 +622,15 @@ Spec load_spec(const std::string& path) {
         try {
           (void)s.scenario(c, probes[k]);
         } catch (const InputError& e) {
-          const std::string at = k == 0 ? "the start" : fmt::format("{} = {:g}", s.params[(k - 1) / 2].name(), probes[k][(k - 1) / 2]);
-          throw InputError(fmt::format("{}: case \"{}\" at {}: {}", path, c.name, at, e.what()));
+          // Named at the parameter whose bound the scenario refuses, or at the case.
+          const bool bound = k > 0;
+          const Param* p = bound ? &s.params[(k - 1) / 2] : nullptr;
+          const std::string key = bound ? ((k - 1) % 2 ? "param.upper" : "param.lower")
+                                        : (set == &s.training ? "training.set" : "validation.set");
+          const int line = bound ? p->line : c.line;
+          const std::string at = bound ? fmt::format("{} = {:g}", p->name(), probes[k][(k - 1) / 2]) : "the start";
+          throw InputError(fmt::format("{}{}: {}: case \"{}\" is refused at {}: {}", path, line > 0 ? fmt::format(":{}", line) : "",
+                                       key, c.name, at, e.what()));
         }
       }
   return s;

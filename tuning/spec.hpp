@@ -27,12 +27,14 @@ struct Param {
   Scale scale = Scale::Linear;
   double start = 0;       // the starting value (the base scenario's unless given)
   std::string name() const;  // "controller.a3" or "controller.a3[2]" (1-based)
+  int line = 0;           // of its [[param]] table in the tuning file
 };
 
 // A named scenario of a set: the base with overrides.
 struct Case {
   std::string name;
   std::vector<std::string> overrides;
+  int line = 0;  // of its [[training]] / [[validation]] table in the tuning file (0: none)
 };
 
 // One term of the objective: a metric with a weight, summed over joints or for one joint.
