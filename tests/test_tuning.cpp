@@ -600,6 +600,22 @@ TEST(TuneCli, ResumeAndReproduceRefuseForeignFiles) {
   EXPECT_FALSE(fs::exists(scratch("rep")));
 }
 
+TEST(TuneCli, ReproduceIncludesTheFairRankingWhenAsked) {
+  const std::string csv = write_file("ranking.csv",
+                                     "rank,controller,J_best,J_start,iae_best,iae_start,isv_best,isv_start,evaluations\n"
+                                     "1,fair_cffop_fnitsmc,1.61,2.0,0.8,1.0,0.81,1.0,60\n"
+                                     "2,fair_anftsmc,1.93,2.4,1.1,1.3,0.83,1.1,70\n");
+  const fs::path out = scratch("rep_fair");
+  fs::remove_all(out);
+  const auto r = sh(bin() + " reproduce --quick --no-figures -q --fair " + csv + " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.text;
+  const std::string html = slurp(out / "index.html");
+  EXPECT_NE(html.find("Fair comparison"), std::string::npos);
+  EXPECT_NE(html.find("fair_anftsmc"), std::string::npos);
+  EXPECT_NE(slurp(out / "tables" / "fair_comparison.md").find("| 2 | fair_anftsmc | 1.93 |"), std::string::npos)
+      << slurp(out / "tables" / "fair_comparison.md");
+}
+
 TEST(TuneCli, FairCompareRanksOnTheHeldOutCasesAgainstOneReference) {
   // Two "controllers" of the approach-law system (the exponential law, and the fast power
   // law) tuned on the same terms, ranked by tools/fair_compare.py.
