@@ -417,7 +417,7 @@ TEST(TuneCli, InterruptedRunResumesToTheSameResult) {
   ASSERT_EQ(sh(bin() + " tune " + t + " -o " + full + " -q --no-figures").code, 0);
   const Record ref = read_record(full);
   int code = -1;
-  for (int ms : {300, 150, 600}) {  // an interrupt that lands mid-run
+  for (int ms : {300, 150, 600, 1200, 2400}) {  // an interrupt that lands mid-run (slower under ASan)
     fs::remove(part);
     code = settle_test::run_interrupted({"tune", t, "-o", part, "-q", "--no-figures"}, ms);
     if (code == 130 && fs::exists(part)) break;
