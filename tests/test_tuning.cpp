@@ -165,6 +165,13 @@ TEST(Tuning, LeastSquaresResidualsSumToTheObjective) {
     for (double r : e.residuals) sum += r * r;
     EXPECT_NEAR(sum / e.objective - 1.0, 0.0, 3e-3) << "z = " << z << " rho1 = " << e.x[0];
   }
+  // Under a Pareto point's weights the residuals carry those weights, not the file's.
+  ev.weights = pareto_weights(spec, 0.8);
+  const Evaluation& e = ev.evaluate(std::vector<double>{0.6}, true);
+  double sum = 0;
+  for (double r : e.residuals) sum += r * r;
+  EXPECT_NEAR(sum / e.objective - 1.0, 0.0, 3e-3);
+  EXPECT_NEAR(e.objective, 0.2 * e.raw[0] / ev.start_raw()[0] + 0.8 * kWisv * e.raw[1] / ev.start_raw()[1], 1e-12);
 }
 
 TEST(Tuning, ActiveConstraintIsMetAtTheOptimum) {
