@@ -97,8 +97,12 @@ def main():
     for r in recs:
         md.append(f"- {r['name']}: " + ", ".join(f"{k} = {v:.4g}" for k, v in r["params"].items()))
     text_md = "\n".join(md) + "\n"
-    write_atomic(os.path.join(out, "ranking.csv"), s.getvalue())
-    write_atomic(os.path.join(out, "ranking.md"), text_md)
+    try:
+        os.makedirs(out, exist_ok=True)
+        write_atomic(os.path.join(out, "ranking.csv"), s.getvalue())
+        write_atomic(os.path.join(out, "ranking.md"), text_md)
+    except OSError as e:
+        die(f"{out}: cannot write the ranking ({e.strerror or e})")
     print(text_md, end="")
     print(f"wrote {os.path.join(out, 'ranking.md')}")
     print(f"wrote {os.path.join(out, 'ranking.csv')}")
