@@ -332,16 +332,17 @@ int tune_main(const TuneArgs& a) {
       fmt::print("gate: evaluation {} (objective {:.6g}):{}{}\n", t.index + 1, t.objective, st, t.passed ? " -> chosen" : "");
     }
     if (!b) {
+      std::string wrote = "wrote " + out;
       try {
         Summary none;
         none.gates = sum.gates;
         write_record(out, spec, ev, outcome, status, none);
       } catch (const std::exception& e) {
-        fmt::print(stderr, "settle: {}\n", e.what());
+        wrote = std::string("the record could not be written: ") + e.what();
       }
-      fmt::print(stderr, "settle: no evaluation met every constraint{} ({} evaluations); wrote {}, no best scenario\n",
+      fmt::print(stderr, "settle: no evaluation met every constraint{} ({} evaluations); {}, no best scenario\n",
                  sum.gates.empty() ? "" : fmt::format(" and gate ({} candidates verified)", sum.gates.size()),
-                 ev.history().size(), out);
+                 ev.history().size(), wrote);
       return 1;
     }
     const Evaluation best = *b;
