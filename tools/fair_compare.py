@@ -17,6 +17,7 @@ import sys
 
 import numpy as np
 
+from atomic_files import write_text
 from tune_record import open_record, text
 
 
@@ -40,15 +41,6 @@ def load(path):
             "evaluations": len(f["evaluations/objective"]),
             "params": dict(zip([text(n) for n in f["params/name"][:]], f["best/x"][:])),
         }
-
-
-def write_atomic(path, data):
-    tmp = os.path.join(os.path.dirname(path) or ".", f".{os.path.basename(path)}.tmp")
-    with open(tmp, "w") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
 
 
 def main():
@@ -99,8 +91,8 @@ def main():
     text_md = "\n".join(md) + "\n"
     try:
         os.makedirs(out, exist_ok=True)
-        write_atomic(os.path.join(out, "ranking.csv"), s.getvalue())
-        write_atomic(os.path.join(out, "ranking.md"), text_md)
+        write_text(os.path.join(out, "ranking.csv"), s.getvalue())
+        write_text(os.path.join(out, "ranking.md"), text_md)
     except OSError as e:
         die(f"{out}: cannot write the ranking ({e.strerror or e})")
     print(text_md, end="")

@@ -43,6 +43,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from atomic_files import save_figure  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
@@ -344,22 +346,7 @@ def finish(fig, axes, run, title, outdir, stem):
                    title="located events (number in the run)", title_fontsize=7)
         bottom = 0.55 / fig.get_figheight()
     fig.tight_layout(rect=(0, bottom, 1, 1))
-    for ext in ("png", "svg"):
-        path = os.path.join(outdir, f"{stem}.{ext}")
-        tmp = os.path.join(outdir, f".{stem}.{ext}.tmp")
-        try:  # complete or absent: a temporary name, flushed, then renamed
-            with open(tmp, "wb") as f:
-                fig.savefig(f, dpi=130, format=ext)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except OSError as e:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
-            die(f"{path}: cannot write ({e.strerror or e})")
-        print(f"wrote {path}")
+    save_figure(fig, os.path.join(outdir, stem), die)  # complete or absent
     plt.close(fig)
 
 

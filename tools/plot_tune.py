@@ -11,37 +11,17 @@ Writes STEM.png and STEM.svg:
                of its best feasible evaluation, with the training mean at the start at (1, 1)
 Prints one line per file written; errors are one line on stderr and exit 1.
 """
-import os
 import sys
 
 import numpy as np
 
+from atomic_files import save_figure
 from tune_record import open_record, text
 
 
 def die(msg):
     print(f"plot_tune.py: {msg}", file=sys.stderr)
     sys.exit(1)
-
-
-def save(fig, stem):
-    for ext in ("png", "svg"):
-        path = f"{stem}.{ext}"
-        d, b = os.path.split(path)
-        tmp = os.path.join(d, f".{b}.tmp")
-        try:  # complete or absent: a temporary name, flushed, then renamed
-            with open(tmp, "wb") as f:
-                fig.savefig(f, dpi=130, format=ext)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except OSError as e:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
-            die(f"{path}: cannot write ({e.strerror or e})")
-        print(f"wrote {path}")
 
 
 def main():
@@ -121,7 +101,7 @@ def main():
     ax.grid(True, lw=0.3, alpha=0.6)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    save(fig, stem)
+    save_figure(fig, stem, die)
 
 
 if __name__ == "__main__":
