@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "app/process.hpp"
 #include "app/reproduce_cmd.hpp"
 #include "app/tune_cmd.hpp"
 #include "app/verify_cmd.hpp"
@@ -201,15 +202,7 @@ int main(int argc, char** argv) {
     }
     // Check the output path before spending a run on it.
     if (!out_path.empty()) {
-      namespace fs = std::filesystem;
-      std::error_code ec;
-      const fs::path out(out_path);
-      const fs::path dir = out.has_parent_path() ? out.parent_path() : fs::path(".");
-      std::string why;
-      if (fs::is_directory(out, ec)) why = "is a directory";
-      else if (!fs::is_directory(dir, ec)) why = "its directory " + dir.string() + " does not exist";
-      else if (fs::exists(out, ec) && fs::equivalent(out, scenario_path, ec)) why = "is the scenario file itself";
-      if (!why.empty()) {
+      if (const std::string why = settle::app::output_path_problem(out_path, scenario_path, "scenario"); !why.empty()) {
         fmt::print(stderr, "settle: -o {}: cannot write the run there ({})\n", out_path, why);
         return 2;
       }

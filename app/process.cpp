@@ -81,4 +81,15 @@ std::string last_line(const std::string& out) {
   return last;
 }
 
+std::string output_path_problem(const std::string& out_path, const std::string& input, const std::string& input_noun) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path out(out_path);
+  const fs::path dir = out.has_parent_path() ? out.parent_path() : fs::path(".");
+  if (fs::is_directory(out, ec)) return "is a directory";
+  if (!fs::is_directory(dir, ec)) return "its directory " + dir.string() + " does not exist";
+  if (fs::exists(out, ec) && fs::equivalent(out, input, ec)) return "is the " + input_noun + " file itself";
+  return "";
+}
+
 }  // namespace settle::app

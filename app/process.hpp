@@ -21,6 +21,11 @@ std::string tool_script(const char* env_name, const std::string& file);
 // PATH.svg exists too (the scripts write each figure as PNG and SVG).
 std::vector<std::string> written_figures(const std::string& out);
 
+// Why an output file cannot be written at `out` ("" when it can): it is a directory, its
+// directory does not exist, or it is the input file itself (`input_noun`, e.g. "scenario").
+// Checked before any work is spent on the output.
+std::string output_path_problem(const std::string& out, const std::string& input, const std::string& input_noun);
+
 // The last non-empty line of a program's output (for one-line error messages).
 std::string last_line(const std::string& out);
 

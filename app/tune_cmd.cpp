@@ -177,18 +177,9 @@ int tune_main(const TuneArgs& a) {
     return 2;
   }
   const std::string out = !a.out.empty() ? a.out : !a.resume.empty() ? a.resume : "tune.h5";
-  {
-    std::error_code ec;
-    const fs::path o(out);
-    const fs::path dir = o.has_parent_path() ? o.parent_path() : fs::path(".");
-    std::string why;
-    if (fs::is_directory(o, ec)) why = "is a directory";
-    else if (!fs::is_directory(dir, ec)) why = "its directory " + dir.string() + " does not exist";
-    else if (fs::exists(o, ec) && fs::equivalent(o, a.tuning, ec)) why = "is the tuning file itself";
-    if (!why.empty()) {
-      fmt::print(stderr, "settle: -o {}: cannot write the tuning record there ({})\n", out, why);
-      return 2;
-    }
+  if (const std::string why = output_path_problem(out, a.tuning, "tuning"); !why.empty()) {
+    fmt::print(stderr, "settle: -o {}: cannot write the tuning record there ({})\n", out, why);
+    return 2;
   }
   std::vector<Evaluation> replay;
   Record rec;
