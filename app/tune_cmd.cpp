@@ -54,18 +54,12 @@ std::vector<double> normalised_means(const Spec& spec, const std::vector<double>
   return m;
 }
 
-// Objective of a set's raw parts normalised by the set's own start (mean or worst over cases).
+// Objective of a set's raw parts normalised by the set's own start, at the file's weights.
 double set_objective(const Spec& spec, const std::vector<double>& raw, const std::vector<double>& start,
                      std::size_t cases) {
-  const std::size_t P = spec.parts.size();
-  double mean = 0, worst = -INFINITY;
-  for (std::size_t i = 0; i < cases; ++i) {
-    double j = 0;
-    for (std::size_t p = 0; p < P; ++p) j += spec.parts[p].weight * raw[i * P + p] / start[i * P + p];
-    mean += j / static_cast<double>(cases);
-    worst = std::max(worst, j);
-  }
-  return spec.aggregate == Aggregate::Mean ? mean : worst;
+  std::vector<double> w;
+  for (const Part& p : spec.parts) w.push_back(p.weight);
+  return combine_parts(spec, w, raw, start, cases);
 }
 
 // The held-out cases at the start and at the best point (simulated in parallel).

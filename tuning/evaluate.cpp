@@ -219,16 +219,21 @@ void Evaluator::measure_start() {
   }
 }
 
-double Evaluator::combine(const std::vector<double>& raw) const {
-  const std::size_t S = spec_.training.size(), P = spec_.parts.size();
+double combine_parts(const Spec& spec, const std::vector<double>& weights, const std::vector<double>& raw,
+                     const std::vector<double>& start, std::size_t cases) {
+  const std::size_t P = spec.parts.size();
   double mean = 0, worst = -INFINITY;
-  for (std::size_t i = 0; i < S; ++i) {
+  for (std::size_t i = 0; i < cases; ++i) {
     double j = 0;
-    for (std::size_t p = 0; p < P; ++p) j += weights[p] * raw[i * P + p] / start_raw_[i * P + p];
-    mean += j / static_cast<double>(S);
+    for (std::size_t p = 0; p < P; ++p) j += weights[p] * raw[i * P + p] / start[i * P + p];
+    mean += j / static_cast<double>(cases);
     worst = std::max(worst, j);
   }
-  return spec_.aggregate == Aggregate::Mean ? mean : worst;
+  return spec.aggregate == Aggregate::Mean ? mean : worst;
+}
+
+double Evaluator::combine(const std::vector<double>& raw) const {
+  return combine_parts(spec_, weights, raw, start_raw_, spec_.training.size());
 }
 
 Evaluation Evaluator::finish(const std::vector<double>& z, std::vector<CaseResult>& cases, double wall) const {

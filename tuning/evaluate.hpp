@@ -53,6 +53,11 @@ struct CaseResult {
 CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& x, bool want_residuals = false,
                     const std::vector<double>& start_raw = {}, const std::vector<double>& weights = {});
 
+// The objective of raw parts (cases x parts, as Evaluation::raw) each divided by `start` (the
+// same shape), weighted, and combined over the cases by the spec's aggregate (mean or worst).
+double combine_parts(const Spec& spec, const std::vector<double>& weights, const std::vector<double>& raw,
+                     const std::vector<double>& start, std::size_t cases);
+
 // Run fn(i) for i in [0, n) on up to `threads` threads (0: the hardware's).
 void parallel_for(std::size_t n, int threads, const std::function<void(std::size_t)>& fn);
 
