@@ -55,10 +55,16 @@ Handle WriterBase::create_file(const std::string& tmp) {
   // Use file locks where the file system has them; do not fail where it has not.
   check(H5Pset_file_locking(fapl.get(), 1, 1), "H5Pset_file_locking");
 #endif
+  // The HDF5 1.8 file format (readable by every HDF5 since 1.8: h5py, MATLAB, HDF5.jl): it
+  // stores a fixed-length string attribute of any size, which the 1.6 format caps at 64 KiB.
+  check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_V18), "H5Pset_libver_bounds");
+  Handle fcpl = open(H5Pcreate(H5P_FILE_CREATE), H5Pclose, "H5Pcreate(file create)");
+  keep_compact(fcpl.get(), "/");
   std::error_code rm_ec;
   std::filesystem::remove(tmp, rm_ec);
-  Handle file = open(H5Fcreate(tmp.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get()), H5Fclose,
+  Handle file = open(H5Fcreate(tmp.c_str(), H5F_ACC_EXCL, fcpl.get(), fapl.get()), H5Fclose,
                      fmt::format("H5Fcreate({})", tmp));
+  close(fcpl, "H5Pclose(file create)");
   close(fapl, "H5Pclose(file access)");
   return file;
 }
@@ -108,8 +114,8 @@ Handle ReaderBase::open_file(const char* format, const char* version,
   if (found != format) fail(fmt::format("format is '{}', expected '{}'", found, format));
 
   // A settle file from here on: problems are reported as a damaged one.
-  read_root_strings(f, attributes);
   wrap_ = "damaged " + noun_;
+  read_root_strings(f, attributes);
   const auto v = attributes->find("format_version");
   if (v == attributes->end()) fail("no format_version attribute");
   if (v->second != version) {

@@ -28,6 +28,9 @@ namespace settle::data::h5 {
 constexpr int kDeflateLevel = 4;
 constexpr hsize_t kMaxChunkRows = 4096;
 constexpr hsize_t kMaxChunkValues = 131072;  // 1 MiB of doubles: fits HDF5's chunk cache
+// Links and attributes an object keeps in its header before HDF5 moves them to dense storage
+// (an attribute over 64 KiB goes dense regardless).
+constexpr unsigned kMaxCompact = 4096;
 
 // Switch HDF5's own error printing off (nothing but settle's messages reaches stderr).
 void silence_hdf5();
@@ -137,17 +140,25 @@ class WriterBase : public Checked<std::runtime_error> {
   void finish_file(Handle& file);
 
   // -- attributes --
+  // A fixed-length, null-terminated UTF-8 string type of `size` bytes (size >= 1). settle
+  // never writes variable-length strings: reading those makes HDF5 parse the global heap,
+  // which libhdf5 1.10.8 does unsafely on a damaged file (docs/hdf5_layout.md).
+  Handle string_type(std::size_t size, const std::string& call) {
+    Handle type = open(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy " + call);
+    check(H5Tset_size(type.get(), size), "H5Tset_size " + call);
+    check(H5Tset_strpad(type.get(), H5T_STR_NULLTERM), "H5Tset_strpad " + call);
+    check(H5Tset_cset(type.get(), H5T_CSET_UTF8), "H5Tset_cset " + call);
+    return type;
+  }
+
   void attr_string(hid_t loc, const char* name, const std::string& value,
                    const std::string& where) {
     const std::string call = fmt::format("{} attribute {}", where, name);
-    Handle type = open(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy " + call);
-    check(H5Tset_size(type.get(), H5T_VARIABLE), "H5Tset_size " + call);
-    check(H5Tset_cset(type.get(), H5T_CSET_UTF8), "H5Tset_cset " + call);
+    Handle type = string_type(value.size() + 1, call);
     Handle space = open(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate " + call);
     Handle attr = open(H5Acreate2(loc, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
                        H5Aclose, "H5Acreate2 " + call);
-    const char* ptr = value.c_str();
-    check(H5Awrite(attr.get(), type.get(), &ptr), "H5Awrite " + call);
+    check(H5Awrite(attr.get(), type.get(), value.c_str()), "H5Awrite " + call);
     close(attr, "H5Aclose " + call);
   }
 
@@ -208,22 +219,31 @@ class WriterBase : public Checked<std::runtime_error> {
     close(d, "H5Dclose " + where);
   }
 
+  // A 1-D dataset of fixed-length strings, each as long as the longest plus its terminator.
   void write_strings(hid_t loc, const char* name, const std::vector<std::string>& v,
                      const std::string& where, bool chunked) {
-    Handle type = open(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy " + where);
-    check(H5Tset_size(type.get(), H5T_VARIABLE), "H5Tset_size " + where);
-    check(H5Tset_cset(type.get(), H5T_CSET_UTF8), "H5Tset_cset " + where);
-    std::vector<const char*> ptrs;
-    ptrs.reserve(v.size());
-    for (const std::string& s : v) ptrs.push_back(s.c_str());
-    Handle d = write_dataset(loc, name, {static_cast<hsize_t>(v.size())}, ptrs.data(),
+    std::size_t size = 1;
+    for (const std::string& s : v) size = std::max(size, s.size() + 1);
+    Handle type = string_type(size, where);
+    std::vector<char> buf(v.size() * size, '\0');
+    for (std::size_t i = 0; i < v.size(); ++i) std::copy(v[i].begin(), v[i].end(), buf.begin() + static_cast<long>(i * size));
+    Handle d = write_dataset(loc, name, {static_cast<hsize_t>(v.size())}, buf.data(),
                              type.get(), type.get(), chunked, where);
     close(d, "H5Dclose " + where);
   }
 
   Handle create_group(hid_t loc, const char* name, const std::string& where) {
-    return open(H5Gcreate2(loc, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
+    Handle gcpl = open(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, "H5Pcreate " + where);
+    keep_compact(gcpl.get(), where);
+    return open(H5Gcreate2(loc, name, H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose,
                 "H5Gcreate2 " + where);
+  }
+
+  // Keep a group's (or the root's) links and attributes in its object header: settle's
+  // objects are small, and compact storage keeps the reader off HDF5's fractal heaps.
+  void keep_compact(hid_t plist, const std::string& where) {
+    check(H5Pset_link_phase_change(plist, kMaxCompact, kMaxCompact), "H5Pset_link_phase_change " + where);
+    check(H5Pset_attr_phase_change(plist, kMaxCompact, kMaxCompact), "H5Pset_attr_phase_change " + where);
   }
 };
 
@@ -252,31 +272,44 @@ class ReaderBase : public Checked<InputError> {
     return read_string_attr_id(attr.get(), value, call);
   }
 
+  // Reads a scalar fixed-length string attribute; false when it is not a scalar string. A
+  // variable-length string is refused, never read (HDF5 would parse the global heap, which
+  // libhdf5 1.10.8 does unsafely on a damaged file), as is a size beyond the stored bytes.
   bool read_string_attr_id(hid_t attr, std::string* value, const std::string& call) const {
     Handle ftype = open(H5Aget_type(attr), H5Tclose, "H5Aget_type " + call);
     if (H5Tget_class(ftype.get()) != H5T_STRING) return false;
     Handle space = open(H5Aget_space(attr), H5Sclose, "H5Aget_space " + call);
     if (H5Sget_simple_extent_npoints(space.get()) != 1) return false;
-    const htri_t is_var = H5Tis_variable_str(ftype.get());
-    check(is_var, "H5Tis_variable_str " + call);
-    Handle mtype = open(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy " + call);
-    check(H5Tset_cset(mtype.get(), H5Tget_cset(ftype.get())), "H5Tset_cset " + call);
-    if (is_var > 0) {
-      check(H5Tset_size(mtype.get(), H5T_VARIABLE), "H5Tset_size " + call);
-      char* ptr = nullptr;
-      check(H5Aread(attr, mtype.get(), &ptr), "H5Aread " + call);
-      *value = ptr ? ptr : "";
-      H5free_memory(ptr);
-    } else {
-      const std::size_t size = H5Tget_size(ftype.get());
-      if (size == 0) fail_call("H5Tget_size " + call);
-      check(H5Tset_size(mtype.get(), size + 1), "H5Tset_size " + call);
-      check(H5Tset_strpad(mtype.get(), H5T_STR_NULLTERM), "H5Tset_strpad " + call);
-      std::vector<char> buf(size + 1, '\0');
-      check(H5Aread(attr, mtype.get(), buf.data()), "H5Aread " + call);
-      *value = buf.data();
-    }
+    const std::size_t size = fixed_string_size(ftype.get(), call);
+    const hsize_t stored = std::min<hsize_t>(H5Aget_storage_size(attr), file_bytes(attr));
+    if (stored < size) fail(fmt::format("{} declares {} bytes but stores {}", call, size, stored));
+    Handle mtype = memory_string_type(ftype.get(), size, call);
+    std::vector<char> buf(size + 1, '\0');
+    check(H5Aread(attr, mtype.get(), buf.data()), "H5Aread " + call);
+    *value = buf.data();
     return true;
+  }
+
+  // The size of a fixed-length string type; a variable-length one is refused.
+  std::size_t fixed_string_size(hid_t ftype, const std::string& call) const {
+    const htri_t is_var = H5Tis_variable_str(ftype);
+    check(is_var, "H5Tis_variable_str " + call);
+    if (is_var > 0)
+      fail(fmt::format("{} is a variable-length string (settle reads only the fixed-length "
+                       "strings it writes since format_version 2)", call));
+    const std::size_t size = H5Tget_size(ftype);
+    if (size == 0) fail_call("H5Tget_size " + call);
+    return size;
+  }
+
+  // The memory type a fixed-length string of `size` bytes is read into: one byte longer, so
+  // that every value ends in a terminator whatever the file's padding.
+  Handle memory_string_type(hid_t ftype, std::size_t size, const std::string& call) const {
+    Handle mtype = open(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy " + call);
+    check(H5Tset_cset(mtype.get(), H5Tget_cset(ftype)), "H5Tset_cset " + call);
+    check(H5Tset_size(mtype.get(), size + 1), "H5Tset_size " + call);
+    check(H5Tset_strpad(mtype.get(), H5T_STR_NULLTERM), "H5Tset_strpad " + call);
+    return mtype;
   }
 
   void read_root_strings(hid_t f, std::map<std::string, std::string>* out) const {
@@ -312,7 +345,65 @@ class ReaderBase : public Checked<InputError> {
     if (rank > 0)
       check(H5Sget_simple_extent_dims(space.get(), dims->data(), nullptr),
             "H5Sget_simple_extent_dims " + where);
+    (void)elements(*dims, where);  // refuse a shape whose element count overflows
     return dset;
+  }
+
+  // The element count of a shape (checked: a damaged file may declare any dimensions).
+  std::size_t elements(const std::vector<hsize_t>& dims, const std::string& where) const {
+    constexpr hsize_t kMax = hsize_t{1} << 40;
+    hsize_t total = 1;
+    for (hsize_t d : dims) {
+      if (d != 0 && total > kMax / d) fail(fmt::format("{} declares an impossible shape", where));
+      total *= d;
+    }
+    return static_cast<std::size_t>(total);
+  }
+
+  // The size of the file that holds `obj` (0 when HDF5 cannot tell).
+  hsize_t file_bytes(hid_t obj) const {
+    Handle file(H5Iget_file_id(obj), H5Fclose);
+    hsize_t size = 0;
+    if (file.get() < 0 || H5Fget_filesize(file.get(), &size) < 0) return 0;
+    return size;
+  }
+
+  // Refuse a chunked dataset whose chunks a damaged file has forged: HDF5 allocates a buffer
+  // of the declared chunk size, and of each chunk's recorded stored size, before it reads
+  // one. settle's chunks hold at most kMaxChunkValues values, and every chunk lies in the file.
+  void check_chunks(hid_t dset, std::size_t element_bytes, const std::string& where) const {
+    Handle dcpl = open(H5Dget_create_plist(dset), H5Pclose, "H5Dget_create_plist " + where);
+    if (H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return;
+    std::vector<hsize_t> cdims(H5S_MAX_RANK, 0);
+    const int rank = H5Pget_chunk(dcpl.get(), H5S_MAX_RANK, cdims.data());
+    if (rank < 0) fail_call("H5Pget_chunk " + where);
+    cdims.resize(static_cast<std::size_t>(rank));
+    const std::size_t values = elements(cdims, where);
+    if (values > (std::size_t{1} << 24) || values * element_bytes > (std::size_t{1} << 28))
+      fail(fmt::format("{} declares chunks of {} values", where, values));
+    Handle space = open(H5Dget_space(dset), H5Sclose, "H5Dget_space " + where);
+    hsize_t chunks = 0;
+    check(H5Dget_num_chunks(dset, space.get(), &chunks), "H5Dget_num_chunks " + where);
+    const hsize_t file = file_bytes(dset);
+    for (hsize_t i = 0; i < chunks; ++i) {
+      std::vector<hsize_t> offset(static_cast<std::size_t>(rank));
+      unsigned filter_mask = 0;
+      haddr_t addr = 0;
+      hsize_t stored = 0;
+      check(H5Dget_chunk_info(dset, space.get(), i, offset.data(), &filter_mask, &addr, &stored),
+            "H5Dget_chunk_info " + where);
+      if (addr == HADDR_UNDEF || stored > file || addr > file - stored)
+        fail(fmt::format("{} chunk {} lies outside the file", where, i));
+    }
+  }
+
+  // Refuse to read `bytes` from a dataset that cannot hold them: settle writes every value,
+  // and deflate compresses at most 1032:1, so a settle dataset stores at least bytes / 1032.
+  // (The read buffer is sized from the declared shape; this bounds it by the file's size.)
+  void check_stored(hid_t dset, std::size_t bytes, const std::string& where) const {
+    const hsize_t stored = std::min<hsize_t>(H5Dget_storage_size(dset), file_bytes(dset));
+    if (bytes > (std::size_t{1} << 20) && bytes / 1100 > stored)
+      fail(fmt::format("{} declares {} bytes but stores {}", where, bytes, stored));
   }
 
   // Reads a whole numeric dataset (HDF5 converts to T).
@@ -324,9 +415,10 @@ class ReaderBase : public Checked<InputError> {
     const bool ok = cls == H5T_INTEGER || (cls == H5T_FLOAT && std::is_floating_point_v<T>);
     if (!ok) fail(fmt::format("{} is not {}", where,
                               std::is_floating_point_v<T> ? "numeric" : "integer"));
-    hsize_t total = 1;
-    for (hsize_t d : dims) total *= d;
-    std::vector<T> v(static_cast<std::size_t>(total));
+    const std::size_t total = elements(dims, where);
+    check_stored(dset, total * sizeof(T), where);
+    check_chunks(dset, std::max(sizeof(T), H5Tget_size(ftype.get())), where);
+    std::vector<T> v(total);
     if (total > 0)
       check(H5Dread(dset, H5Types<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
             "H5Dread " + where);
@@ -352,31 +444,17 @@ class ReaderBase : public Checked<InputError> {
     if (H5Tget_class(ftype.get()) != H5T_STRING) fail(where + " is not a string dataset");
     const std::size_t n = static_cast<std::size_t>(dims[0]);
     std::vector<std::string> out;
-    out.reserve(n);
     if (n == 0) return out;
-    const htri_t is_var = H5Tis_variable_str(ftype.get());
-    check(is_var, "H5Tis_variable_str " + where);
-    Handle mtype = open(H5Tcopy(H5T_C_S1), H5Tclose, "H5Tcopy " + where);
-    check(H5Tset_cset(mtype.get(), H5Tget_cset(ftype.get())), "H5Tset_cset " + where);
-    if (is_var > 0) {
-      check(H5Tset_size(mtype.get(), H5T_VARIABLE), "H5Tset_size " + where);
-      std::vector<char*> ptrs(n, nullptr);
-      check(H5Dread(dset.get(), mtype.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()),
-            "H5Dread " + where);
-      for (char* p : ptrs) {
-        out.emplace_back(p ? p : "");
-        H5free_memory(p);
-      }
-    } else {
-      const std::size_t size = H5Tget_size(ftype.get());
-      if (size == 0) fail_call("H5Tget_size " + where);
-      check(H5Tset_size(mtype.get(), size + 1), "H5Tset_size " + where);
-      check(H5Tset_strpad(mtype.get(), H5T_STR_NULLTERM), "H5Tset_strpad " + where);
-      std::vector<char> buf(n * (size + 1), '\0');
-      check(H5Dread(dset.get(), mtype.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()),
-            "H5Dread " + where);
-      for (std::size_t i = 0; i < n; ++i) out.emplace_back(buf.data() + i * (size + 1));
-    }
+    const std::size_t size = fixed_string_size(ftype.get(), where);
+    if (size > (std::size_t{1} << 30) / n) fail(fmt::format("{} declares an impossible string size", where));
+    check_stored(dset.get(), n * size, where);
+    check_chunks(dset.get(), size + 1, where);
+    out.reserve(n);
+    Handle mtype = memory_string_type(ftype.get(), size, where);
+    std::vector<char> buf(n * (size + 1), '\0');
+    check(H5Dread(dset.get(), mtype.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()),
+          "H5Dread " + where);
+    for (std::size_t i = 0; i < n; ++i) out.emplace_back(buf.data() + i * (size + 1));
     close(dset, "H5Dclose " + where);
     return out;
   }

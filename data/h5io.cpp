@@ -37,7 +37,7 @@ namespace {
 using namespace h5;
 
 constexpr const char* kFormat = "settle-run";
-constexpr const char* kFormatVersion = "1";
+constexpr const char* kFormatVersion = "2";
 
 std::string join(const std::vector<std::string>& v, const char* sep) {
   std::string out;
@@ -266,7 +266,6 @@ class Reader : public ReaderBase {
   }
 
  private:
-  // Reads a scalar string attribute (variable or fixed length). False if it is not a string.
 
   void read_channels(hid_t f, const char* group, std::size_t n,
                      std::map<std::string, Channel>* out) const {

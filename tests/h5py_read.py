@@ -35,7 +35,7 @@ def need(cond, msg):
 
 
 def text(value):
-    """A string attribute as str (h5py gives str for variable-length UTF-8, bytes otherwise)."""
+    """A string attribute as str (h5py gives bytes for the fixed-length strings settle writes)."""
     if isinstance(value, bytes):
         return value.decode("utf-8")
     if isinstance(value, np.ndarray) and value.shape == ():
@@ -65,7 +65,7 @@ def check(path):
             text(f.attrs[name])
         need(text(f.attrs["format"]) == "settle-run",
              f"format is {text(f.attrs['format'])!r}, not 'settle-run'")
-        need(text(f.attrs["format_version"]) == "1", "format_version is not '1'")
+        need(text(f.attrs["format_version"]) == "2", "format_version is not '2'")
         need(len(text(f.attrs["scenario_toml"]).strip()) > 0, "scenario_toml is empty")
         for name in ROOT_NUMBERS:
             need(name in f.attrs, f"root attribute {name} is missing")

@@ -130,8 +130,9 @@ int run_and_signal(const std::string& args, const char* sig, double delay) {
   return at == std::string::npos ? -1 : std::stoi(r.text.substr(at + 3));
 }
 std::string h5_attr(const std::string& file, const std::string& attr) {
-  const auto r = sh(std::string(SETTLE_PYTHON3) + " -c \"import h5py; print(h5py.File('" + file +
-                    "').attrs['" + attr + "'])\"");
+  // settle's strings are fixed-length, which h5py returns as bytes.
+  const auto r = sh(std::string(SETTLE_PYTHON3) + " -c \"import h5py; v = h5py.File('" + file + "').attrs['" +
+                    attr + "']; print(v.decode() if isinstance(v, bytes) else v)\"");
   return r.code == 0 ? r.text.substr(0, r.text.find('\n')) : "error: " + r.text;
 }
 }  // namespace

@@ -189,18 +189,24 @@ std::int64_t read_int_attr(hid_t loc, const char* name, H5T_class_t* cls = nullp
   return v;
 }
 
-std::string read_vlen_attr(hid_t loc, const char* name) {
+// A string attribute read back, after checking that settle stored it as it documents: a
+// fixed-length, null-terminated UTF-8 string exactly one byte longer than its text.
+std::string read_fixed_attr(hid_t loc, const char* name) {
   std::string out;
   hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
   EXPECT_GE(a, 0) << name;
   if (a < 0) return out;
-  hid_t t = H5Tcopy(H5T_C_S1);
-  H5Tset_size(t, H5T_VARIABLE);
-  H5Tset_cset(t, H5T_CSET_UTF8);
-  char* p = nullptr;
-  EXPECT_GE(H5Aread(a, t, &p), 0) << name;
-  if (p) out = p;
-  H5free_memory(p);
+  hid_t t = H5Aget_type(a);
+  EXPECT_EQ(H5Tget_class(t), H5T_STRING) << name;
+  EXPECT_EQ(H5Tis_variable_str(t), 0) << name;
+  EXPECT_EQ(H5Tget_strpad(t), H5T_STR_NULLTERM) << name;
+  EXPECT_EQ(H5Tget_cset(t), H5T_CSET_UTF8) << name;
+  const std::size_t size = H5Tget_size(t);
+  std::vector<char> buf(size + 1, '\x7f');
+  EXPECT_GE(H5Aread(a, t, buf.data()), 0) << name;
+  EXPECT_EQ(buf[size - 1], '\0') << name;
+  out.assign(buf.data(), size - 1);
+  EXPECT_EQ(std::strlen(buf.data()), size - 1) << name << ": no text after the terminator";
   H5Tclose(t);
   H5Aclose(a);
   return out;
@@ -264,7 +270,7 @@ TEST_F(H5IoTest, RoundTripIsExact) {
 
   const std::map<std::string, std::string> expect_attrs = {
       {"format", "settle-run"},
-      {"format_version", "1"},
+      {"format_version", "2"},
       {"settle_version", settle::data::kVersion},
       {"git_revision", settle::data::kGitRevision},
       {"scenario_name", run.scenario.name},
@@ -289,6 +295,7 @@ TEST_F(H5IoTest, RoundTripIsExact) {
   // What LoadedRun does not carry, read directly.
   hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   ASSERT_GE(f, 0);
+  for (const auto& [k, v] : r.attributes) EXPECT_EQ(read_fixed_attr(f, k.c_str()), v) << k;
   EXPECT_EQ(read_double_attr(f, "rtol"), run.scenario.solver.rtol);
   EXPECT_EQ(read_double_attr(f, "atol"), run.scenario.solver.atol);
   EXPECT_EQ(read_double_attr(f, "t_final"), run.scenario.solver.t_final);
@@ -342,7 +349,7 @@ TEST_F(H5IoTest, RoundTripIsExact) {
   H5Sclose(qs);
   EXPECT_GE(H5Dread(q, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, quad.data()), 0);
   EXPECT_EQ(quad, run.summary.quad_end);
-  EXPECT_EQ(read_vlen_attr(q, "names"), "IAE_1,IAE_2,ITAE_1,ITAE_2");
+  EXPECT_EQ(read_fixed_attr(q, "names"), "IAE_1,IAE_2,ITAE_1,ITAE_2");
   H5Dclose(q);
 
   // Shapes: vectors (N, rows), matrices (N, rows, cols); N-row datasets chunked + deflated.
@@ -441,7 +448,7 @@ TEST_F(H5IoTest, DamagedSettleFileIsReported) {
   hid_t sp = H5Screate(H5S_SCALAR);
   hid_t a = H5Acreate2(f, "format_version", t, sp, H5P_DEFAULT, H5P_DEFAULT);
   ASSERT_GE(a, 0);
-  ASSERT_GE(H5Awrite(a, t, "2"), 0);
+  ASSERT_GE(H5Awrite(a, t, "3"), 0);
   H5Aclose(a);
   H5Sclose(sp);
   H5Tclose(t);
@@ -450,7 +457,7 @@ TEST_F(H5IoTest, DamagedSettleFileIsReported) {
     settle::data::read_hdf5(path);
     FAIL() << "no exception";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("format_version '2' is not supported"),
+    EXPECT_NE(std::string(e.what()).find("format_version '3' is not supported (this build reads '2')"),
               std::string::npos)
         << e.what();
   }
@@ -565,6 +572,113 @@ TEST_F(H5IoTest, H5pyReadsTheLayout) {
   const std::string text = file("notes.txt");
   std::ofstream(text) << "x\n";
   EXPECT_NE(run_h5py(text), 0);
+}
+
+// Text of any length and any UTF-8 survives as fixed-length strings: a scenario far over the
+// 64 KiB that the HDF5 1.6 format allows an attribute, empty units, event kinds of different
+// lengths, and non-ASCII text.
+TEST_F(H5IoTest, LongAndUnicodeTextRoundTrips) {
+  RunResult run = synthetic_run();
+  std::string big;
+  while (big.size() < 300000) big += "# τ_max ≤ 30 N·m, ε₁ = 1e-3 — µ\nkey = \"value\"\n";
+  run.scenario.resolved_toml = big;
+  run.summary.message = "stopped: ‖e1‖ > 1e3 at t = 0.5";
+  run.events.push_back({0.75, "a_much_longer_event_kind_name", 1, -1, false});
+  const std::string path = file("text.h5");
+  ASSERT_NO_THROW(settle::data::write_hdf5(run, path));
+  const LoadedRun r = settle::data::read_hdf5(path);
+  expect_equal(run, r);
+  EXPECT_EQ(r.attributes.at("scenario_toml"), big);
+  EXPECT_EQ(r.attributes.at("status_message"), run.summary.message);
+  EXPECT_EQ(run_h5py(path), 0);
+}
+
+// A variable-length string is refused before it is read: reading one makes libhdf5 1.10.8
+// parse the global heap, which it does with an overlapping memcpy on a damaged file.
+TEST_F(H5IoTest, VariableLengthStringsAreRefused) {
+  auto put_vlen = [](const std::string& path, const char* name, const char* value) {
+    hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    ASSERT_GE(H5Adelete(f, name), 0);
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, H5T_VARIABLE);
+    hid_t sp = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(f, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
+    ASSERT_GE(a, 0);
+    ASSERT_GE(H5Awrite(a, t, &value), 0);
+    H5Aclose(a);
+    H5Sclose(sp);
+    H5Tclose(t);
+    ASSERT_GE(H5Fclose(f), 0);
+  };
+  auto expect_message = [](const std::string& path, const std::string& message) {
+    try {
+      settle::data::read_hdf5(path);
+      ADD_FAILURE() << "no exception";
+    } catch (const InputError& e) {
+      EXPECT_EQ(std::string(e.what()), path + ": " + message);
+    }
+  };
+  const std::string tail =
+      " is a variable-length string (settle reads only the fixed-length strings it writes since "
+      "format_version 2))";
+  const std::string path = file("vlen.h5");
+  settle::data::write_hdf5(synthetic_run(), path);
+  put_vlen(path, "scenario_name", "paper_fig3");
+  expect_message(path, "damaged settle run file (/ attribute scenario_name" + tail);
+  settle::data::write_hdf5(synthetic_run(), path);
+  put_vlen(path, "format", "settle-run");
+  expect_message(path, "not a settle run file (/ attribute format" + tail);
+  EXPECT_EQ(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL), 0);
+}
+
+// A dataset that declares more data than the file can hold is refused before a buffer of
+// that size is allocated (a damaged file may declare any shape).
+TEST_F(H5IoTest, DeclaredShapeBeyondTheStoredBytesIsRefused) {
+  const std::string path = file("shape.h5");
+  settle::data::write_hdf5(synthetic_run(), path);
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  ASSERT_GE(H5Ldelete(f, "time", H5P_DEFAULT), 0);
+  const hsize_t dims[1] = {hsize_t{1} << 32}, chunk[1] = {4096};
+  hid_t sp = H5Screate_simple(1, dims, nullptr);
+  hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(dcpl, 1, chunk);
+  hid_t d = H5Dcreate2(f, "time", H5T_IEEE_F64LE, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+  ASSERT_GE(d, 0);  // never written: no chunk is stored
+  H5Dclose(d);
+  H5Pclose(dcpl);
+  H5Sclose(sp);
+  ASSERT_GE(H5Fclose(f), 0);
+  try {
+    settle::data::read_hdf5(path);
+    ADD_FAILURE() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ": damaged settle run file (/time declares 34359738368 bytes but stores 0)");
+  }
+}
+
+// Every input the HDF5-reader fuzzer has found stays rejected with InputError (under the
+// sanitizer build this also proves that reading it touches no memory it should not).
+TEST_F(H5IoTest, FuzzFindingsAreRejected) {
+  const fs::path dir = fs::path(SETTLE_SOURCE_DIR) / "tests" / "hdf5_regressions";
+  std::size_t seen = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() != ".h5") continue;
+    ++seen;
+    SCOPED_TRACE(e.path().filename().string());
+    try {
+      settle::data::read_hdf5(e.path().string());
+      ADD_FAILURE() << "read without error";
+    } catch (const InputError& err) {
+      EXPECT_NE(std::string(err.what()).find(e.path().string() + ": "), std::string::npos) << err.what();
+    } catch (const std::exception& err) {
+      ADD_FAILURE() << "not an InputError: " << err.what();
+    }
+    EXPECT_EQ(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL), 0);
+  }
+  EXPECT_GE(seen, 1u);
 }
 
 }  // namespace

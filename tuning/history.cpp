@@ -12,7 +12,7 @@ namespace {
 using namespace data::h5;
 
 constexpr const char* kFormat = "settle-tune";
-constexpr const char* kFormatVersion = "1";
+constexpr const char* kFormatVersion = "2";
 
 std::string scale_name(Scale s) { return s == Scale::Log ? "log" : "linear"; }
 
