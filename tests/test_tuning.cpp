@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <ostream>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -91,6 +92,8 @@ struct Family {
   double rel_tol;         // on rho1 against the closed-form optimum
   double j_tol = 1e-9;    // on J(rho1) - J(rho*) (J is flat: J'' rho*^2 / J = 0.2)
 };
+// How gtest (and ctest's test list) shows a family: its name, not the struct's bytes.
+void PrintTo(const Family& f, std::ostream* os) { *os << f.name; }
 
 class AnalyticOptimum : public ::testing::TestWithParam<Family> {};
 
