@@ -411,7 +411,7 @@ TEST(TuneCli, WritesRecordBestScenarioSummaryAndPlot) {
   EXPECT_NEAR(std::stod(m[1]), best->raw.at(0), 1e-7 * best->raw.at(0));
   // h5py reads it (the layout of docs/tuning.md).
   const auto py = sh(std::string(SETTLE_PYTHON3) + " -c \"import h5py; f = h5py.File('" + h5.string() +
-                     "'); print(f.attrs['format'], f['evaluations/x'].shape, f['best'].attrs['index'])\"");
+                     "'); print(f.attrs['format'].decode(), f['evaluations/x'].shape, f['best'].attrs['index'])\"");
   EXPECT_EQ(py.code, 0) << py.text;
   EXPECT_NE(py.text.find("settle-tune"), std::string::npos) << py.text;
 }
@@ -603,6 +603,26 @@ TEST(TuneCli, ResumeAndReproduceRefuseForeignFiles) {
   r = sh(bin() + " tune " + t + " --resume " + run + " -q --no-figures");
   EXPECT_EQ(r.code, 2) << r.text;
   EXPECT_NE(r.text.find("not a settle tuning record (format is 'settle-run', expected 'settle-tune')"), std::string::npos) << r.text;
+  // Every HDF5 input the fuzzer found is refused by both readers through the real executable
+  // (under the sanitizer build: without a memory error), and is left as it was.
+  std::size_t found = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(SETTLE_SOURCE_DIR) / "tests" / "hdf5_regressions")) {
+    if (e.path().extension() != ".h5") continue;
+    ++found;
+    const std::string copy = scratch("finding.h5").string();
+    fs::copy_file(e.path(), copy, fs::copy_options::overwrite_existing);
+    const std::string bytes = slurp(copy);
+    r = sh(bin() + " tune " + t + " --resume " + copy + " -q --no-figures");
+    EXPECT_EQ(r.code, 2) << e.path() << ": " << r.text;
+    EXPECT_TRUE(std::regex_search(r.text, std::regex("settle: --resume " + copy + ": (not a|damaged) settle tuning record \\(")))
+        << e.path() << ": " << r.text;
+    r = sh(bin() + " verify " + copy + " --report-dir " + scratch("finding_report").string());
+    EXPECT_EQ(r.code, 2) << e.path() << ": " << r.text;
+    EXPECT_NE(r.text.find(copy + ": "), std::string::npos) << e.path() << ": " << r.text;
+    EXPECT_EQ(slurp(copy), bytes) << e.path();
+    EXPECT_FALSE(fs::exists(scratch("finding_report"))) << e.path();
+  }
+  EXPECT_GE(found, 2u);
   // reproduce --fair with a file that is not a ranking, before any run.
   r = sh(bin() + " reproduce --fair " + t + " --out " + scratch("rep").string() + " -q");
   EXPECT_EQ(r.code, 2) << r.text;

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# libFuzzer on the scenario loader for a bounded time (default 60 s), from the committed seed
-# corpus (fuzz/corpus/scenario). A crash leaves its input in build-fuzz/ and fails the run;
-# add that input to tests/bad_input/ as a regression case once fixed.
-#   tools/fuzz.sh [seconds] [target]   target: fuzz_scenario (default) or fuzz_hdf5
-# fuzz_hdf5 is not run by CI: it finds defects inside HDF5 1.10.8 itself (see
-# fuzz/hdf5_library_crashes/README.md).
+# libFuzzer on one of settle's readers for a bounded time (default 60 s), from the committed
+# seed corpus. A crash leaves its input in build-fuzz/ and fails the run; once fixed, add that
+# input as a regression case: tests/bad_input/ for a scenario, tests/hdf5_regressions/ for
+# an HDF5 file.
+#   tools/fuzz.sh [seconds] [target]
+#   target: fuzz_scenario (the scenario loader; default) or fuzz_hdf5 (the run-file and
+#   tuning-record readers). CI runs both.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-60}"
@@ -21,5 +22,7 @@ esac
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 cd build-fuzz
-"./fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+# libhdf5's own leaks on damaged files are suppressed (fuzz/lsan.supp says why).
+LSAN_OPTIONS="suppressions=$PWD/../fuzz/lsan.supp:print_suppressions=0" \
+  "./fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
   "${extra[@]}" "$work" "../$seeds"
