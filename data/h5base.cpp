@@ -109,20 +109,33 @@ Handle ReaderBase::open_file(const char* format, const char* version,
   const htri_t has_format = H5Aexists(f, "format");
   if (has_format < 0) fail_call("H5Aexists / attribute format");
   if (has_format == 0) fail("no 'format' attribute");
+  {
+    // settle's format_version 1 files (and many other programs') hold it as a
+    // variable-length string, which is refused unread (read_string_attr_id): say so plainly.
+    Handle attr = open(H5Aopen(f, "format", H5P_DEFAULT), H5Aclose, "H5Aopen / attribute format");
+    Handle type = open(H5Aget_type(attr.get()), H5Tclose, "H5Aget_type / attribute format");
+    if (H5Tget_class(type.get()) == H5T_STRING && H5Tis_variable_str(type.get()) > 0)
+      fail("'format' is a variable-length string, as settle's format_version 1 wrote; this build "
+           "does not read those: write the file again with this settle");
+  }
   std::string found;
   if (!read_string_attr(f, "format", &found, "/")) fail("'format' is not a string");
   if (found != format) fail(fmt::format("format is '{}', expected '{}'", found, format));
 
-  // A settle file from here on: problems are reported as a damaged one.
+  // A settle file from here on: problems are reported as a damaged one. The version is
+  // compared before anything else is read, so a newer file is "not supported", not "damaged".
   wrap_ = "damaged " + noun_;
-  read_root_strings(f, attributes);
-  const auto v = attributes->find("format_version");
-  if (v == attributes->end()) fail("no format_version attribute");
-  if (v->second != version) {
+  const htri_t has_version = H5Aexists(f, "format_version");
+  if (has_version < 0) fail_call("H5Aexists / attribute format_version");
+  if (has_version == 0) fail("no format_version attribute");
+  std::string found_version;
+  if (!read_string_attr(f, "format_version", &found_version, "/")) fail("'format_version' is not a string");
+  if (found_version != version) {
     wrap_.clear();
     fail(fmt::format("{} format_version '{}' is not supported (this build reads '{}')", noun_,
-                     v->second, version));
+                     found_version, version));
   }
+  read_root_strings(f, attributes);
   return file;
 }
 

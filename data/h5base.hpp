@@ -274,15 +274,16 @@ class ReaderBase : public Checked<InputError> {
 
   // Reads a scalar fixed-length string attribute; false when it is not a scalar string. A
   // variable-length string is refused, never read (HDF5 would parse the global heap, which
-  // libhdf5 1.10.8 does unsafely on a damaged file), as is a size beyond the stored bytes.
+  // libhdf5 1.10.8 does unsafely on a damaged file), as is a size beyond the file's.
   bool read_string_attr_id(hid_t attr, std::string* value, const std::string& call) const {
     Handle ftype = open(H5Aget_type(attr), H5Tclose, "H5Aget_type " + call);
     if (H5Tget_class(ftype.get()) != H5T_STRING) return false;
     Handle space = open(H5Aget_space(attr), H5Sclose, "H5Aget_space " + call);
     if (H5Sget_simple_extent_npoints(space.get()) != 1) return false;
     const std::size_t size = fixed_string_size(ftype.get(), call);
+    // (HDF5 reports an attribute's declared size as its storage, so this bounds it by the file.)
     const hsize_t stored = std::min<hsize_t>(H5Aget_storage_size(attr), file_bytes(attr));
-    if (stored < size) fail(fmt::format("{} declares {} bytes but stores {}", call, size, stored));
+    if (stored < size) fail(fmt::format("{} declares {} bytes but the file holds {}", call, size, stored));
     Handle mtype = memory_string_type(ftype.get(), size, call);
     std::vector<char> buf(size + 1, '\0');
     check(H5Aread(attr, mtype.get(), buf.data()), "H5Aread " + call);
@@ -331,12 +332,21 @@ class ReaderBase : public Checked<InputError> {
     }
   }
 
-  // Opens a dataset and returns its dimensions.
-  Handle open_dataset(hid_t loc, const char* name, const std::string& where,
-                      std::vector<hsize_t>* dims) const {
+  // `name` must exist as a hard link: settle writes no soft or external links, and following
+  // one would open another object or another file.
+  void require_hard_link(hid_t loc, const char* name, const std::string& where) const {
     const htri_t exists = H5Lexists(loc, name, H5P_DEFAULT);
     if (exists < 0) fail_call("H5Lexists " + where);
     if (exists == 0) fail(where + " is missing");
+    H5L_info_t info;
+    check(H5Lget_info(loc, name, &info, H5P_DEFAULT), "H5Lget_info " + where);
+    if (info.type != H5L_TYPE_HARD) fail(where + " is a link to elsewhere, not an object");
+  }
+
+  // Opens a dataset and returns its dimensions.
+  Handle open_dataset(hid_t loc, const char* name, const std::string& where,
+                      std::vector<hsize_t>* dims) const {
+    require_hard_link(loc, name, where);
     Handle dset = open(H5Dopen2(loc, name, H5P_DEFAULT), H5Dclose, "H5Dopen2 " + where);
     Handle space = open(H5Dget_space(dset.get()), H5Sclose, "H5Dget_space " + where);
     const int rank = H5Sget_simple_extent_ndims(space.get());
@@ -368,42 +378,92 @@ class ReaderBase : public Checked<InputError> {
     return size;
   }
 
-  // Refuse a chunked dataset whose chunks a damaged file has forged: HDF5 allocates a buffer
-  // of the declared chunk size, and of each chunk's recorded stored size, before it reads
-  // one. settle's chunks hold at most kMaxChunkValues values, and every chunk lies in the file.
-  void check_chunks(hid_t dset, std::size_t element_bytes, const std::string& where) const {
+  // Refuse a dataset whose storage a damaged file has forged, before HDF5 allocates or reads
+  // anything for it. `bytes` is what the read will hold in memory. settle writes every value
+  // of a dataset into the file itself, contiguous or chunked along the first dimension (with
+  // shuffle and deflate), so anything else is refused: another layout, external storage (it
+  // would read a local file the damaged one names), another filter, a chunk shape settle does
+  // not write, a missing chunk, a chunk outside the file or overlapping another; and a
+  // dataset must store at least bytes / 1100 (deflate compresses at most 1032:1).
+  void check_readable(hid_t dset, const std::vector<hsize_t>& dims, std::size_t bytes,
+                      const std::string& where) const {
+    if (bytes > (std::size_t{1} << 34)) fail(fmt::format("{} declares {} bytes", where, bytes));
     Handle dcpl = open(H5Dget_create_plist(dset), H5Pclose, "H5Dget_create_plist " + where);
-    if (H5Pget_layout(dcpl.get()) != H5D_CHUNKED) return;
-    std::vector<hsize_t> cdims(H5S_MAX_RANK, 0);
-    const int rank = H5Pget_chunk(dcpl.get(), H5S_MAX_RANK, cdims.data());
-    if (rank < 0) fail_call("H5Pget_chunk " + where);
-    cdims.resize(static_cast<std::size_t>(rank));
-    const std::size_t values = elements(cdims, where);
-    if (values > (std::size_t{1} << 24) || values * element_bytes > (std::size_t{1} << 28))
-      fail(fmt::format("{} declares chunks of {} values", where, values));
-    Handle space = open(H5Dget_space(dset), H5Sclose, "H5Dget_space " + where);
-    hsize_t chunks = 0;
-    check(H5Dget_num_chunks(dset, space.get(), &chunks), "H5Dget_num_chunks " + where);
-    const hsize_t file = file_bytes(dset);
-    for (hsize_t i = 0; i < chunks; ++i) {
-      std::vector<hsize_t> offset(static_cast<std::size_t>(rank));
-      unsigned filter_mask = 0;
-      haddr_t addr = 0;
-      hsize_t stored = 0;
-      check(H5Dget_chunk_info(dset, space.get(), i, offset.data(), &filter_mask, &addr, &stored),
-            "H5Dget_chunk_info " + where);
-      if (addr == HADDR_UNDEF || stored > file || addr > file - stored)
-        fail(fmt::format("{} chunk {} lies outside the file", where, i));
+    const H5D_layout_t layout = H5Pget_layout(dcpl.get());
+    if (layout < 0) fail_call("H5Pget_layout " + where);
+    if (layout != H5D_CONTIGUOUS && layout != H5D_CHUNKED && layout != H5D_COMPACT)
+      fail(fmt::format("{} has a storage layout settle does not write", where));
+    const int external = H5Pget_external_count(dcpl.get());
+    if (external < 0) fail_call("H5Pget_external_count " + where);
+    if (external > 0) fail(fmt::format("{} keeps its data outside the file", where));
+    const int filters = H5Pget_nfilters(dcpl.get());
+    if (filters < 0) fail_call("H5Pget_nfilters " + where);
+    for (int i = 0; i < filters; ++i) {
+      unsigned flags = 0, config = 0;
+      std::size_t values = 0;
+      const H5Z_filter_t id = H5Pget_filter2(dcpl.get(), static_cast<unsigned>(i), &flags, &values,
+                                             nullptr, 0, nullptr, &config);
+      if (id != H5Z_FILTER_SHUFFLE && id != H5Z_FILTER_DEFLATE)
+        fail(fmt::format("{} uses a filter settle does not write", where));
     }
-  }
-
-  // Refuse to read `bytes` from a dataset that cannot hold them: settle writes every value,
-  // and deflate compresses at most 1032:1, so a settle dataset stores at least bytes / 1032.
-  // (The read buffer is sized from the declared shape; this bounds it by the file's size.)
-  void check_stored(hid_t dset, std::size_t bytes, const std::string& where) const {
-    const hsize_t stored = std::min<hsize_t>(H5Dget_storage_size(dset), file_bytes(dset));
+    const hsize_t file = file_bytes(dset);
+    const hsize_t stored = layout == H5D_CHUNKED ? chunk_bytes(dset, dcpl.get(), dims, bytes, file, where)
+                                                 : std::min<hsize_t>(H5Dget_storage_size(dset), file);
     if (bytes > (std::size_t{1} << 20) && bytes / 1100 > stored)
       fail(fmt::format("{} declares {} bytes but stores {}", where, bytes, stored));
+  }
+
+  // The bytes a chunked dataset stores, from its chunks (each checked; see check_readable).
+  hsize_t chunk_bytes(hid_t dset, hid_t dcpl, const std::vector<hsize_t>& dims, std::size_t bytes,
+                      hsize_t file, const std::string& where) const {
+    std::vector<hsize_t> chunk(H5S_MAX_RANK, 0);
+    const int rank = H5Pget_chunk(dcpl, H5S_MAX_RANK, chunk.data());
+    if (rank < 0) fail_call("H5Pget_chunk " + where);
+    chunk.resize(static_cast<std::size_t>(rank));
+    bool settles = chunk.size() == dims.size() && !dims.empty() && chunk[0] >= 1 && chunk[0] <= kMaxChunkRows;
+    for (std::size_t i = 1; settles && i < dims.size(); ++i) settles = chunk[i] == dims[i];
+    if (!settles) fail(fmt::format("{} has a chunk shape settle does not write", where));
+    const hsize_t cells = (dims[0] + chunk[0] - 1) / chunk[0];
+    const std::size_t total = elements(dims, where);
+    if (total > 0 && cells > 0 && bytes / std::max<hsize_t>(cells, 1) > (std::size_t{1} << 28))
+      fail(fmt::format("{} declares chunks of over 256 MiB", where));
+    Handle space = open(H5Dget_space(dset), H5Sclose, "H5Dget_space " + where);
+    hsize_t count = 0;
+    check(H5Dget_num_chunks(dset, space.get(), &count), "H5Dget_num_chunks " + where);
+    if (count != cells) fail(fmt::format("{} stores {} of its {} chunks", where, count, cells));
+    std::vector<std::pair<haddr_t, hsize_t>> spans;
+    std::vector<hsize_t> offset(dims.size(), 0);
+    for (hsize_t c = 0; c < cells; ++c) {
+      offset[0] = c * chunk[0];
+      unsigned mask = 0;
+      haddr_t addr = HADDR_UNDEF;
+      hsize_t size = 0;
+      check(H5Dget_chunk_info_by_coord(dset, offset.data(), &mask, &addr, &size),
+            "H5Dget_chunk_info_by_coord " + where);
+      if (addr == HADDR_UNDEF || size == 0 || size > file || addr > file - size)
+        fail(fmt::format("{} chunk {} lies outside the file", where, c));
+      spans.emplace_back(addr, size);
+    }
+    std::sort(spans.begin(), spans.end());
+    hsize_t sum = 0;
+    for (std::size_t i = 0; i < spans.size(); ++i) {
+      if (i + 1 < spans.size() && spans[i].first + spans[i].second > spans[i + 1].first)
+        fail(fmt::format("{} has overlapping chunks", where));
+      sum += spans[i].second;
+    }
+    return sum;
+  }
+
+  // Runs a whole read: memory exhaustion on a forged file becomes this file's InputError.
+  template <class F>
+  auto guarded(F&& read) const -> decltype(read()) {
+    try {
+      return read();
+    } catch (const std::bad_alloc&) {
+      fail("it declares more data than this machine can hold");
+    } catch (const std::length_error&) {
+      fail("it declares more data than this machine can hold");
+    }
   }
 
   // Reads a whole numeric dataset (HDF5 converts to T).
@@ -416,8 +476,7 @@ class ReaderBase : public Checked<InputError> {
     if (!ok) fail(fmt::format("{} is not {}", where,
                               std::is_floating_point_v<T> ? "numeric" : "integer"));
     const std::size_t total = elements(dims, where);
-    check_stored(dset, total * sizeof(T), where);
-    check_chunks(dset, std::max(sizeof(T), H5Tget_size(ftype.get())), where);
+    check_readable(dset, dims, total * std::max(sizeof(T), H5Tget_size(ftype.get())), where);
     std::vector<T> v(total);
     if (total > 0)
       check(H5Dread(dset, H5Types<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
@@ -446,9 +505,10 @@ class ReaderBase : public Checked<InputError> {
     std::vector<std::string> out;
     if (n == 0) return out;
     const std::size_t size = fixed_string_size(ftype.get(), where);
-    if (size > (std::size_t{1} << 30) / n) fail(fmt::format("{} declares an impossible string size", where));
-    check_stored(dset.get(), n * size, where);
-    check_chunks(dset.get(), size + 1, where);
+    // In memory: the read buffer, and each value as a std::string.
+    const std::size_t per_value = 2 * (size + 1) + sizeof(std::string);
+    if (n > (std::size_t{1} << 30) / per_value) fail(fmt::format("{} declares {} strings of {} bytes", where, n, size));
+    check_readable(dset.get(), dims, n * per_value, where);
     out.reserve(n);
     Handle mtype = memory_string_type(ftype.get(), size, where);
     std::vector<char> buf(n * (size + 1), '\0');
@@ -488,9 +548,7 @@ class ReaderBase : public Checked<InputError> {
   }
 
   Handle open_group(hid_t loc, const char* name, const std::string& where) const {
-    const htri_t exists = H5Lexists(loc, name, H5P_DEFAULT);
-    if (exists < 0) fail_call("H5Lexists " + where);
-    if (exists == 0) fail(where + " is missing");
+    require_hard_link(loc, name, where);
     return open(H5Gopen2(loc, name, H5P_DEFAULT), H5Gclose, "H5Gopen2 " + where);
   }
 

@@ -248,6 +248,14 @@ class Reader : public ReaderBase {
   explicit Reader(const std::string& path) : ReaderBase(path, "settle run file") {}
 
   LoadedRun read() {
+    return guarded([&] { return read_unguarded(); });
+  }
+
+ private:
+  // A channel's rows and columns (joints, network nodes): far above any arm's, and in an int.
+  static constexpr hsize_t kMaxChannelWidth = 1 << 16;
+
+  LoadedRun read_unguarded() {
     LoadedRun out;
     Handle file = open_file(kFormat, kFormatVersion, &out.attributes);
     const hid_t f = file.get();
@@ -265,8 +273,6 @@ class Reader : public ReaderBase {
     return out;
   }
 
- private:
-
   void read_channels(hid_t f, const char* group, std::size_t n,
                      std::map<std::string, Channel>* out) const {
     const std::string gwhere = std::string("/") + group;
@@ -278,6 +284,9 @@ class Reader : public ReaderBase {
       if (dims.size() < 2 || dims.size() > 3)
         fail(fmt::format("{} has rank {}, expected 2 or 3", where, dims.size()));
       if (dims[0] != n) fail(fmt::format("{} has {} rows, /time has {}", where, dims[0], n));
+      for (std::size_t d = 1; d < dims.size(); ++d)
+        if (dims[d] < 1 || dims[d] > kMaxChannelWidth)
+          fail(fmt::format("{} has a dimension of {}, expected 1 to {}", where, dims[d], kMaxChannelWidth));
       Channel c;
       c.name = name;
       c.rows = static_cast<int>(dims[1]);

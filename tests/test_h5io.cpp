@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <regex>
 #include <set>
@@ -627,36 +628,94 @@ TEST_F(H5IoTest, VariableLengthStringsAreRefused) {
   put_vlen(path, "scenario_name", "paper_fig3");
   expect_message(path, "damaged settle run file (/ attribute scenario_name" + tail);
   settle::data::write_hdf5(synthetic_run(), path);
-  put_vlen(path, "format", "settle-run");
-  expect_message(path, "not a settle run file (/ attribute format" + tail);
+  put_vlen(path, "format", "settle-run");  // as a format_version 1 file has it
+  expect_message(path, "not a settle run file ('format' is a variable-length string, as settle's format_version 1 "
+                       "wrote; this build does not read those: write the file again with this settle)");
+  // A variable-length string dataset, likewise.
+  settle::data::write_hdf5(synthetic_run(), path);
+  {
+    hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    ASSERT_GE(H5Ldelete(f, "events/kind", H5P_DEFAULT), 0);
+    hid_t t = H5Tcopy(H5T_C_S1);
+    H5Tset_size(t, H5T_VARIABLE);
+    const hsize_t n[1] = {2};
+    hid_t sp = H5Screate_simple(1, n, nullptr);
+    hid_t d = H5Dcreate2(f, "events/kind", t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    ASSERT_GE(d, 0);
+    const char* v[2] = {"sat_upper", "xi"};
+    ASSERT_GE(H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, v), 0);
+    H5Dclose(d);
+    H5Sclose(sp);
+    H5Tclose(t);
+    ASSERT_GE(H5Fclose(f), 0);
+  }
+  expect_message(path, "damaged settle run file (/events/kind" + tail);
   EXPECT_EQ(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL), 0);
 }
 
-// A dataset that declares more data than the file can hold is refused before a buffer of
-// that size is allocated (a damaged file may declare any shape).
-TEST_F(H5IoTest, DeclaredShapeBeyondTheStoredBytesIsRefused) {
-  const std::string path = file("shape.h5");
-  settle::data::write_hdf5(synthetic_run(), path);
-  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-  ASSERT_GE(f, 0);
-  ASSERT_GE(H5Ldelete(f, "time", H5P_DEFAULT), 0);
-  const hsize_t dims[1] = {hsize_t{1} << 32}, chunk[1] = {4096};
-  hid_t sp = H5Screate_simple(1, dims, nullptr);
-  hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
-  H5Pset_chunk(dcpl, 1, chunk);
-  hid_t d = H5Dcreate2(f, "time", H5T_IEEE_F64LE, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
-  ASSERT_GE(d, 0);  // never written: no chunk is stored
-  H5Dclose(d);
-  H5Pclose(dcpl);
-  H5Sclose(sp);
-  ASSERT_GE(H5Fclose(f), 0);
-  try {
-    settle::data::read_hdf5(path);
-    ADD_FAILURE() << "no exception";
-  } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path + ": damaged settle run file (/time declares 34359738368 bytes but stores 0)");
-  }
+// What a damaged file can forge about a dataset is refused before a buffer of that size is
+// allocated or anything outside the file is read: a shape beyond any read, a shape beyond
+// the bytes stored, missing chunks, data kept in another file, a link to another file.
+TEST_F(H5IoTest, ForgedStorageIsRefused) {
+  const std::string path = file("forged.h5");
+  // Replace /time by a dataset made by `make` (called with the open file), then read.
+  auto forged = [&](const std::function<void(hid_t)>& make) {
+    settle::data::write_hdf5(synthetic_run(), path);
+    hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    EXPECT_GE(f, 0);
+    EXPECT_GE(H5Ldelete(f, "time", H5P_DEFAULT), 0);
+    make(f);
+    EXPECT_GE(H5Fclose(f), 0);
+    try {
+      settle::data::read_hdf5(path);
+      return std::string("no exception");
+    } catch (const InputError& e) {
+      EXPECT_EQ(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL), 0);
+      return std::string(e.what()).substr(path.size());
+    }
+  };
+  auto dataset = [](hid_t f, hsize_t rows, hid_t dcpl) {
+    const hsize_t dims[1] = {rows}, max[1] = {H5S_UNLIMITED};
+    const bool chunked = dcpl != H5P_DEFAULT && H5Pget_layout(dcpl) == H5D_CHUNKED;
+    hid_t sp = H5Screate_simple(1, dims, chunked ? max : nullptr);
+    hid_t d = H5Dcreate2(f, "time", H5T_IEEE_F64LE, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    EXPECT_GE(d, 0);  // never written
+    H5Dclose(d);
+    H5Sclose(sp);
+  };
+  const std::string head = ": damaged settle run file (/time ";
+  EXPECT_EQ(forged([&](hid_t f) { dataset(f, hsize_t{1} << 33, H5P_DEFAULT); }),
+            head + "declares 68719476736 bytes)");
+  EXPECT_EQ(forged([&](hid_t f) { dataset(f, hsize_t{1} << 28, H5P_DEFAULT); }),
+            head + "declares 2147483648 bytes but stores 0)");
+  EXPECT_EQ(forged([&](hid_t f) {
+              hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+              const hsize_t chunk[1] = {4096};
+              H5Pset_chunk(dcpl, 1, chunk);
+              dataset(f, hsize_t{1} << 28, dcpl);
+              H5Pclose(dcpl);
+            }),
+            head + "stores 0 of its 65536 chunks)");
+  EXPECT_EQ(forged([&](hid_t f) {
+              hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+              const hsize_t chunk[1] = {1 << 20};  // more rows than settle puts in a chunk
+              H5Pset_chunk(dcpl, 1, chunk);
+              dataset(f, 5, dcpl);
+              H5Pclose(dcpl);
+            }),
+            head + "has a chunk shape settle does not write)");
+  EXPECT_EQ(forged([&](hid_t f) {
+              hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+              H5Pset_external(dcpl, "/etc/passwd", 0, 40);
+              dataset(f, 5, dcpl);
+              H5Pclose(dcpl);
+            }),
+            head + "keeps its data outside the file)");
+  EXPECT_EQ(forged([&](hid_t f) { H5Lcreate_external("other.h5", "/time", f, "time", H5P_DEFAULT, H5P_DEFAULT); }),
+            head + "is a link to elsewhere, not an object)");
+  EXPECT_EQ(forged([&](hid_t f) { H5Lcreate_soft("/row_kind", f, "time", H5P_DEFAULT, H5P_DEFAULT); }),
+            head + "is a link to elsewhere, not an object)");
 }
 
 // Every input the HDF5-reader fuzzer has found stays rejected with InputError (under the
@@ -672,7 +731,12 @@ TEST_F(H5IoTest, FuzzFindingsAreRejected) {
       settle::data::read_hdf5(e.path().string());
       ADD_FAILURE() << "read without error";
     } catch (const InputError& err) {
-      EXPECT_NE(std::string(err.what()).find(e.path().string() + ": "), std::string::npos) << err.what();
+      // Each finding's reason, in NAME.reason beside it: the check that must catch it.
+      std::ifstream in(fs::path(e.path()).replace_extension(".reason"));
+      std::string reason;
+      std::getline(in, reason);
+      EXPECT_FALSE(reason.empty()) << "no .reason file";
+      EXPECT_EQ(std::string(err.what()), e.path().string() + ": " + reason);
     } catch (const std::exception& err) {
       ADD_FAILURE() << "not an InputError: " << err.what();
     }

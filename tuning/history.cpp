@@ -225,6 +225,11 @@ class Reader : public ReaderBase {
   explicit Reader(const std::string& path) : ReaderBase(path, "settle tuning record") {}
 
   Record read() {
+    return guarded([&] { return read_unguarded(); });
+  }
+
+ private:
+  Record read_unguarded() {
     std::map<std::string, std::string> attrs;
     Handle file = open_file(kFormat, kFormatVersion, &attrs);
     const hid_t f = file.get();
@@ -269,6 +274,7 @@ class Reader : public ReaderBase {
     std::vector<double> res;
     std::size_t R = 0;
     const htri_t has_res = H5Lexists(f, "evaluations/residuals", H5P_DEFAULT);
+    if (has_res < 0) fail_call("H5Lexists /evaluations/residuals");
     if (has_res > 0) {
       Handle d = open_dataset(f, "evaluations/residuals", "/evaluations/residuals", &dims);
       res = read_all<double>(d.get(), dims, "/evaluations/residuals");
