@@ -97,6 +97,9 @@ int run_verify(const VerifyArgs& a, verify::Report* keep) {
     report = verify::verify(input, tol, [&](const std::string& s) {
       if (!a.quiet) fmt::print(stderr, "{}\n", s);
     });
+  } catch (const data::InputError& e) {  // a saved run that does not match its scenario
+    fmt::print(stderr, "settle: {}\n", e.what());
+    return 2;
   } catch (const std::invalid_argument& e) {
     fmt::print(stderr, "settle: {}: {}\n", a.input, e.what());
     return 2;

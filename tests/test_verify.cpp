@@ -243,6 +243,21 @@ TEST(Verify, SavedRunAndStrict) {
   EXPECT_FALSE(fs::exists(d / "from_run" / "run.h5"));  // the input file is the run
   const auto s = sh(bin() + " verify " + h5 + " -q --no-figures --strict --report-dir " + (d / "strict").string());
   EXPECT_EQ(s.code, 4) << s.text;
+  // A saved run whose channel is narrower than its scenario's model is refused (the checks
+  // index channels by joint), not read out of bounds; no report is written.
+  const auto narrow = (d / "narrow.h5").string();
+  fs::copy_file(h5, narrow);
+  ASSERT_EQ(sh(std::string(SETTLE_PYTHON3) + " -c \"import h5py; f = h5py.File('" + narrow +
+               "', 'r+'); x = f['signals/tau_c'][:, :1]; del f['signals/tau_c']; f['signals/tau_c'] = x\"")
+                .code,
+            0);
+  const auto n = sh(bin() + " verify " + narrow + " -q --no-figures --report-dir " + (d / "narrow").string());
+  EXPECT_EQ(n.code, 2) << n.text;
+  EXPECT_NE(n.text.find("settle: " + narrow + ": damaged settle run file (/signals/tau_c is 1 x 1 per row; its "
+                        "scenario's model gives 2 x 1)"),
+            std::string::npos)
+      << n.text;
+  EXPECT_FALSE(fs::exists(d / "narrow" / "report.json"));
   fs::remove_all(d);
 }
 

@@ -149,6 +149,23 @@ json vec_json(const models::VecN& v) {
   return a;
 }
 
+// A saved run's channels must have the shapes its scenario's model gives them (the checks
+// index them by joint): a damaged or edited file is refused, never read out of bounds.
+void check_shapes(const data::LoadedRun& loaded, const data::RunResult& model, const std::string& path) {
+  for (const auto* group : {&model.trajectory.states, &model.trajectory.signals})
+    for (const data::Channel& c : *group) {
+      const auto& stored = group == &model.trajectory.states ? loaded.states : loaded.signals;
+      const char* gname = group == &model.trajectory.states ? "states" : "signals";
+      const auto it = stored.find(c.name);
+      if (it == stored.end())
+        throw data::InputError(fmt::format("{}: damaged settle run file (/{}/{} is missing)", path, gname, c.name));
+      if (it->second.rows != c.rows || it->second.cols != c.cols)
+        throw data::InputError(fmt::format("{}: damaged settle run file (/{}/{} is {} x {} per row; its scenario's model "
+                                           "gives {} x {})", path, gname, c.name, it->second.rows, it->second.cols,
+                                           c.rows, c.cols));
+    }
+}
+
 CheckResult na(std::string id, std::string title, std::string why) {
   CheckResult c;
   c.id = std::move(id);
@@ -1049,6 +1066,7 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
                   data::simulate(sc, thr)});
   R.located = sims.back().run;
   if (solver::stop_requested()) { R.interrupted = true; return R; }
+  if (input.kind == Input::Kind::RunFile) check_shapes(*input.loaded, R.located, input.path);
   const View located = make_view(R.located);
   const View primary = input.kind == Input::Kind::RunFile ? make_view(*input.loaded) : located;
   const Eta eta = S.has_aso ? lyapunov_eta(S, primary) : Eta{};
