@@ -623,6 +623,18 @@ TEST(TuneCli, ResumeAndReproduceRefuseForeignFiles) {
     EXPECT_FALSE(fs::exists(scratch("finding_report"))) << e.path();
   }
   EXPECT_GE(found, 2u);
+  // A damaged tuning record: its parameter names rewritten as variable-length strings (what
+  // h5py writes for a list of str), which the record reader refuses unread.
+  const std::string damaged = scratch("damaged.h5").string();
+  fs::copy_file(h5, damaged, fs::copy_options::overwrite_existing);
+  ASSERT_EQ(sh(std::string(SETTLE_PYTHON3) + " -c \"import h5py; f = h5py.File('" + damaged +
+               "', 'r+'); n = [x.decode() for x in f['params/name'][:]]; del f['params/name']; f['params/name'] = n\"")
+                .code,
+            0);
+  r = sh(bin() + " tune " + other + " --resume " + damaged + " -q --no-figures");
+  EXPECT_EQ(r.code, 2) << r.text;
+  EXPECT_NE(r.text.find("settle: --resume " + damaged + ": damaged settle tuning record (/params/name is a "
+                        "variable-length string"), std::string::npos) << r.text;
   // reproduce --fair with a file that is not a ranking, before any run.
   r = sh(bin() + " reproduce --fair " + t + " --out " + scratch("rep").string() + " -q");
   EXPECT_EQ(r.code, 2) << r.text;
