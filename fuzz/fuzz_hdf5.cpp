@@ -12,14 +12,34 @@
 #include <cstdlib>
 #include <string>
 
+#include "data/h5base.hpp"
 #include "data/run.hpp"
 #include "tuning/history.hpp"
 
+namespace {
+
+// Open HDF5 identifiers of every kind settle opens (files, groups, datasets, attributes,
+// dataspaces, datatypes, property lists). Predefined types and default lists count too, so
+// the harness compares against the count before the first input.
+std::size_t open_ids() {
+  std::size_t n = 0;
+  for (H5I_type_t t : {H5I_FILE, H5I_GROUP, H5I_DATASET, H5I_ATTR, H5I_DATASPACE, H5I_DATATYPE,
+                       H5I_GENPROP_LST}) {
+    hsize_t k = 0;
+    if (H5Inmembers(t, &k) >= 0) n += static_cast<std::size_t>(k);
+  }
+  return n;
+}
+
+}  // namespace
+
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string path = "/tmp/settle_fuzz_" + std::to_string(::getpid()) + ".h5";
-  if (FILE* f = std::fopen(path.c_str(), "wb")) {
-    std::fwrite(data, 1, size, f);
-    std::fclose(f);
+  static const std::size_t baseline = (H5open(), settle::data::h5::silence_hdf5(), open_ids());
+  FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f || std::fwrite(data, 1, size, f) != size || std::fclose(f) != 0) {
+    std::fprintf(stderr, "fuzz_hdf5: cannot write %s\n", path.c_str());
+    std::abort();
   }
   try {
     (void)settle::data::read_hdf5(path);
@@ -30,8 +50,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const settle::data::InputError&) {
   }
   std::remove(path.c_str());
-  if (H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL) != 0) {
-    std::fprintf(stderr, "fuzz_hdf5: an HDF5 identifier was left open\n");
+  if (open_ids() != baseline) {
+    std::fprintf(stderr, "fuzz_hdf5: an HDF5 identifier was left open (%zu, before %zu)\n", open_ids(), baseline);
     std::abort();
   }
   return 0;

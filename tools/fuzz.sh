@@ -6,6 +6,8 @@
 #   tools/fuzz.sh [seconds] [target]
 #   target: fuzz_scenario (the scenario loader; default) or fuzz_hdf5 (the run-file and
 #   tuning-record readers). CI runs both.
+# The mutation seed is fixed (SETTLE_FUZZ_SEED, default 1) so that a CI run is repeatable;
+# set another to explore further by hand.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-60}"
@@ -24,5 +26,5 @@ trap 'rm -rf "$work"' EXIT
 cd build-fuzz
 # libhdf5's own leaks on damaged files are suppressed (fuzz/lsan.supp says why).
 LSAN_OPTIONS="suppressions=$PWD/../fuzz/lsan.supp:print_suppressions=0" \
-  "./fuzz/$target" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  "./fuzz/$target" -seed="${SETTLE_FUZZ_SEED:-1}" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
   "${extra[@]}" "$work" "../$seeds"
