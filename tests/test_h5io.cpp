@@ -203,7 +203,14 @@ std::string read_fixed_attr(hid_t loc, const char* name) {
   EXPECT_EQ(H5Tget_strpad(t), H5T_STR_NULLTERM) << name;
   EXPECT_EQ(H5Tget_cset(t), H5T_CSET_UTF8) << name;
   const std::size_t size = H5Tget_size(t);
+  EXPECT_GE(size, 1u) << name;
+  if (size == 0) {
+    H5Tclose(t);
+    H5Aclose(a);
+    return out;
+  }
   std::vector<char> buf(size + 1, '\x7f');
+  buf[size] = '\0';  // strlen below stops here even when the value has no terminator
   EXPECT_GE(H5Aread(a, t, buf.data()), 0) << name;
   EXPECT_EQ(buf[size - 1], '\0') << name;
   out.assign(buf.data(), size - 1);
