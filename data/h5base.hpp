@@ -379,15 +379,15 @@ class ReaderBase : public Checked<InputError> {
   }
 
   // Refuse a dataset whose storage a damaged file has forged, before HDF5 allocates or reads
-  // anything for it. `bytes` is what the read will hold in memory. settle writes every value
+  // anything for it. settle writes every value
   // of a dataset into the file itself, contiguous or chunked along the first dimension (with
   // shuffle and deflate), so anything else is refused: another layout, external storage (it
   // would read a local file the damaged one names), another filter, a chunk shape settle does
   // not write, a missing chunk, a chunk outside the file or overlapping another; and a
-  // dataset must store at least bytes / 1100 (deflate compresses at most 1032:1).
+  // dataset must store at least bytes / 1100 (deflate compresses at most 1032:1), `bytes`
+  // being its declared size in the file's type.
   void check_readable(hid_t dset, const std::vector<hsize_t>& dims, std::size_t bytes,
                       const std::string& where) const {
-    if (bytes > (std::size_t{1} << 34)) fail(fmt::format("{} declares {} bytes", where, bytes));
     Handle dcpl = open(H5Dget_create_plist(dset), H5Pclose, "H5Dget_create_plist " + where);
     const H5D_layout_t layout = H5Pget_layout(dcpl.get());
     if (layout < 0) fail_call("H5Pget_layout " + where);
@@ -475,8 +475,11 @@ class ReaderBase : public Checked<InputError> {
     const bool ok = cls == H5T_INTEGER || (cls == H5T_FLOAT && std::is_floating_point_v<T>);
     if (!ok) fail(fmt::format("{} is not {}", where,
                               std::is_floating_point_v<T> ? "numeric" : "integer"));
-    const std::size_t total = elements(dims, where);
-    check_readable(dset, dims, total * std::max(sizeof(T), H5Tget_size(ftype.get())), where);
+    const std::size_t total = elements(dims, where), file_size = H5Tget_size(ftype.get());
+    if (file_size == 0) fail_call("H5Tget_size " + where);
+    const std::size_t memory = total * std::max(sizeof(T), file_size);  // HDF5 converts in place
+    if (memory > (std::size_t{1} << 34)) fail(fmt::format("{} declares {} bytes", where, memory));
+    check_readable(dset, dims, total * file_size, where);
     std::vector<T> v(total);
     if (total > 0)
       check(H5Dread(dset, H5Types<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
@@ -508,7 +511,7 @@ class ReaderBase : public Checked<InputError> {
     // In memory: the read buffer, and each value as a std::string.
     const std::size_t per_value = 2 * (size + 1) + sizeof(std::string);
     if (n > (std::size_t{1} << 30) / per_value) fail(fmt::format("{} declares {} strings of {} bytes", where, n, size));
-    check_readable(dset.get(), dims, n * per_value, where);
+    check_readable(dset.get(), dims, n * size, where);
     out.reserve(n);
     Handle mtype = memory_string_type(ftype.get(), size, where);
     std::vector<char> buf(n * (size + 1), '\0');

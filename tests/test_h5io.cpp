@@ -601,6 +601,19 @@ TEST_F(H5IoTest, LongAndUnicodeTextRoundTrips) {
   EXPECT_EQ(run_h5py(path), 0);
 }
 
+// Data that compresses extremely well is still read: 200 000 events of one kind (a string
+// dataset that deflates about 1000:1) are not mistaken for a forged size.
+TEST_F(H5IoTest, HighlyCompressibleDataRoundTrips) {
+  RunResult run = synthetic_run();
+  run.events.assign(200000, {1.0, "xi", 0, 1, true});
+  run.summary.stats.events_by_kind = {{"xi", 200000}};
+  const std::string path = file("events.h5");
+  ASSERT_NO_THROW(settle::data::write_hdf5(run, path));
+  EXPECT_LT(fs::file_size(path), 200000u);  // far less than one byte an event
+  const LoadedRun r = settle::data::read_hdf5(path);
+  expect_equal(run, r);
+}
+
 // A variable-length string is refused before it is read: reading one makes libhdf5 1.10.8
 // parse the global heap, which it does with an overlapping memcpy on a damaged file.
 TEST_F(H5IoTest, VariableLengthStringsAreRefused) {
