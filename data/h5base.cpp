@@ -105,6 +105,7 @@ Handle ReaderBase::open_file(const char* format, const char* version,
 #endif
   Handle file = open(H5Fopen(path_.c_str(), H5F_ACC_RDONLY, fapl.get()), H5Fclose, "H5Fopen");
   const hid_t f = file.get();
+  check(H5Fget_filesize(f, &file_size_), "H5Fget_filesize");
 
   const htri_t has_format = H5Aexists(f, "format");
   if (has_format < 0) fail_call("H5Aexists / attribute format");

@@ -282,7 +282,7 @@ class ReaderBase : public Checked<InputError> {
     if (H5Sget_simple_extent_npoints(space.get()) != 1) return false;
     const std::size_t size = fixed_string_size(ftype.get(), call);
     // (HDF5 reports an attribute's declared size as its storage, so this bounds it by the file.)
-    const hsize_t stored = std::min<hsize_t>(H5Aget_storage_size(attr), file_bytes(attr));
+    const hsize_t stored = std::min<hsize_t>(H5Aget_storage_size(attr), file_size_);
     if (stored < size) fail(fmt::format("{} declares {} bytes but the file holds {}", call, size, stored));
     Handle mtype = memory_string_type(ftype.get(), size, call);
     std::vector<char> buf(size + 1, '\0');
@@ -370,14 +370,6 @@ class ReaderBase : public Checked<InputError> {
     return static_cast<std::size_t>(total);
   }
 
-  // The size of the file that holds `obj` (0 when HDF5 cannot tell).
-  hsize_t file_bytes(hid_t obj) const {
-    Handle file(H5Iget_file_id(obj), H5Fclose);
-    hsize_t size = 0;
-    if (file.get() < 0 || H5Fget_filesize(file.get(), &size) < 0) return 0;
-    return size;
-  }
-
   // Refuse a dataset whose storage a damaged file has forged, before HDF5 allocates or reads
   // anything for it. settle writes every value
   // of a dataset into the file itself, contiguous or chunked along the first dimension (with
@@ -406,16 +398,15 @@ class ReaderBase : public Checked<InputError> {
       if (id != H5Z_FILTER_SHUFFLE && id != H5Z_FILTER_DEFLATE)
         fail(fmt::format("{} uses a filter settle does not write", where));
     }
-    const hsize_t file = file_bytes(dset);
-    const hsize_t stored = layout == H5D_CHUNKED ? chunk_bytes(dset, dcpl.get(), dims, bytes, file, where)
-                                                 : std::min<hsize_t>(H5Dget_storage_size(dset), file);
+    const hsize_t stored = layout == H5D_CHUNKED ? chunk_bytes(dset, dcpl.get(), dims, bytes, where)
+                                                 : std::min<hsize_t>(H5Dget_storage_size(dset), file_size_);
     if (bytes > (std::size_t{1} << 20) && bytes / 1100 > stored)
       fail(fmt::format("{} declares {} bytes but stores {}", where, bytes, stored));
   }
 
   // The bytes a chunked dataset stores, from its chunks (each checked; see check_readable).
   hsize_t chunk_bytes(hid_t dset, hid_t dcpl, const std::vector<hsize_t>& dims, std::size_t bytes,
-                      hsize_t file, const std::string& where) const {
+                      const std::string& where) const {
     std::vector<hsize_t> chunk(H5S_MAX_RANK, 0);
     const int rank = H5Pget_chunk(dcpl, H5S_MAX_RANK, chunk.data());
     if (rank < 0) fail_call("H5Pget_chunk " + where);
@@ -424,8 +415,7 @@ class ReaderBase : public Checked<InputError> {
     for (std::size_t i = 1; settles && i < dims.size(); ++i) settles = chunk[i] == dims[i];
     if (!settles) fail(fmt::format("{} has a chunk shape settle does not write", where));
     const hsize_t cells = (dims[0] + chunk[0] - 1) / chunk[0];
-    const std::size_t total = elements(dims, where);
-    if (total > 0 && cells > 0 && bytes / std::max<hsize_t>(cells, 1) > (std::size_t{1} << 28))
+    if (cells > 0 && bytes / cells > (std::size_t{1} << 28))
       fail(fmt::format("{} declares chunks of over 256 MiB", where));
     Handle space = open(H5Dget_space(dset), H5Sclose, "H5Dget_space " + where);
     hsize_t count = 0;
@@ -440,7 +430,7 @@ class ReaderBase : public Checked<InputError> {
       hsize_t size = 0;
       check(H5Dget_chunk_info_by_coord(dset, offset.data(), &mask, &addr, &size),
             "H5Dget_chunk_info_by_coord " + where);
-      if (addr == HADDR_UNDEF || size == 0 || size > file || addr > file - size)
+      if (addr == HADDR_UNDEF || size == 0 || size > file_size_ || addr > file_size_ - size)
         fail(fmt::format("{} chunk {} lies outside the file", where, c));
       spans.emplace_back(addr, size);
     }
@@ -556,6 +546,7 @@ class ReaderBase : public Checked<InputError> {
   }
 
   std::string noun_;
+  hsize_t file_size_ = 0;  // of the open file (open_file): what any stored size must fit in
 };
 
 }  // namespace settle::data::h5
