@@ -52,13 +52,14 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 add_library(settle_solver STATIC
   solver/hybrid.cpp
   solver/recorder.cpp
+  solver/sliding.cpp
   solver/cvodes_driver.cpp
   solver/fixed_step.cpp)
 target_include_directories(settle_solver PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(settle_solver PUBLIC
   SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
   SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
-  SUNDIALS::sunnonlinsolfixedpoint_shared)
+  SUNDIALS::sunnonlinsolfixedpoint_shared Eigen3::Eigen)
 
 # models/: plant, references, disturbances, controllers, closed loops.
 add_library(settle_models STATIC

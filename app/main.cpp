@@ -39,6 +39,10 @@ void print_summary(const RunResult& r) {
   fmt::print("status     {}  (t = {:.9g} of {:g} s)\n", settle::solver::to_string(r.summary.status),
              r.summary.t_end, sc.solver.t_final);
   if (!r.summary.message.empty()) fmt::print("           {}\n", r.summary.message);
+  // A run that reached t_final but cannot be trusted says so before any number.
+  for (const auto& s : r.summary.suspicions)
+    fmt::print("WARNING    suspect run: {} ({} time{}, first at t = {:.9g} s): {}\n", s.kind, s.count,
+               s.count == 1 ? "" : "s", s.t_first, s.detail);
   if (approach) {
     fmt::print("\nintegral of |s|  {:.9g} s   integral of u^2  {:.9g} 1/s   s(t_end) = {:.9g}\n",
                r.metrics.iae.at(0), r.metrics.isv_m.at(0),
@@ -75,9 +79,9 @@ void print_summary(const RunResult& r) {
              st.steps, st.rhs_evals, st.rhs_evals_jac, st.jac_evals, st.newton_iters,
              st.newton_conv_fails, st.err_test_fails, st.root_evals, st.reinits,
              st.ignored_redetections, st.samples);
-  if (st.sliding_entries > 0 || st.sliding_solves > 0)
-    fmt::print("sliding    {} entries onto a sign surface, {} equivalent-value solves{}\n", st.sliding_entries,
-               st.sliding_solves, st.side_cycles ? fmt::format(", {} side cycles at events", st.side_cycles) : "");
+  if (st.sliding_entries > 0 || st.sliding_solves > 0 || st.arrivals > 0)
+    fmt::print("sliding    {} entries onto a surface, {} weight solves, {} finite-time arrivals held{}\n", st.sliding_entries,
+               st.sliding_solves, st.arrivals, st.side_cycles ? fmt::format(", {} side cycles at events", st.side_cycles) : "");
   fmt::print("wall time  {:.3f} s (integration {:.3f} s)\n", r.wall_seconds, st.wall_seconds);
 }
 

@@ -118,6 +118,11 @@ class Writer : public WriterBase {
         // "true" when the run reached t_final (or its terminal root); a failed or interrupted
         // run keeps its trajectory up to t_end and says so here.
         {"complete", s.ok() ? "true" : "false"},
+        // "suspect" when the run reached its end but the solver found a reason not to trust
+        // it (an unsolvable sliding set, a cycle of modes, a burst of unlocated changes, ...);
+        // `suspicions` names each, one line ("" when "trusted").
+        {"trust", s.trusted() ? "trusted" : "suspect"},
+        {"suspicions", s.suspicion_report()},
         {"created_utc", iso8601_utc_now()},
     };
     for (const auto& [name, value] : strings) attr_string(f, name, value, "/");
@@ -218,6 +223,7 @@ class Writer : public WriterBase {
         {"sliding_entries", st.sliding_entries},
         {"sliding_solves", st.sliding_solves},
         {"side_cycles", st.side_cycles},
+        {"arrivals", st.arrivals},
     };
     for (const auto& [name, value] : counts)
       attr_scalar<std::int64_t>(g.get(), name, value, "/solver");

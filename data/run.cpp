@@ -26,14 +26,22 @@ class TrajectoryRecorder final : public solver::Observer {
     for (const auto& b : loop.signal_layout().blocks())
       tr_.signals.push_back({b.name, b.rows, b.cols, b.unit, b.description, {}});
     sig_.resize(loop.signal_layout().size());
+    vsig_.resize(sig_.size());
   }
-  void on_row(double t, const double* x, const double*, const int* sides, int kind) override {
+  void on_row(double t, const double* x, const double*, const solver::ModeView& mode, int kind) override {
     tr_.t.push_back(t);
     tr_.kind.push_back(static_cast<std::int8_t>(kind));
     const auto& sb = loop_.state_layout().blocks();
     for (std::size_t k = 0; k < sb.size(); ++k)
       tr_.states[k].data.insert(tr_.states[k].data.end(), x + sb[k].offset, x + sb[k].offset + sb[k].size());
-    loop_.signals(t, x, sides, sig_.data());
+    // While switches slide, every signal is its mean over the vertex modes (the torque a
+    // sampled loop applies on average as h -> 0, sign(s) as its weight lambda).
+    std::fill(sig_.begin(), sig_.end(), 0.0);
+    for (int v = 0; v < mode.vertices; ++v) {
+      loop_.signals(t, x, mode.vertex(v), vsig_.data());
+      const double w = mode.vertices == 1 ? 1.0 : mode.weights[v];
+      for (std::size_t i = 0; i < sig_.size(); ++i) sig_[i] += w * vsig_[i];
+    }
     const auto& gb = loop_.signal_layout().blocks();
     for (std::size_t k = 0; k < gb.size(); ++k)
       tr_.signals[k].data.insert(tr_.signals[k].data.end(), sig_.begin() + gb[k].offset,
@@ -43,7 +51,7 @@ class TrajectoryRecorder final : public solver::Observer {
  private:
   models::ClosedLoop& loop_;
   Trajectory& tr_;
-  std::vector<double> sig_;
+  std::vector<double> sig_, vsig_;
 };
 
 // The scalar approach-law system: the state s and the applied law s' at every row.
@@ -54,22 +62,33 @@ class ApproachRecorder final : public solver::Observer {
     if (sys_.twisting())
       tr_.states.push_back({"v", 1, 1, "1/s", "super-twisting integral state v, v' = -k2 sign(s)", {}});
     tr_.signals.push_back({"s_dot", 1, 1, "1/s", "s' = sat(u) + Delta (eq 44, after the output limit)", {}});
-    tr_.signals.push_back({"u", 1, 1, "1/s", "applied law sat(u(s)) (the output limit on the branch of the mode)", {}});
+    tr_.signals.push_back({"u", 1, 1, "1/s", "applied law sat(u(s)) (the output limit on the branch of the mode; its mean over the sliding modes)", {}});
     tr_.signals.push_back({"delta", 1, 1, "1/s", "disturbance Delta(t)", {}});
-    tr_.signals.push_back({"sign_s", 1, 1, "", "value of sign(s): the side, or the Filippov equivalent value while s slides", {}});
+    tr_.signals.push_back({"u_sq", 1, 1, "1/s^2", "u^2, the ISV integrand (its mean over the sliding modes: the chattering law's mean square)", {}});
+    tr_.signals.push_back({"sign_s", 1, 1, "", "value of sign(s): the side, or its mean over the sliding modes (the weight lambda) while s slides", {}});
   }
-  void on_row(double t, const double* x, const double*, const int* sides, int kind) override {
+  void on_row(double t, const double* x, const double*, const solver::ModeView& mode, int kind) override {
     tr_.t.push_back(t);
     tr_.kind.push_back(static_cast<std::int8_t>(kind));
     for (std::size_t i = 0; i < tr_.states.size(); ++i) tr_.states[i].data.push_back(x[i]);
-    double xd[2] = {0.0, 0.0};
-    sys_.rhs(t, x, sides, xd);
-    tr_.signals[0].data.push_back(xd[0]);
-    // While super-twisting holds s' = 0 the applied control is the equivalent -Delta.
-    tr_.signals[1].data.push_back(sys_.held(sides) ? -sys_.delta(t) : sys_.applied(x, sides));
+    double sdot = 0.0, u = 0.0, u_sq = 0.0, sign = 0.0;
+    for (int v = 0; v < mode.vertices; ++v) {
+      const int* sides = mode.vertex(v);
+      const double w = mode.vertices == 1 ? 1.0 : mode.weights[v];
+      double xd[2] = {0.0, 0.0};
+      sys_.rhs(t, x, sides, xd);
+      sdot += w * xd[0];
+      const double uv = sys_.input(t, x, sides);
+      u += w * uv;
+      u_sq += w * uv * uv;
+      // While super-twisting holds its set, sign(s) is its equivalent value Delta'/k2.
+      sign += w * (sys_.held(sides) ? sys_.delta_rate(t) / sys_.params().k2 : sys_.sign_value(sides));
+    }
+    tr_.signals[0].data.push_back(sdot);
+    tr_.signals[1].data.push_back(u);
     tr_.signals[2].data.push_back(sys_.delta(t));
-    tr_.signals[3].data.push_back(sys_.held(sides) ? sys_.delta_rate(t) / sys_.params().k2
-                                                   : sys_.switch_value(sides, sys_.root_sign()));
+    tr_.signals[3].data.push_back(u_sq);
+    tr_.signals[4].data.push_back(sign);
   }
 
  private:
@@ -116,6 +135,7 @@ RunResult simulate(const Scenario& sc, const std::vector<models::Threshold>& thr
   models::LoopOptions lo;
   lo.power_zero_events = sc.power_zero_events;
   lo.thresholds = thresholds;
+  if (sc.arrival) lo.arrival_level = sc.arrival_level > 0 ? sc.arrival_level : 1e3 * sc.solver.atol;
   models::ClosedLoop loop(sc.plant, sc.reference, sc.disturbance,
                           models::make_controller(sc.controller, sc.plant.joints, lo), lo);
   TrajectoryRecorder rec(loop, run.trajectory);

@@ -172,6 +172,8 @@ const std::vector<KeyInfo>& schema() {
       {"solver.zeno_window", "double", "1e-9", "> 0", "time span of a Zeno burst [s]", "SOLVER.md item 3"},
       {"solver.max_wall_seconds", "double", "0", ">= 0", "wall-clock limit [s]; 0 = unlimited", "SOLVER.md"},
       {"solver.power_zero_events", "bool", "false", "", "restart at zero crossings of fractional-power arguments", "SOLVER.md item 2"},
+      {"solver.arrival", "bool", "true", "", "hold a finite-time arrival: once e1, e1' and the controller's s of a joint enter the arrival band, put the joint on e1 = e1' = 0 and evaluate its fractional powers there, if the field keeps it in the band to t_final (continuous mode; docs/sliding.md)", "issue 12, SOLVER.md item 2"},
+      {"solver.arrival_level", "double", "0 (= 1e3 atol)", ">= 0", "half-width of the arrival band in e1 [rad], e1' [rad/s] and s; 0 = 1e3 solver.atol, the smallest level whose crossing the integrator resolves before it crawls", "issue 12"},
   };
   return rows;
 }
@@ -864,6 +866,8 @@ void Loader::read_solver(Scenario& sc) {
     S.zeno_window = number("solver.zeno_window", d.zeno_window, gt(0));
     S.max_wall_seconds = number("solver.max_wall_seconds", d.max_wall_seconds, ge(0));
     sc.power_zero_events = boolean("solver.power_zero_events", false);
+    sc.arrival = boolean("solver.arrival", true);
+    sc.arrival_level = number("solver.arrival_level", 0.0, ge(0));
     std::string err;
     if (!S.IsValid(&err)) throw InputError(fmt::format("{}: solver: invalid options: {}", path_, one_line(err)));
   }

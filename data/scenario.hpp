@@ -38,6 +38,9 @@ struct Scenario {
   solver::Options solver;
   // Restart the integrator at zero crossings of fractional-power arguments (SOLVER.md 2).
   bool power_zero_events = false;
+  // Hold finite-time arrivals (issue 12) in a band of this half-width (0: 1e3 solver.atol).
+  bool arrival = true;
+  double arrival_level = 0.0;
   // The fully resolved scenario (every key, defaults filled in, overrides applied) as TOML.
   std::string resolved_toml;
   std::string source_path;

@@ -33,7 +33,7 @@ class Anftsmc final : public Controller {
     sg_e_ = sg.add("e", n_, 1, "rad", "ANFTSMC error e = q - q_r");
     sg_s_ = sg.add("s", n_, 1, "rad", "ANFTSMC surface s = e + k1 sig^lambda1(e) + k2 sig^lambda2(e')");
     sg_rho_ = sg.add("rho", 1, 1, "rad/s^2", "switching gain rho = k0-hat + k1-hat ||x|| + k2-hat ||x||^2");
-    sg_sign_ = sg.add("sign_s", n_, 1, "", "value of sign(s): the side, or the Filippov equivalent value while s_i slides");
+    sg_sign_ = sg.add("sign_s", n_, 1, "", "value of sign(s): the side, or its mean over the sliding modes (the weight lambda_i) while s_i slides");
     sg_sw_ = sg.add("tau_sw", n_, 1, "N m", "switching torque -M-hat rho sign(s)");
     sg_sdot_ = sg.add("s_dot", n_, 1, "rad/s", "s' = e' (1 + k1 lambda1 |e|^(lambda1-1)) + k2 lambda2 |e'|^(lambda2-1) e'', exact");
     r_sign_ = static_cast<int>(roots.specs.size());
@@ -57,9 +57,10 @@ class Anftsmc final : public Controller {
     s_.resize(n_); sign_.resize(n_); u_.resize(n_);
     for (int i = 0; i < n_; ++i) {
       s_[i] = e_[i] + k1 * sig(e_[i], l1) + k2 * sig(ed_[i], l2);
-      sign_[i] = c.loop->switch_value(sides, r_sign_ + i);
-      u_[i] = c.qr_dd[i] - sig(ed_[i], 2.0 - l2) * (1.0 + k1 * l1 * std::pow(std::abs(e_[i]), l1 - 1.0)) / (k2 * l2) -
-              rho_ * sign_[i];
+      sign_[i] = switch_sign(sides, r_sign_ + i);
+      // Held on its arrival point (e = e' = 0): sig^(2 - lambda2)(e') takes its value there, 0.
+      const double p = c.arrived[static_cast<std::size_t>(i)] ? 0.0 : sig(ed_[i], 2.0 - l2);
+      u_[i] = c.qr_dd[i] - p * (1.0 + k1 * l1 * std::pow(std::abs(e_[i]), l1 - 1.0)) / (k2 * l2) - rho_ * sign_[i];
     }
     tau_c.noalias() = c.M_hat * u_;
     tau_c += c.N_hat;
@@ -72,18 +73,31 @@ class Anftsmc final : public Controller {
     const double ns = s_.norm();
     for (int j = 0; j < 3; ++j) xdot[off_k_ + j] = p_.an_gamma[j] * ns * std::pow(xn_, j);
     sdot_.resize(n_);
+    edd_.resize(n_);
+    arrived_ = c.arrived;
     for (int i = 0; i < n_; ++i) {
       const double edd = c.qdd[i] - c.qr_dd[i];
+      edd_[i] = edd;
       sdot_[i] = ed_[i] * (1.0 + k1 * l1 * std::pow(std::abs(e_[i]), l1 - 1.0)) +
                  k2 * l2 * std::pow(std::abs(ed_[i]), l2 - 1.0) * edd;
     }
   }
 
-  void root_values(const LoopContext&, const double*, const int*, double* g) override {
-    for (int i = 0; i < n_; ++i) g[r_sign_ + i] = s_[i];
+  // A held joint's switch holds e' = 0: at e' = 0 the rate of s, k2 lambda2 |e'|^(lambda2-1) e'',
+  // no longer depends on the switch.
+  void root_values(const LoopContext& c, const double*, const int*, double* g) override {
+    for (int i = 0; i < n_; ++i) g[r_sign_ + i] = c.arrived[static_cast<std::size_t>(i)] ? ed_[i] : s_[i];
   }
   void root_rates(const LoopContext&, const double*, const int*, double* gdot) override {
-    for (int i = 0; i < n_; ++i) gdot[r_sign_ + i] = sdot_[i];
+    for (int i = 0; i < n_; ++i) gdot[r_sign_ + i] = arrived_[static_cast<std::size_t>(i)] ? edd_[i] : sdot_[i];
+  }
+
+  bool finite_time_arrival() const override { return true; }
+  double arrival_distance(int i) const override { return std::abs(s_[i]); }
+  double arrival_rate(int i, double e1d, double e1dd, const double*) const override {
+    const double k1 = p_.an_k1, k2 = p_.an_k2, l1 = p_.an_lambda1, l2 = p_.an_lambda2;
+    const double ed = -e1d, edd = -e1dd;  // e = q - q_r = -e1
+    return std::abs(ed * (1.0 + k1 * l1 * std::pow(std::abs(e_[i]), l1 - 1.0)) + k2 * l2 * std::pow(std::abs(ed), l2 - 1.0) * edd);
   }
 
   void signals(double* out) const override {
@@ -107,7 +121,8 @@ class Anftsmc final : public Controller {
   int n_;
   int off_k_ = 0, sg_e_ = 0, sg_s_ = 0, sg_rho_ = 0, sg_sign_ = 0, sg_sw_ = 0, sg_sdot_ = 0, r_sign_ = 0;
   double xn_ = 0.0, rho_ = 0.0;
-  VecN e_, ed_, s_, sign_, u_, tau_sw_, sdot_;
+  VecN e_, ed_, s_, sign_, u_, tau_sw_, sdot_, edd_;
+  std::array<bool, kMaxJoints> arrived_{};
 };
 
 }  // namespace

@@ -41,6 +41,7 @@ ApproachLawSystem::ApproachLawSystem(const ApproachParams& p) : p_(p) {
   if (p_.band > 0) {
     solver::RootSpec r{"band", 0, "|s| - band (reaching band, terminal)"};
     r.terminal = true;
+    r.plant = true;  // a level of the state: located between samples too
     root_band_ = static_cast<int>(roots_.size());
     roots_.push_back(r);
   }
@@ -68,7 +69,7 @@ double ApproachLawSystem::law(double s, double v, bool outer, double sign_s) con
 
 double ApproachLawSystem::unlimited(const double* x, const int* sides) const {
   const bool outer = root_xi_ >= 0 && sides[root_xi_] > 0;
-  return law(x[0], twisting() ? x[1] : 0.0, outer, switch_value(sides, root_sign()));
+  return law(x[0], twisting() ? x[1] : 0.0, outer, sign_value(sides));
 }
 
 double ApproachLawSystem::applied(const double* x, const int* sides) const {
@@ -97,22 +98,43 @@ double ApproachLawSystem::twisting_level(double t, const double* x) const {
   return p_.k2 * std::abs(x[0]) + 0.5 * w * w;
 }
 
+double ApproachLawSystem::input(double t, const double* x, const int* sides) const {
+  if (sampling_) return held_u_;
+  if (held(sides)) return -delta(t);
+  return applied(x, sides);
+}
+
 int ApproachLawSystem::rhs(double t, const double* x, const int* sides, double* xdot) {
   if (held(sides)) {  // s = s' = 0 held: s' = 0, v' = -k2 (Delta' / k2)
     xdot[0] = 0.0;
     xdot[1] = -delta_rate(t);
     return 0;
   }
-  xdot[0] = applied(x, sides) + delta(t);
-  if (twisting()) xdot[1] = -p_.k2 * switch_value(sides, root_sign());
+  xdot[0] = input(t, x, sides) + delta(t);
+  if (twisting()) xdot[1] = sampling_ ? 0.0 : -p_.k2 * sign_value(sides);
   return 0;
 }
 
 int ApproachLawSystem::quadrature_rhs(double t, const double* x, const int* sides, double* qdot) {
   qdot[0] = std::abs(x[0]);
-  const double u = held(sides) ? -delta(t) : applied(x, sides);
+  const double u = input(t, x, sides);
   qdot[1] = u * u;
   return 0;
+}
+
+void ApproachLawSystem::sample(double t, double* x, const int* sides, double h) {
+  // The limited law from the state at the sample (its branches settled from the state by the
+  // solver), held until the next one.
+  const bool was = sampling_;
+  sampling_ = false;
+  held_u_ = applied(x, sides);
+  sampling_ = was;
+  pending_v_ = twisting() ? -h * p_.k2 * sign_value(sides) : 0.0;
+}
+
+void ApproachLawSystem::sample_commit(double* x) {
+  if (twisting()) x[1] += pending_v_;
+  pending_v_ = 0.0;
 }
 
 void ApproachLawSystem::root_values(double t, const double* x, const int* sides, double* g) {

@@ -3,12 +3,17 @@
 // it is compared with, as a hybrid system for the solver, and the exact reaching time of each
 // law under Delta = 0 as a quadrature in closed form where one exists.
 //
-// Every sign(s) and sig^p(s) = |s|^p sign(s) reads sign(s) from one Filippov switch on g = s
-// (solver::RootSpec::filippov): off the surface it is the side, on it the equivalent value
-// that holds s' = 0. A continuous finite-time law (CFFOP, the power laws) is non-Lipschitz at
-// s = 0, and without the switch an integrator crawls there with ever smaller steps; with it the
-// run reaches s = 0 at a located event and stays there, and the discontinuous laws
-// (exponential, the super-twisting v') slide without chattering (SOLVER.md item 4).
+// Every sign(s) and sig^p(s) = |s|^p sign(s) reads sign(s) from one switch on g = s
+// (solver::RootSpec::filippov): off the surface it is the side; on it the solver combines the
+// two one-sided fields (sign = +1 and -1, each with its own output-limit branch) with the
+// weights that hold s' = 0. A continuous finite-time law (CFFOP, the power laws) is
+// non-Lipschitz at s = 0, and without the switch an integrator crawls there with ever
+// smaller steps; with it the run reaches s = 0 at a located event and stays there, and the
+// discontinuous laws (exponential, the super-twisting v') slide without chattering (SOLVER.md
+// item 4), even where the sign term alone exceeds the output limit.
+//
+// Sampled-data mode (SOLVER.md, "Sampled-data"): the law is computed at each sample from the
+// state, limited, and held; super-twisting's v advances by one explicit step of -k2 sign(s).
 #pragma once
 
 #include <vector>
@@ -32,6 +37,16 @@ class ApproachLawSystem final : public solver::HybridSystem {
   int quadrature_rhs(double t, const double* x, const int* sides, double* qdot) override;
   void root_values(double t, const double* x, const int* sides, double* g) override;
   void root_rates(double t, const double* x, const int* sides, double* gdot) override;
+  bool supports_sampling() const override { return true; }
+  void sample(double t, double* x, const int* sides, double h) override;
+  void sample_commit(double* x) override;
+  void set_held(bool on) override { sampling_ = on; }
+
+  // The input the system applies at (t, x) in the mode `sides`: the held sample, the
+  // equivalent -Delta while super-twisting holds its set, or the limited law.
+  double input(double t, const double* x, const int* sides) const;
+  // sign(s) in the mode: the side (0 at a sample taken exactly on s = 0).
+  double sign_value(const int* sides) const { return static_cast<double>(sides[root_sign()]); }
 
   // The unsaturated law u at (s, v) with the Xi branch and the value of sign(s) given.
   double law(double s, double v, bool outer, double sign_s) const;
@@ -44,7 +59,7 @@ class ApproachLawSystem final : public solver::HybridSystem {
   double delta_rate_bound() const;       // sup |Delta'|
   // Super-twisting's V = k2 |s| + (v + Delta)^2 / 2 (non-increasing under Delta = 0).
   double twisting_level(double t, const double* x) const;
-  bool held(const int* sides) const { return root_hold_ >= 0 && sides[root_hold_] < 0; }
+  bool held(const int* sides) const { return !sampling_ && root_hold_ >= 0 && sides[root_hold_] < 0; }
   const ApproachParams& params() const { return p_; }
   bool twisting() const { return p_.law == ReachingLaw::SuperTwisting; }
   int root_sign() const { return 0; }
@@ -57,6 +72,9 @@ class ApproachLawSystem final : public solver::HybridSystem {
   ApproachParams p_;
   std::vector<solver::RootSpec> roots_;
   int root_xi_ = -1, root_band_ = -1, root_sat_ = -1, root_hold_ = -1;
+  bool sampling_ = false;          // sampled-data: the input is the held sample
+  double held_u_ = 0.0;            // the held sample of the limited law
+  double pending_v_ = 0.0;         // super-twisting: v_{k+1} - v_k, applied at the next sample
 };
 
 // Exact time for the unsaturated nominal CFFOP law to take |s| from a down to b (a >= b >= 0):

@@ -2,7 +2,9 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <algorithm>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 #include "models/functions.hpp"
@@ -41,6 +43,10 @@ ClosedLoop::ClosedLoop(const PlantParams& plant, const ReferenceParams& ref,
   sig_tau_c_ = signals_.add("tau_c", n_, 1, "N m", "commanded torque (before saturation)");
   sig_tau_m_ = signals_.add("tau_m", n_, 1, "N m", "applied torque sat(tau_c) (eq 3, 11)");
   sig_dtau_ = signals_.add("delta_tau", n_, 1, "N m", "saturation depth tau_m - tau_c (eq 12)");
+  // Squares of the torques: recorded as their mean over the sliding modes, they are the ISV
+  // integrands of a sliding switch's chattering torque (the mean tau_m squared is not).
+  sig_tau_c_sq_ = signals_.add("tau_c_sq", n_, 1, "N^2 m^2", "tau_c^2 (the ISV(tau_c) integrand; its mean over the modes while a switch slides)");
+  sig_tau_m_sq_ = signals_.add("tau_m_sq", n_, 1, "N^2 m^2", "tau_m^2 (the ISV(tau_m) integrand; its mean over the modes while a switch slides)");
   sig_tau_d_ = signals_.add("tau_d", n_, 1, "N m", "external disturbance (eq 47)");
   sig_qdd_ = signals_.add("q_ddot", n_, 1, "rad/s^2", "true joint acceleration");
   sig_Fd_ = signals_.add("F_d", n_, 1, "rad/s^2",
@@ -56,8 +62,11 @@ ClosedLoop::ClosedLoop(const PlantParams& plant, const ReferenceParams& ref,
   root_coulomb_.assign(n_, -1);
   for (int i = 0; i < n_; ++i) {
     if (plant_.friction.coulomb[i] != 0.0 || plant_.friction_nominal.coulomb[i] != 0.0) {
-      solver::RootSpec r{"coulomb", i, "joint velocity (sign of Coulomb friction)"};
+      // A switch of the plant: sticking is sliding on q'_i = 0 (static friction up to f_c
+      // holds the joint while the other forces stay below it), located between samples too.
+      solver::RootSpec r{"coulomb", i, "joint velocity (sign of Coulomb friction; sticking slides on q' = 0)"};
       r.plant = true;
+      r.filippov = true;
       root_coulomb_[i] = roots_.add(r);
     }
   }
@@ -68,6 +77,14 @@ ClosedLoop::ClosedLoop(const PlantParams& plant, const ReferenceParams& ref,
     root_ref_ = roots_.add(r);
   }
   controller_->declare(states_, signals_, roots_);
+  if (controller_->finite_time_arrival() && opts_.arrival_level > 0) {
+    root_arrival_ = static_cast<int>(roots_.specs.size());
+    for (int i = 0; i < n_; ++i) {
+      solver::RootSpec r{"arrival", i, "max(|e1|, |e1'|, controller's |s|) / level - 1 (finite-time arrival band; held on e1 = e1' = 0)"};
+      r.hold = true;
+      roots_.add(r);
+    }
+  }
   root_thr_ = static_cast<int>(roots_.specs.size());
   for (const auto& th : opts_.thresholds) {
     const bool scalar = th.signal == "V1";
@@ -100,7 +117,7 @@ void ClosedLoop::initial_state(double t0, double* x) const {
 
 double ClosedLoop::coulomb_sign(int i, const int* sides) const {
   if (root_coulomb_[i] < 0) return 0.0;
-  return sides[root_coulomb_[i]] > 0 ? 1.0 : -1.0;
+  return switch_sign(sides, root_coulomb_[i]);
 }
 
 void ClosedLoop::plant_acceleration(double t, const VecN& q, const VecN& qd, const VecN& tau_m,
@@ -123,7 +140,6 @@ void ClosedLoop::evaluate(double t, const double* x, const int* sides, bool want
                           double* xdot) {
   const std::size_t nx = static_cast<std::size_t>(states_.size()), nr = roots_.specs.size();
   const bool same_point = cache_valid_ && cache_t_ == t && cache_held_ == held_ &&
-                          cache_epoch_ == sliding_epoch() &&
                           std::equal(x, x + nx, cache_x_.begin()) &&
                           std::equal(sides, sides + nr, cache_sides_.begin());
   if (same_point && (!want_derivs || cache_derivs_)) {
@@ -153,10 +169,10 @@ void ClosedLoop::evaluate_command(double t, const double* x, const int* sides) {
   const std::size_t nx = static_cast<std::size_t>(states_.size()), nr = roots_.specs.size();
   ctx_.t = t;
   ctx_.n = n_;
-  ctx_.loop = this;
   ctx_.q = Eigen::Map<const Eigen::VectorXd>(x + off_q_, n_);
   ctx_.qd = Eigen::Map<const Eigen::VectorXd>(x + off_qd_, n_);
   reference_.eval(t, ctx_.qr, ctx_.qr_d, ctx_.qr_dd, root_ref_ >= 0 && sides[root_ref_] > 0);
+  for (int i = 0; i < n_; ++i) ctx_.arrived[static_cast<std::size_t>(i)] = root_arrival_ >= 0 && sides[root_arrival_ + i] < 0;
   nominal_.mass(ctx_.q, ctx_.M_hat);
   nominal_.coriolis(ctx_.q, ctx_.qd, C_);
   nominal_.gravity(ctx_.q, G_);
@@ -178,7 +194,6 @@ void ClosedLoop::evaluate_command(double t, const double* x, const int* sides) {
   cache_valid_ = true;
   cache_t_ = t;
   cache_held_ = held_;
-  cache_epoch_ = sliding_epoch();
   cache_derivs_ = false;
   cache_x_.assign(x, x + nx);
   cache_sides_.assign(sides, sides + nr);
@@ -213,6 +228,13 @@ void ClosedLoop::root_values(double t, const double* x, const int* sides, double
     if (root_coulomb_[i] >= 0) g[root_coulomb_[i]] = ctx_.qd[i];
   }
   if (root_ref_ >= 0) g[root_ref_] = t - reference_.step_time();
+  if (root_arrival_ >= 0) {
+    for (int i = 0; i < n_; ++i) {
+      const double d = std::max({std::abs(ctx_.qr[i] - ctx_.q[i]), std::abs(ctx_.qr_d[i] - ctx_.qd[i]),
+                                 controller_->arrival_distance(i)});
+      g[root_arrival_ + i] = d / opts_.arrival_level - 1.0;
+    }
+  }
   VecN v;
   for (std::size_t k = 0; k < opts_.thresholds.size(); ++k) {
     const auto& th = opts_.thresholds[k];
@@ -226,7 +248,31 @@ void ClosedLoop::root_values(double t, const double* x, const int* sides, double
 
 void ClosedLoop::root_rates(double t, const double* x, const int* sides, double* gdot) {
   evaluate(t, x, sides, true, rates_xdot_.data());
+  for (std::size_t j = 0; j < roots_.specs.size(); ++j) gdot[j] = std::numeric_limits<double>::quiet_NaN();
+  for (int i = 0; i < n_; ++i)
+    if (root_coulomb_[i] >= 0) gdot[root_coulomb_[i]] = qdd_[i];  // g = q'_i
+  if (root_ref_ >= 0) gdot[root_ref_] = 1.0;                     // g = t - t_s
   controller_->root_rates(ctx_, x, sides, gdot);
+}
+
+bool ClosedLoop::arrive(int root, double t, double* x) {
+  const int i = root - root_arrival_;
+  if (root_arrival_ < 0 || i < 0 || i >= n_) return false;
+  VecN qr, qr_d, qr_dd;
+  reference_.eval(t, qr, qr_d, qr_dd, root_ref_ >= 0 && t >= reference_.step_time());
+  x[off_q_ + i] = qr[i];       // e1_i = 0
+  x[off_qd_ + i] = qr_d[i];    // e1'_i = 0
+  controller_->arrive(i, x);
+  cache_valid_ = false;
+  return true;
+}
+
+double ClosedLoop::hold_rate(int root, double t, const double* x, const int* sides, const double* xdot) {
+  const int i = root - root_arrival_;
+  if (root_arrival_ < 0 || i < 0 || i >= n_) return std::numeric_limits<double>::quiet_NaN();
+  evaluate(t, x, sides, false, nullptr);
+  const double e1d = ctx_.qr_d[i] - ctx_.qd[i], e1dd = ctx_.qr_dd[i] - xdot[off_qd_ + i];
+  return std::max({std::abs(e1d), std::abs(e1dd), controller_->arrival_rate(i, e1d, e1dd, xdot)}) / opts_.arrival_level;
 }
 
 void ClosedLoop::sample(double t, double* x, const int* sides, double h) {
@@ -275,6 +321,8 @@ void ClosedLoop::signals(double t, const double* x, const int* sides, double* ou
     out[sig_tau_c_ + i] = tau_c_[i];
     out[sig_tau_m_ + i] = tau_m_[i];
     out[sig_dtau_ + i] = tau_m_[i] - tau_c_[i];
+    out[sig_tau_c_sq_ + i] = tau_c_[i] * tau_c_[i];
+    out[sig_tau_m_sq_ + i] = tau_m_[i] * tau_m_[i];
     out[sig_tau_d_ + i] = tau_d[i];
     out[sig_qdd_ + i] = qdd_[i];
     out[sig_Fd_ + i] = Fd[i];

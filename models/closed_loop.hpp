@@ -3,6 +3,7 @@
 // loop assembles them (ARCHITECTURE.md).
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -24,9 +25,16 @@ struct LoopContext {
   MatN M_hat;                 // nominal inertia M-hat(q) = -B^{-1}
   VecN N_hat;                 // nominal N-hat(q, q') = C-hat q' + G-hat + f-hat_d q' + f-hat_s
   VecN qdd;                   // the true acceleration: valid in derivatives() only
-  // The loop itself, for the values of filippov switches: loop->switch_value(sides, root).
-  const solver::HybridSystem* loop = nullptr;
+  // Finite-time arrival held per joint (solver::RootSpec::hold): the joint sits on its
+  // equilibrium e1 = e1' = 0 with the controller's own states of it at 0, and every
+  // fractional power of those arguments takes its value there (0).
+  std::array<bool, kMaxJoints> arrived{};
 };
+
+// The value sign() takes on a switch root's side: +-1 (the solver evaluates a sliding switch
+// at both of its vertex modes, never in between), and 0 only where a digital controller
+// samples a plant switch that sticks on its surface (sign(0) = 0).
+inline double switch_sign(const int* sides, int root) { return static_cast<double>(sides[root]); }
 
 // Root declarations go through this: the controller gets back its first root index.
 struct RootTable {
@@ -55,8 +63,8 @@ class Controller {
   // Values of its own roots (after command()), written at g[first_root...].
   virtual void root_values(const LoopContext& c, const double* x, const int* sides,
                            double* g) = 0;
-  // Filippov roots (RootSpec::filippov): g' of each of its filippov roots, after
-  // derivatives() at the same point, written at g[first_root...].
+  // Switch roots (RootSpec::filippov): g' of each of its switch roots, after derivatives()
+  // at the same point, written at g[first_root...]; the others may stay NaN.
   virtual void root_rates(const LoopContext& c, const double* x, const int* sides, double* gdot) {}
   // Its declared signals from the last command()/derivatives(), written into the flat
   // signal vector.
@@ -65,6 +73,23 @@ class Controller {
   virtual bool estimate(VecN& F_hat) const { return false; }
   // The value of one of its vector signals ("e2", "s", "V1") after command(), for thresholds.
   virtual bool tracked(const std::string& name, VecN& v) const { return false; }
+  // --- finite-time arrival (issue 12) ---------------------------------------------------
+  // Whether joint i's equilibrium (e1 = e1' = 0, its own states of the joint at 0) is one its
+  // reduced dynamics reach in finite time through powers sig^p with p < 1. The loop then
+  // declares an arrival root per joint; while it holds, c.arrived[i] is set: the controller
+  // evaluates those powers at 0, and holds each of its switches of joint i on e1'_i = 0
+  // (g = e1'_i, rate e1''_i) rather than on its surface, whose rate no longer depends on the
+  // switch there.
+  virtual bool finite_time_arrival() const { return false; }
+  // How far joint i is from its arrival point in the controller's own arguments (|s_i|),
+  // after command(); the loop adds |e1_i| and |e1'_i|.
+  virtual double arrival_distance(int i) const { return 0.0; }
+  // Put its own states of joint i at the arrival point (the integral term I_i = 0).
+  virtual void arrive(int i, double* x) const {}
+  // |d/dt| of its own arrival arguments of joint i (|s_i'|) along the field xdot, given
+  // e1'_i and e1''_i, after command() at the same point.
+  virtual double arrival_rate(int i, double e1d, double e1dd, const double* xdot) const { return 0.0; }
+
   // Sampled-data mode: the increment of its own states over one period h, from the
   // derivatives xdot at the sample (after command() and derivatives()), written into dx at
   // its own indices. Return false to get explicit Euler on all of them.
@@ -79,6 +104,9 @@ class Controller {
 struct LoopOptions {
   bool power_zero_events = false;  // restart at zero crossings of fractional-power arguments
   std::vector<Threshold> thresholds;
+  // Half-width of the finite-time arrival band in e1 [rad], e1' [rad/s] and the controller's
+  // own arguments; 0: no arrival roots (data::simulate sets 1e3 atol, solver.arrival_level).
+  double arrival_level = 0.0;
 };
 
 class ClosedLoop final : public solver::HybridSystem {
@@ -100,6 +128,8 @@ class ClosedLoop final : public solver::HybridSystem {
   void sample(double t, double* x, const int* sides, double h) override;
   void sample_commit(double* x) override;
   void set_held(bool on) override { held_ = on; }
+  bool arrive(int root, double t, double* x) override;
+  double hold_rate(int root, double t, const double* x, const int* sides, const double* xdot) override;
 
   // --- recording
   const Layout& state_layout() const { return states_; }
@@ -135,12 +165,13 @@ class ClosedLoop final : public solver::HybridSystem {
   RootTable roots_;
   int off_q_ = 0, off_qd_ = 0;
   int sig_qr_ = 0, sig_qr_d_ = 0, sig_qr_dd_ = 0, sig_e1_ = 0, sig_e1d_ = 0, sig_tau_c_ = 0,
-      sig_tau_m_ = 0, sig_dtau_ = 0, sig_tau_d_ = 0, sig_Fd_ = 0, sig_Fhat_ = -1, sig_sat_ = 0,
+      sig_tau_m_ = 0, sig_dtau_ = 0, sig_tau_c_sq_ = 0, sig_tau_m_sq_ = 0, sig_tau_d_ = 0, sig_Fd_ = 0, sig_Fhat_ = -1, sig_sat_ = 0,
       sig_qdd_ = 0, sig_energy_ = 0;
   int root_sat_ = 0;                 // 2 per joint: upper, lower
   int root_ref_ = -1;                // step reference: t - step_time
   std::vector<int> root_coulomb_;    // per joint, -1 when no Coulomb friction
   int root_thr_ = -1;                // first threshold root
+  int root_arrival_ = -1;            // first arrival root (one per joint), -1 when none
   // Evaluation workspace (no allocation in the right-hand side).
   LoopContext ctx_;
   VecN tau_c_, tau_m_, tau_d_, qdd_;
@@ -157,7 +188,6 @@ class ClosedLoop final : public solver::HybridSystem {
   // root functions at the same (t, y) after each step; the controller runs once for both.
   bool cache_valid_ = false, cache_derivs_ = false, cache_held_ = false;
   double cache_t_ = 0.0;
-  unsigned long cache_epoch_ = 0;    // the sliding values' epoch (HybridSystem)
   std::vector<double> cache_x_, cache_xdot_;
   std::vector<int> cache_sides_;
 };

@@ -51,12 +51,10 @@ class CvodesRun {
     return static_cast<CvodesRun*>(ud)->rhs(t, y, yd);
   }
   static int fq_cb(realtype t, N_Vector y, N_Vector qd, void* ud) {
-    auto* self = static_cast<CvodesRun*>(ud);
-    if (!self->rec_.prepare(t, NV_DATA_S(y))) return 1;
-    return self->sys_.quadrature_rhs(t, NV_DATA_S(y), self->rec_.sides.data(), NV_DATA_S(qd));
+    return static_cast<CvodesRun*>(ud)->rec_.quadrature(t, NV_DATA_S(y), NV_DATA_S(qd));
   }
   static int g_cb(realtype t, N_Vector y, realtype* g, void* ud) {
-    static_cast<CvodesRun*>(ud)->rec_.masked_roots(t, NV_DATA_S(y), g);
+    static_cast<CvodesRun*>(ud)->rec_.cv_roots(t, NV_DATA_S(y), g);
     return 0;
   }
   static void err_cb(int code, const char* module, const char* function, char* msg, void* ud) {
@@ -73,11 +71,11 @@ class CvodesRun {
     if (stop_requested()) return -1;  // unrecoverable: CVode returns at once
     const double* x = NV_DATA_S(y);
     double* xd = NV_DATA_S(yd);
-    if (!rec_.prepare(t, x)) {  // sliding values not solvable here: a smaller step
+    const int r = rec_.rhs(t, x, xd);
+    if (r == 1 && rec_.any_sliding()) {  // sliding weights not solvable here: a smaller step
       sliding_fail_time_ = t;
       return 1;
     }
-    const int r = sys_.rhs(t, x, rec_.sides.data(), xd);
     if (r != 0) return r;
     for (std::size_t i = 0; i < nx_; ++i) {
       if (!std::isfinite(xd[i])) {
@@ -97,6 +95,8 @@ class CvodesRun {
   }
   void setup(double t0);
   void reinit(double t);
+  // The root functions CVODES watches change with the sliding set (one copy per vertex mode).
+  void roots_init();
   void accumulate_stats();
   std::string failure_message(int flag, double t);
 
@@ -111,6 +111,7 @@ class CvodesRun {
   SUNLinearSolver ls_ = nullptr;
   SUNNonlinearSolver nls_ = nullptr;
   std::vector<int> rootsfound_;
+  std::size_t ncv_ = 0;  // root functions CVODES currently watches
   long warnings_ = 0;
   std::string last_warning_, last_error_;
   long bad_component_ = -1;
@@ -143,10 +144,7 @@ void CvodesRun::setup(double t0) {
     if (!nls_) throw std::runtime_error("fixed-point nonlinear solver creation failed");
     check(CVodeSetNonlinearSolver(mem_, nls_), "CVodeSetNonlinearSolver");
   }
-  if (nr_ > 0) {
-    check(CVodeRootInit(mem_, static_cast<int>(nr_), g_cb), "CVodeRootInit");
-    check(CVodeSetNoInactiveRootWarn(mem_), "CVodeSetNoInactiveRootWarn");
-  }
+  roots_init();
   if (nq_ > 0) {
     q_ = N_VNew_Serial(static_cast<sunindextype>(nq_), ctx_);
     std::copy(rec_.q.begin(), rec_.q.end(), NV_DATA_S(q_));
@@ -154,6 +152,16 @@ void CvodesRun::setup(double t0) {
     check(CVodeQuadSStolerances(mem_, opts_.rtol, opts_.atol), "CVodeQuadSStolerances");
     check(CVodeSetQuadErrCon(mem_, SUNTRUE), "CVodeSetQuadErrCon");
   }
+}
+
+void CvodesRun::roots_init() {
+  const std::size_t n = rec_.num_cv_roots();
+  rootsfound_.assign(n, 0);
+  if (n == ncv_ && ncv_ > 0) return;
+  if (n == 0 && ncv_ == 0) return;
+  ncv_ = n;
+  check(CVodeRootInit(mem_, static_cast<int>(n), n > 0 ? g_cb : nullptr), "CVodeRootInit");
+  if (n > 0) check(CVodeSetNoInactiveRootWarn(mem_), "CVodeSetNoInactiveRootWarn");
 }
 
 void CvodesRun::accumulate_stats() {
@@ -183,6 +191,7 @@ void CvodesRun::reinit(double t) {
     std::copy(rec_.q.begin(), rec_.q.end(), NV_DATA_S(q_));
     check(CVodeQuadReInit(mem_, q_), "CVodeQuadReInit");
   }
+  roots_init();
   ++rec_.summary.stats.reinits;
 }
 
@@ -216,7 +225,6 @@ Summary CvodesRun::run() {
   nx_ = sys_.num_states();
   nq_ = sys_.num_quadratures();
   nr_ = sys_.roots().size();
-  rootsfound_.assign(nr_, 0);
   const bool sampled = opts_.mode == Mode::Sampled;
   if (sampled && !sys_.supports_sampling())
     throw std::runtime_error("this system does not support sampled-data mode");

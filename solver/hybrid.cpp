@@ -1,8 +1,10 @@
 // settle/solver: options, names, the side fixed point and the run summary.
 #include "solver/hybrid.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -79,8 +81,9 @@ bool Options::IsValid(std::string* error) const {
   return true;
 }
 
-void HybridSystem::root_rates(double, const double*, const int*, double*) {
-  throw std::logic_error("a system with filippov roots must implement root_rates()");
+void HybridSystem::root_rates(double, const double*, const int*, double* gdot) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::fill(gdot, gdot + roots().size(), nan);
 }
 
 void sides_from_state(HybridSystem& sys, double t, const double* x, std::vector<int>& sides,
@@ -96,6 +99,10 @@ void sides_from_state(HybridSystem& sys, double t, const double* x, std::vector<
     sys.root_values(t, x, sides.data(), g.data());
     bool changed = false;
     for (std::size_t i = 0; i < nr; ++i) {
+      if (specs[i].hold) {  // a mode the solver decides (free unless it holds)
+        if (sides[i] == 0) { sides[i] = 1; changed = true; }
+        continue;
+      }
       if (specs[i].latched && sides[i] == specs[i].latch_side) continue;
       const int s = side_of(specs[i], g[i]);
       if (s != sides[i]) { sides[i] = s; changed = true; }
@@ -114,6 +121,16 @@ std::string Summary::BriefReport() const {
     << stats.err_test_fails << " error-test failures, " << events.size() << " events, "
     << stats.reinits << " restarts";
   if (!message.empty()) o << "; " << message;
+  if (!trusted()) o << "; SUSPECT: " << suspicion_report();
+  return o.str();
+}
+
+std::string Summary::suspicion_report() const {
+  std::ostringstream o;
+  for (std::size_t i = 0; i < suspicions.size(); ++i) {
+    const auto& s = suspicions[i];
+    o << (i ? "; " : "") << s.kind << " (" << s.count << "x, first at t = " << s.t_first << " s: " << s.detail << ")";
+  }
   return o.str();
 }
 

@@ -14,6 +14,21 @@
 // field, e.g. tau_c jumping across a saturation edge when Xi switches branch) is switched too
 // and recorded as a jump event.
 //
+// Sliding (SOLVER.md item 4). Where the fields on the two sides of a located surface both
+// point into it, the trajectory stays on it (side 0). Its motion is Filippov's: the convex
+// combination of the one-sided fields that keeps g on the surface. With several surfaces
+// sliding at once the combination runs over the 2^k vertex modes (every sliding root at
+// +1 or -1), with product weights w_v = prod_a (1 + v_a lambda_a) / 2, lambda in (-1, 1)^k
+// solved so that every sliding g stays on its surface. Each vertex mode carries its own
+// sides for every other root: a saturation edge whose tau_c differs between the two signs
+// of a switch has one side per vertex, located per vertex. The system is therefore only ever
+// evaluated at sides +-1: the sliding value never enters the model, and any piecewise
+// function between the switch and the field (saturation, the Theta and Xi branches,
+// friction) takes its own branch at each vertex. This is the limit of the sampled-data loop
+// as h -> 0: the input chatters between the vertex values with the duty cycles w, so the
+// state follows the mean field and a quadrature such as the ISV the mean of the squares
+// (docs/sliding.md).
+//
 // The solver knows nothing about robots: it owns the sides, the event table and the
 // statistics, and drives CVODES (continuous and sampled-data modes) or a fixed-step
 // Euler/RK4 loop.
@@ -22,6 +37,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -49,14 +65,22 @@ struct RootSpec {
   // The side when g is exactly 0: the closed branch of the law (Theta and Xi take their inner
   // branch for |x| <= eps, the ASO is frozen for ||zeta|| <= zeta0, MODEL.md §4, §6, §8).
   int tie_side = +1;
-  // A sign() switch (SOLVER.md item 4): g is the switching function and the vector field
-  // depends on the side only through the value the system reads with switch_value(), and
-  // affinely. In continuous mode, where the field on both sides points into g = 0, the
-  // solver holds the trajectory on the surface: the side becomes 0 (sliding) and the value is
-  // the Filippov / equivalent value lambda in (-1, 1) that keeps g' = 0, solved jointly for
-  // every sliding root; the run leaves the surface when |lambda| reaches 1. Such a system
-  // must implement root_rates().
+  // A switch (SOLVER.md item 4): the field jumps across g = 0 (a sign() law, Coulomb
+  // friction), the system gives g's exact rate in root_rates(), and on its surface (|g| <=
+  // atol) the side is taken from the flow, not from the round-off sign of g. Any located
+  // root may slide when both one-sided fields point into its surface (see the header); a
+  // switch is one that is expected to, and whose rate is exact rather than a difference
+  // quotient.
   bool filippov = false;
+  // A finite-time arrival (issue 12): g < 0 is a small band around an equilibrium that the
+  // system reaches in finite time through non-Lipschitz powers (sig^p, p < 1), where an
+  // integrator would crawl with ever smaller steps. The side is a mode the solver decides, not
+  // the sign of g: +1 free; -1 held, in which the system evaluates those powers at their
+  // value on the equilibrium. When the run enters the band (a located crossing, or a start
+  // inside it) the solver asks the system to put the state on the equilibrium (arrive()),
+  // and holds if the field there keeps the state inside the band to the end of the run (to
+  // first order); it releases when g rises through 0. Continuous mode only.
+  bool hold = false;
 };
 
 // The side of a root whose value is g.
@@ -83,23 +107,23 @@ class HybridSystem {
   // Root function values for the given sides (a root may depend on other roots' sides).
   virtual void root_values(double t, const double* x, const int* sides, double* g) = 0;
 
-  // --- Filippov sliding (RootSpec::filippov) ------------------------------------------
-  // The time derivative g'_i along the vector field at (t, x, sides) of every filippov root
-  // (other entries are ignored). Called only for systems that declare filippov roots.
+  // --- sliding ---------------------------------------------------------------------
+  // The rates g'_i along the field at (t, x, sides) (sides all +-1: one vertex mode). Write
+  // the exact rate of every root the system can differentiate (at least every filippov
+  // root) and leave NaN where it cannot: the solver then takes a central difference of
+  // root_values() along the field. The default knows none.
   virtual void root_rates(double t, const double* x, const int* sides, double* gdot);
-  // The value a filippov root's sign() takes: its side, or lambda_i while it slides.
-  double switch_value(const int* sides, int i) const {
-    if (sides[i] != 0) return static_cast<double>(sides[i]);
-    const auto k = static_cast<std::size_t>(i);
-    return k < sliding_.size() ? sliding_[k] : 0.0;  // 0 before the solver set any value
+
+  // Finite-time arrival (RootSpec::hold): put x on the equilibrium of hold root `root` at t
+  // (the arguments of its powers exactly 0). False when the system cannot.
+  virtual bool arrive(int root, double t, double* x) { return false; }
+  // How fast hold root `root`'s g grows at (t, x) along the field xdot (the solver's, a
+  // sliding combination included) in the mode `sides`: the right derivative of g, which for
+  // a norm of the group's arguments at 0 is the norm of their rates. NaN: the solver takes a
+  // forward difference of root_values() along xdot instead.
+  virtual double hold_rate(int root, double t, const double* x, const int* sides, const double* xdot) {
+    return std::numeric_limits<double>::quiet_NaN();
   }
-  // Set by the solver before every evaluation while some root slides. The epoch changes with
-  // every call, so that a system caching its evaluations can tell two lambdas apart.
-  void set_sliding_values(const std::vector<double>& lambda) {
-    sliding_ = lambda;
-    ++sliding_epoch_;
-  }
-  unsigned long sliding_epoch() const { return sliding_epoch_; }
 
   // A discontinuity in time (a reference step at t_s) is a root t - t_s with a side like
   // any other: CVODES locates it exactly and the right-hand side stays left-continuous.
@@ -116,11 +140,10 @@ class HybridSystem {
   virtual void sample(double t, double* x, const int* sides, double h) {}
   // Write the pending controller update into x (called at the next sample, and at the end).
   virtual void sample_commit(double* x) {}
+  // In sample(), a plant root that slides (Coulomb friction sticking between samples) has
+  // side 0: the measured quantity is on its surface (q' = 0), and a digital controller reads
+  // sign(0) = 0 there.
   virtual void set_held(bool on) {}
-
- private:
-  std::vector<double> sliding_;
-  unsigned long sliding_epoch_ = 0;
 };
 
 // One recorded event.
@@ -132,11 +155,13 @@ struct Event {
                           // fixed-step branch change (no location)
   int side = 0;           // the side after the event (0: the root now slides)
   int old_side = 0;       // the side before it (0: the root was sliding and left)
+  int vertex = -1;        // while roots slide: the vertex mode whose side changed (a
+                          // saturation edge of one sign of the switch); -1: every mode
   std::vector<double> x;  // state at the event
 };
 
-// The kind an event is reported under: its root's kind, with "_slide" when a filippov root
-// starts to slide and "_leave" when it leaves the surface.
+// The kind an event is reported under: its root's kind, with "_slide" when a root starts to
+// slide and "_leave" when it leaves the surface.
 inline std::string event_kind(const RootSpec& r, const Event& e) {
   return r.kind + (e.side == 0 ? "_slide" : (e.old_side == 0 ? "_leave" : ""));
 }
@@ -199,11 +224,24 @@ struct Statistics {
   long reinits = 0;
   long ignored_redetections = 0;
   long samples = 0;
-  long sliding_entries = 0;    // filippov roots that started to slide
-  long sliding_solves = 0;     // equivalent-value solves (each costs k + 1 right-hand sides)
+  long sliding_entries = 0;    // roots that started to slide
+  long sliding_solves = 0;     // sliding weight solves (each costs 2^k vertex evaluations)
   long side_cycles = 0;        // events where the sides found no fixed point (see settle_all)
+  long arrivals = 0;           // finite-time arrivals held (RootSpec::hold)
   std::map<std::string, long> events_by_kind;
   double wall_seconds = 0.0;
+};
+
+// The mode at an output row: the sides, and while roots slide the vertex modes with their
+// weights. A quantity of the run at the row (a torque, a flag) is the weighted mean of its
+// values at the vertices; with nothing sliding there is one vertex, of weight 1.
+struct ModeView {
+  const int* sides = nullptr;         // every root's side; 0 for a sliding root
+  int vertices = 1;
+  const int* vertex_sides = nullptr;  // vertices x roots, row-major: all +-1
+  const double* weights = nullptr;    // vertices, summing to 1
+  std::size_t roots = 0;
+  const int* vertex(int v) const { return vertex_sides + static_cast<std::size_t>(v) * roots; }
 };
 
 // Receives every output row. kind: 0 = uniform output time, 1 = event (left limit, old
@@ -211,8 +249,17 @@ struct Statistics {
 class Observer {
  public:
   virtual ~Observer() = default;
-  virtual void on_row(double t, const double* x, const double* quad, const int* sides,
+  virtual void on_row(double t, const double* x, const double* quad, const ModeView& mode,
                       int kind) = 0;
+};
+
+// Why a run's answer cannot be trusted although it reached t_final (SOLVER.md item 4, issue
+// 12): each kind once, with how often and where it happened first.
+struct Suspicion {
+  std::string kind;    // "sliding_unsolved", "side_cycle", "unlocated_burst", "rate_by_difference", "sliding_limit"
+  long count = 0;
+  double t_first = 0.0;
+  std::string detail;  // one line: what happened first, and what it means
 };
 
 struct Summary {
@@ -223,10 +270,14 @@ struct Summary {
   std::vector<double> quad_end;
   std::vector<int> sides_end;
   std::vector<Event> events;
+  std::vector<Suspicion> suspicions;  // empty: nothing found that makes the answer suspect
   Statistics stats;
   Options options;
 
   bool ok() const { return status == Status::Ok || status == Status::Terminated; }
+  bool trusted() const { return suspicions.empty(); }
+  // One line naming every suspicion ("" when trusted).
+  std::string suspicion_report() const;
   std::string BriefReport() const;
 };
 

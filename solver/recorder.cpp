@@ -1,4 +1,11 @@
-// settle/solver: event bookkeeping shared by every integration mode.
+// settle/solver: event bookkeeping and the sliding field, shared by every integration mode.
+//
+// The modes. Nothing sliding: one mode, `sides`. k roots sliding (set_): 2^k vertex modes vs_,
+// every sliding root at +-1 by the bits of the vertex index and every other root with its own
+// side per vertex (solver/hybrid.hpp, docs/sliding.md). The field, the quadratures and the
+// observers' rows are the product-weight combinations of the vertex modes; CVODES watches
+// every root at every vertex, so a saturation edge that only one sign of a switch crosses is
+// located in that vertex alone.
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -10,220 +17,596 @@ namespace settle::solver {
 Recorder::Recorder(HybridSystem& sys, const Options& opts, Observer* obs)
     : sys_(sys), opts_(opts), obs_(obs) {}
 
+// --------------------------------------------------------------------------- modes ------
+
+bool Recorder::in_set(std::size_t j) const {
+  return std::find(set_.begin(), set_.end(), static_cast<int>(j)) != set_.end();
+}
+
+bool Recorder::masked(std::size_t j, const int* s) const {
+  const RootSpec& r = sys_.roots()[j];
+  return (r.latched && s[j] == r.latch_side) || (held && !r.plant);
+}
+
+bool Recorder::can_slide(std::size_t j) const {
+  const RootSpec& r = sys_.roots()[j];
+  if (r.latched || r.terminal || r.restart_only || r.hold) return false;
+  // Continuous mode: any surface. Sampled-data: the plant's own surfaces between samples
+  // (Coulomb friction sticks whatever the controller holds); the controller's switches take
+  // their branches from the state at the samples. Fixed-step: none (Simulink without
+  // zero-crossing detection).
+  if (opts_.mode == Mode::Continuous) return !held;
+  if (opts_.mode == Mode::Sampled) return held && r.plant;
+  return false;
+}
+
+void Recorder::sync_sides() {
+  for (std::size_t j = 0; j < nr_; ++j) sides[j] = vs(0)[j];
+  for (int j : set_) sides[static_cast<std::size_t>(j)] = 0;
+}
+
+ModeView Recorder::view() const {
+  ModeView m;
+  m.sides = sides.data();
+  m.vertices = nv_;
+  m.vertex_sides = vs_.data();
+  m.roots = nr_;
+  m.weights = nullptr;
+  return m;
+}
+
+void Recorder::record(double t, std::size_t j, int old_side, int new_side, bool located, int direction, int vertex) {
+  Event e;
+  e.t = t;
+  e.root = static_cast<int>(j);
+  e.direction = direction;
+  e.located = located;
+  e.side = new_side;
+  e.old_side = old_side;
+  e.vertex = vertex;
+  if (opts_.record_event_states) e.x = x;
+  summary.events.push_back(std::move(e));
+  ++summary.stats.events_by_kind[event_kind(sys_.roots()[j], summary.events.back())];
+  if (!located) record_unlocated(t);
+  if (static_cast<long>(summary.events.size()) >= opts_.max_events && summary.status == Status::Ok) {
+    summary.status = Status::EventLimit;
+    summary.message = "event limit of " + std::to_string(opts_.max_events) + " reached at t = " +
+                      std::to_string(t) + " (last: " + sys_.roots()[j].kind + ")";
+  }
+}
+
+void Recorder::record_unlocated(double t) {
+  // A burst of branch changes that no root located: in continuous mode a jump follows a
+  // located discontinuity, a few surfaces at a time; a hundred within a microsecond means
+  // the modes are being decided by round-off (SOLVER.md item 3, issue 12).
+  if (opts_.mode != Mode::Continuous) return;
+  recent_unlocated_.push_back(t);
+  while (recent_unlocated_.size() > static_cast<std::size_t>(opts_.zeno_events)) recent_unlocated_.pop_front();
+  if (recent_unlocated_.size() == static_cast<std::size_t>(opts_.zeno_events) &&
+      recent_unlocated_.back() - recent_unlocated_.front() <= 1e3 * opts_.zeno_window) {
+    suspect("unlocated_burst", t,
+            std::to_string(opts_.zeno_events) + " branch changes without a located crossing within " +
+                std::to_string(recent_unlocated_.back() - recent_unlocated_.front()) +
+                " s: the modes follow round-off, not the field");
+    recent_unlocated_.clear();
+  }
+}
+
+bool Recorder::switch_all(double t, std::size_t j, int s, bool located, int direction) {
+  bool any = false;
+  for (int v = 0; v < nv_; ++v) any = any || vs(v)[j] != s;
+  if (!any) return false;
+  const int old = vs(0)[j];
+  for (int v = 0; v < nv_; ++v) vs(v)[j] = s;
+  sync_sides();
+  sol_valid_ = false;
+  record(t, j, old, s, located, direction, -1);
+  return true;
+}
+
+void Recorder::suspect(const char* kind, double t, const std::string& detail) {
+  for (auto& s : summary.suspicions) {
+    if (s.kind == kind) { ++s.count; return; }
+  }
+  summary.suspicions.push_back({kind, 1, t, detail});
+}
+
+// ------------------------------------------------------------------------- start --------
+
 void Recorder::start(double t0) {
   t0_ = t0;
   k_out_ = 1;
-  x.assign(sys_.num_states(), 0.0);
+  nr_ = sys_.roots().size();
+  nx_ = sys_.num_states();
+  x.assign(nx_, 0.0);
   q.assign(sys_.num_quadratures(), 0.0);
   sys_.initial_state(t0, x.data());
-  sides.assign(sys_.roots().size(), 0);
-  sliding_.clear();
-  skip_.assign(sys_.roots().size(), 0);
-  lam_.assign(sys_.roots().size(), 0.0);
-  lam_good_.assign(sys_.roots().size(), 0.0);
-  lam_valid_ = false;
-  sides_from_state(sys_, t0, x.data(), sides, g_);
+  sides.assign(nr_, 0);
+  skip_.assign(nr_, 0);
+  set_.clear();
+  nv_ = 1;
+  sol_valid_ = false;
+  set_inexact_ = false;
   summary = Summary{};
   summary.options = opts_;
-  resolve_zero_sides(t0);
+  sides_from_state(sys_, t0, x.data(), sides, g_);
+  vs_ = sides;
+  // A root exactly on its surface at the start (q' = 0 at rest with Coulomb friction, s = 0
+  // for a baseline that starts on its surface) has no side yet: it slides when both sides
+  // point into the surface, else it takes the side the flow goes to.
+  sys_.root_values(t0, x.data(), vs(0), g_.data());
+  const std::vector<double> g0 = g_;
+  for (std::size_t i = 0; i < nr_; ++i) {
+    if (g0[i] != 0.0 || masked(i, vs(0)) || in_set(i)) continue;
+    if (can_slide(i) && try_slide(t0, {static_cast<int>(i)})) continue;
+    bool consistent[2];
+    side_consistency(t0, i, consistent);
+    const int to = consistent[0] && !consistent[1] ? 1 : (consistent[1] && !consistent[0] ? -1 : vs(0)[i]);
+    for (int v = 0; v < nv_; ++v) vs(v)[i] = to;  // the initial mode, not an event
+    sync_sides();
+    sol_valid_ = false;
+  }
   settle_all(t0);
+  // A start inside an arrival band (on the reference, with the integral states at 0).
+  sys_.root_values(t0, x.data(), vs(0), g_.data());
+  const std::vector<double> g1 = g_;
+  for (std::size_t i = 0; i < nr_; ++i)
+    if (sys_.roots()[i].hold && g1[i] < 0.0 && vs(0)[i] > 0) try_hold(t0, i);
 }
 
-void Recorder::resolve_zero_sides(double t0) {
-  // A root exactly on its surface at the start (q' = 0 at rest with Coulomb friction) has no
-  // side yet: take the side the flow goes to, by a short trial step with each candidate.
-  const auto& specs = sys_.roots();
-  sys_.root_values(t0, x.data(), sides.data(), g_.data());
-  std::vector<double> f(x.size()), xt(x.size()), gt(specs.size());
-  const double dt = 1e-8 * std::max(1.0, std::abs(t0));
-  for (std::size_t i = 0; i < specs.size(); ++i) {
-    if (g_[i] != 0.0 || (specs[i].latched && sides[i] == specs[i].latch_side)) continue;
-    if (specs[i].filippov && try_slide(t0, {static_cast<int>(i)})) {  // starts on the surface, held there
-      switch_side(t0, i, 0, true, 0);
-      rebuild_sliding();
-      ++summary.stats.sliding_entries;
-      continue;
-    }
-    for (int cand : {+1, -1}) {
-      std::vector<int> trial = sides;
-      trial[i] = cand;
-      if (sys_.rhs(t0, x.data(), trial.data(), f.data()) != 0) continue;
-      for (std::size_t k = 0; k < x.size(); ++k) xt[k] = x[k] + dt * f[k];
-      sys_.root_values(t0 + dt, xt.data(), trial.data(), gt.data());
-      if ((gt[i] > 0.0 ? 1 : -1) == cand && gt[i] != 0.0) { sides[i] = cand; break; }
-    }
-    // Neither side is consistent: the flow holds the surface (sticking) or does not leave
-    // it (a frozen ball): the tie side stays.
-  }
+// ------------------------------------------------------------------ arrival holds -------
+
+Recorder::Snapshot Recorder::snapshot() const {
+  return {x, sides, set_, nv_, vs_, summary.events.size(), summary.stats, summary.suspicions, set_inexact_};
 }
 
-void Recorder::rebuild_sliding() {
-  sliding_.clear();
-  const auto& specs = sys_.roots();
-  for (std::size_t i = 0; i < specs.size(); ++i)
-    if (specs[i].filippov && sides[i] == 0) sliding_.push_back(static_cast<int>(i));
-  lam_valid_ = false;
+void Recorder::restore(const Snapshot& s) {
+  x = s.x;
+  sides = s.sides;
+  set_ = s.set;
+  nv_ = s.nv;
+  vs_ = s.vs;
+  summary.events.resize(s.events);
+  summary.stats = s.stats;
+  summary.suspicions = s.suspicions;
+  set_inexact_ = s.inexact;
+  sol_valid_ = false;
 }
 
-bool Recorder::solve_lambda(double t, const double* xs, const std::vector<int>& set) {
-  const bool ok = solve_lambda_raw(t, xs, set);
-  // On failure the system keeps the last solved values, never a probe's.
-  if (ok) lam_good_ = lam_;
-  else sys_.set_sliding_values(lam_good_);
-  return ok;
-}
-
-bool Recorder::solve_lambda_raw(double t, const double* xs, const std::vector<int>& set) {
-  const std::size_t nr = sys_.roots().size(), k = set.size();
-  if (lam_good_.size() != nr) lam_good_.assign(nr, 0.0);
-  trial_sides_ = sides;
-  for (int i : set) trial_sides_[static_cast<std::size_t>(i)] = 0;
-  lam_.assign(nr, 0.0);
-  r0_.assign(nr, 0.0);
-  rj_.assign(nr, 0.0);
-  B_.assign(k * k, 0.0);
-  ++summary.stats.sliding_solves;
-  // g' is affine in lambda: g'(lambda) = r0 + B lambda, B's column j = g'(e_j) - g'(0).
-  sys_.set_sliding_values(lam_);
-  sys_.root_rates(t, xs, trial_sides_.data(), r0_.data());
-  for (std::size_t j = 0; j < k; ++j) {
-    lam_[static_cast<std::size_t>(set[j])] = 1.0;
-    sys_.set_sliding_values(lam_);
-    sys_.root_rates(t, xs, trial_sides_.data(), rj_.data());
-    lam_[static_cast<std::size_t>(set[j])] = 0.0;
-    for (std::size_t a = 0; a < k; ++a) {
-      const auto ia = static_cast<std::size_t>(set[a]);
-      B_[a * k + j] = rj_[ia] - r0_[ia];
+bool Recorder::try_hold(double t, std::size_t j) {
+  if (opts_.mode != Mode::Continuous || held) return false;
+  const Snapshot before = snapshot();
+  if (!sys_.arrive(static_cast<int>(j), t, x.data())) return false;
+  for (int v = 0; v < nv_; ++v) vs(v)[j] = -1;
+  sync_sides();
+  sol_valid_ = false;
+  settle_all(t);  // the group's switches slide on their held functions
+  // Consistent when the held field keeps the state in the band to t_final, to first order:
+  // g + g' (t_f - t) <= 0, with g' a forward difference along the field (g is a norm of the
+  // group's arguments, all 0 here, so a central one would see no slope).
+  bool ok = vs(0)[j] < 0;
+  if (ok) {
+    std::vector<double> F(nx_);
+    ok = rhs(t, x.data(), F.data()) == 0;
+    if (ok) {
+      gtmp_.resize(nr_);
+      sys_.root_values(t, x.data(), vs(0), gtmp_.data());
+      const double g0 = gtmp_[j];
+      double rate = sys_.hold_rate(static_cast<int>(j), t, x.data(), vs(0), F.data());
+      if (!std::isnan(rate)) {
+        // exact
+      } else {
+        double fn = 0.0;
+        for (double v : F) fn = std::max(fn, std::abs(v));
+        const double d = 1e-8 / (1.0 + fn);
+        xt_.resize(nx_);
+        for (std::size_t i = 0; i < nx_; ++i) xt_[i] = x[i] + d * F[i];
+        sys_.root_values(t + d, xt_.data(), vs(0), gtmp_.data());
+        rate = (gtmp_[j] - g0) / d;
+      }
+      ok = std::isfinite(rate) && g0 + std::max(0.0, rate) * (opts_.t_final - t) <= 0.0;
     }
   }
-  // B lambda = -r0 by Gaussian elimination with partial pivoting (k is the joint count).
-  std::vector<double> A = B_, b(k);
-  double scale = 0.0;
-  for (double v : A) scale = std::max(scale, std::abs(v));
-  // g' = -kappa g on the surface (drift stabilisation; g is at round-off where the run
-  // entered the surface, and stays there).
-  std::vector<double> gs;
-  if (opts_.sliding_stabilisation > 0) {
-    gs.assign(nr, 0.0);
-    sys_.set_sliding_values(lam_);
-    sys_.root_values(t, xs, trial_sides_.data(), gs.data());
+  if (!ok) {
+    restore(before);
+    return false;
   }
-  for (std::size_t a = 0; a < k; ++a) {
-    const auto ia = static_cast<std::size_t>(set[a]);
-    b[a] = -r0_[ia] - (gs.empty() ? 0.0 : opts_.sliding_stabilisation * gs[ia]);
-  }
-  if (!(scale > 0.0) || !std::isfinite(scale)) return false;
-  for (std::size_t c = 0; c < k; ++c) {
-    std::size_t p = c;
-    for (std::size_t r = c + 1; r < k; ++r)
-      if (std::abs(A[r * k + c]) > std::abs(A[p * k + c])) p = r;
-    if (!(std::abs(A[p * k + c]) > 1e-13 * scale)) return false;
-    if (p != c) {
-      for (std::size_t j = 0; j < k; ++j) std::swap(A[c * k + j], A[p * k + j]);
-      std::swap(b[c], b[p]);
-    }
-    for (std::size_t r = c + 1; r < k; ++r) {
-      const double m = A[r * k + c] / A[c * k + c];
-      for (std::size_t j = c; j < k; ++j) A[r * k + j] -= m * A[c * k + j];
-      b[r] -= m * b[c];
-    }
-  }
-  for (std::size_t c = k; c-- > 0;) {
-    double v = b[c];
-    for (std::size_t j = c + 1; j < k; ++j) v -= A[c * k + j] * b[j];
-    b[c] = v / A[c * k + c];
-  }
-  for (std::size_t a = 0; a < k; ++a) {
-    if (!std::isfinite(b[a])) return false;
-    lam_[static_cast<std::size_t>(set[a])] = b[a];
-  }
-  sys_.set_sliding_values(lam_);
+  Event e;
+  e.t = t;
+  e.root = static_cast<int>(j);
+  e.direction = -1;
+  e.side = -1;
+  e.old_side = 1;
+  if (opts_.record_event_states) e.x = x;
+  summary.events.insert(summary.events.begin() + static_cast<std::ptrdiff_t>(before.events), std::move(e));
+  ++summary.stats.events_by_kind[sys_.roots()[j].kind];
+  ++summary.stats.arrivals;
   return true;
+}
+
+// ----------------------------------------------------------------- the sliding field ----
+
+double Recorder::difference_rate(double t, const double* xs, const int* s, std::size_t j, const double* f) {
+  // d/dt g_j(t, x(t)) along f by a central difference: O(d^2) accurate, with d small against
+  // the time scale of x and below the 100 Hz period of any disturbance the models have.
+  double xn = 0.0, fn = 0.0;
+  for (std::size_t i = 0; i < nx_; ++i) {
+    xn = std::max(xn, std::abs(xs[i]));
+    fn = std::max(fn, std::abs(f[i]));
+  }
+  const double d = std::min(1e-7, 1e-5 * (1.0 + xn) / (1.0 + fn));
+  xt_.resize(nx_);
+  gtmp_.resize(nr_);
+  for (std::size_t i = 0; i < nx_; ++i) xt_[i] = xs[i] + d * f[i];
+  sys_.root_values(t + d, xt_.data(), s, gtmp_.data());
+  const double gp = gtmp_[j];
+  for (std::size_t i = 0; i < nx_; ++i) xt_[i] = xs[i] - d * f[i];
+  sys_.root_values(t - d, xt_.data(), s, gtmp_.data());
+  return (gp - gtmp_[j]) / (2.0 * d);
+}
+
+void Recorder::vertex_rates(double t, const double* xs, const std::vector<int>& set, const std::vector<int>& modes,
+                            int nv, std::vector<double>& rates, std::vector<double>* fields, bool* inexact) {
+  const std::size_t k = set.size();
+  rates.assign(static_cast<std::size_t>(nv) * k, 0.0);
+  if (fields) fields->resize(static_cast<std::size_t>(nv) * nx_);
+  std::vector<double> fbuf(fields ? 0 : nx_);
+  rtmp_.resize(nr_);
+  for (int v = 0; v < nv; ++v) {
+    const int* s = modes.data() + static_cast<std::size_t>(v) * nr_;
+    double* f = fields ? fields->data() + static_cast<std::size_t>(v) * nx_ : fbuf.data();
+    if (sys_.rhs(t, xs, s, f) != 0) {
+      std::fill(rates.begin(), rates.end(), std::numeric_limits<double>::quiet_NaN());
+      return;
+    }
+    std::fill(rtmp_.begin(), rtmp_.end(), std::numeric_limits<double>::quiet_NaN());
+    sys_.root_rates(t, xs, s, rtmp_.data());
+    for (std::size_t a = 0; a < k; ++a) {
+      const auto j = static_cast<std::size_t>(set[a]);
+      double r = rtmp_[j];
+      if (!std::isfinite(r)) {
+        r = difference_rate(t, xs, s, j, f);
+        if (inexact) *inexact = true;
+      }
+      rates[static_cast<std::size_t>(v) * k + a] = r;
+    }
+  }
+}
+
+SlideResult Recorder::solve_at(double t, const std::vector<int>& set, const std::vector<int>& modes, bool* inexact) {
+  const int k = static_cast<int>(set.size()), nv = 1 << k;
+  std::vector<double> rates;
+  vertex_rates(t, x.data(), set, modes, nv, rates, nullptr, inexact);
+  rv_ = rates;
+  // g' = -kappa g on the surfaces (drift stabilisation; g is at round-off where the run
+  // entered them, and stays there). A sliding root's g is the same in every vertex mode.
+  gtmp_.resize(nr_);
+  sys_.root_values(t, x.data(), modes.data() + static_cast<std::size_t>(nv - 1) * nr_, gtmp_.data());
+  double target[kMaxSliding];
+  for (int a = 0; a < k; ++a) target[a] = -opts_.sliding_stabilisation * gtmp_[static_cast<std::size_t>(set[static_cast<std::size_t>(a)])];
+  ++summary.stats.sliding_solves;
+  return solve_sliding(k, rates.data(), target);
 }
 
 bool Recorder::prepare(double t, const double* xs) {
-  if (sliding_.empty()) return true;
-  const std::size_t nx = x.size();
-  if (lam_valid_ && lam_t_ == t && std::equal(xs, xs + nx, lam_x_.begin())) return true;
-  lam_valid_ = false;
-  if (!solve_lambda(t, xs, sliding_)) return false;
-  lam_valid_ = true;
-  lam_t_ = t;
-  lam_x_.assign(xs, xs + nx);
-  return true;
+  if (set_.empty()) return true;
+  if (sol_valid_ && sol_t_ == t && std::equal(xs, xs + nx_, sol_x_.begin())) return sol_ok_;
+  const int k = static_cast<int>(set_.size());
+  vertex_rates(t, xs, set_, vs_, nv_, rv_, &fv_, nullptr);
+  gtmp_.resize(nr_);
+  sys_.root_values(t, xs, vs(nv_ - 1), gtmp_.data());  // the last vertex evaluated: cached
+  double target[kMaxSliding];
+  for (int a = 0; a < k; ++a) target[a] = -opts_.sliding_stabilisation * gtmp_[static_cast<std::size_t>(set_[static_cast<std::size_t>(a)])];
+  ++summary.stats.sliding_solves;
+  sol_ = solve_sliding(k, rv_.data(), target);
+  sol_ok_ = sol_.status == SlideSolve::Solved;
+  if (k >= 2 && sol_ok_ && !coupled_flagged_) coupled_check(t);
+  sol_valid_ = true;
+  sol_t_ = t;
+  sol_x_.assign(xs, xs + nx_);
+  return sol_ok_;
 }
 
-bool Recorder::try_slide(double t, const std::vector<int>& add) {
-  if (opts_.mode != Mode::Continuous || held || add.empty()) return false;
-  std::vector<int> set = sliding_;
-  set.insert(set.end(), add.begin(), add.end());
-  lam_valid_ = false;
-  const std::size_t k = set.size();
-  bool ok = solve_lambda(t, x.data(), set);
-  // Attractive on both sides (dg'/dlambda < 0: the + side pushes down, the - side up) and
-  // the equivalent value strictly inside (-1, 1) for every root of the set.
-  for (std::size_t a = 0; ok && a < k; ++a) {
-    ok = B_[a * k + a] < 0.0 && std::abs(lam_[static_cast<std::size_t>(set[a])]) < 1.0;
+void Recorder::coupled_check(double t) {
+  // With two or more switches sliding, the field is unique only where it is affine in their
+  // signs: then any chattering with the marginal duty cycles gives the same mean field.
+  // Where a piecewise function (a saturated input at some vertices) couples two signs, the
+  // mean field depends on how their chattering correlates, which the continuous model
+  // cannot know: product weights assume it independent (docs/sliding.md). The interaction
+  // terms are the Walsh coefficients of the vertex fields over sets of two or more signs.
+  const int k = static_cast<int>(set_.size());
+  double scale = 0.0, inter = 0.0;
+  for (double v : fv_) scale = std::max(scale, std::abs(v));
+  for (int S = 1; S < nv_; ++S) {
+    if (__builtin_popcount(static_cast<unsigned>(S)) < 2) continue;
+    for (std::size_t i = 0; i < nx_; ++i) {
+      double c = 0.0;
+      for (int v = 0; v < nv_; ++v) {
+        int sgn = 1;
+        for (int a = 0; a < k; ++a)
+          if ((S >> a) & 1) sgn *= vertex_side(v, a);
+        c += sgn * fv_[static_cast<std::size_t>(v) * nx_ + i];
+      }
+      inter = std::max(inter, std::abs(c) / nv_);
+    }
   }
-  if (!ok) {
-    lam_valid_ = false;
-    prepare(t, x.data());  // the old set's values again
-    return false;
+  if (inter > 1e-6 * scale) {
+    coupled_flagged_ = true;
+    suspect("sliding_coupled", t,
+            std::to_string(k) + " switches slide at once and their vertex fields are not affine in the signs (interaction " +
+                std::to_string(inter / scale) + " of the field): the mean field depends on how their chattering correlates; "
+                "product weights assume it independent");
   }
-  lam_valid_ = false;  // the caller switches the side; the set is rebuilt and re-solved
-  return true;
 }
 
-void Recorder::side_consistency(double t, std::size_t i, bool consistent[2]) {
-  // For sign(g_i) = +1 and -1 (others at their current sides and last solved values):
-  // does the field move g into that side?
-  std::vector<double> r(sys_.roots().size(), 0.0);
+int Recorder::rhs(double t, const double* xs, double* xdot) {
+  if (set_.empty()) return sys_.rhs(t, xs, vs(0), xdot);
+  if (!prepare(t, xs)) return 1;
+  std::fill(xdot, xdot + nx_, 0.0);
+  for (int v = 0; v < nv_; ++v) {
+    const double w = sol_.weights[v];
+    const double* f = fv_.data() + static_cast<std::size_t>(v) * nx_;
+    for (std::size_t i = 0; i < nx_; ++i) xdot[i] += w * f[i];
+  }
+  return 0;
+}
+
+int Recorder::quadrature(double t, const double* xs, double* qdot) {
+  if (set_.empty()) return sys_.quadrature_rhs(t, xs, vs(0), qdot);
+  if (!prepare(t, xs)) return 1;
+  const std::size_t nq = q.size();
+  std::fill(qdot, qdot + nq, 0.0);
+  qv_.resize(nq);
+  for (int v = 0; v < nv_; ++v) {
+    const int r = sys_.quadrature_rhs(t, xs, vs(v), qv_.data());
+    if (r != 0) return r;
+    for (std::size_t i = 0; i < nq; ++i) qdot[i] += sol_.weights[v] * qv_[i];
+  }
+  return 0;
+}
+
+void Recorder::cv_roots(double t, const double* xs, double* g) {
+  const bool solved = prepare(t, xs);
+  gtmp_.resize(nr_);
+  for (int v = 0; v < nv_; ++v) {
+    const int* s = vs(v);
+    sys_.root_values(t, xs, s, gtmp_.data());
+    double* gv = g + static_cast<std::size_t>(v) * nr_;
+    for (std::size_t j = 0; j < nr_; ++j) {
+      const RootSpec& r = sys_.roots()[j];
+      if (r.latched && s[j] == r.latch_side) gv[j] = r.latch_side;
+      else if ((held && !r.plant) || in_set(j)) gv[j] = 1.0;
+      else gv[j] = gtmp_[j];
+    }
+  }
+  // A sliding root leaves where its weight reaches 0 or 1 (or cannot be solved).
+  for (std::size_t a = 0; a < set_.size(); ++a)
+    g[static_cast<std::size_t>(nv_) * nr_ + a] = solved ? 1.0 - std::abs(sol_.lambda[static_cast<int>(a)]) : -1.0;
+}
+
+// ------------------------------------------------------------------ sliding set ---------
+
+void Recorder::settle_mode(double t, int* s, const std::vector<int>& set, bool keep_on_zero, bool skip_plant,
+                           std::vector<char>* changed) {
+  const auto& specs = sys_.roots();
+  g_.resize(nr_);
+  auto sliding = [&](std::size_t j) { return std::find(set.begin(), set.end(), static_cast<int>(j)) != set.end(); };
+  // A root may depend on other sides (saturation on the Theta/Xi branches): iterate to the
+  // fixed point; the dependencies are acyclic, so nr + 1 passes suffice.
+  for (std::size_t pass = 0; pass <= nr_ + 1; ++pass) {
+    sys_.root_values(t, x.data(), s, g_.data());
+    bool any = false;
+    for (std::size_t j = 0; j < nr_; ++j) {
+      if (sliding(j) || masked(j, s) || skip_[j] || specs[j].hold) continue;
+      if (skip_plant && specs[j].plant) continue;
+      // A switch on its surface (to atol) takes its side from the flow (settle_by_flow),
+      // not from the round-off sign of g.
+      if (specs[j].filippov && can_slide(j) && std::abs(g_[j]) <= opts_.atol) continue;
+      if (keep_on_zero && g_[j] == 0.0) continue;  // on the surface: keep the side it came from
+      const int ns = side_of(specs[j], g_[j]);
+      if (ns == s[j]) continue;
+      s[j] = ns;
+      any = true;
+      if (changed) (*changed)[j] = 1;
+    }
+    if (!any) return;
+  }
+}
+
+void Recorder::settle(double t, bool keep_on_zero, bool skip_plant) {
+  const std::vector<int> before = vs_;
+  for (int v = 0; v < nv_; ++v) settle_mode(t, vs(v), set_, keep_on_zero, skip_plant, nullptr);
+  if (vs_ == before) return;
+  sol_valid_ = false;
+  // One event per root that moved in every vertex mode alike, else one per vertex.
+  for (std::size_t j = 0; j < nr_; ++j) {
+    int moved = 0;
+    bool alike = true;
+    for (int v = 0; v < nv_; ++v) {
+      const std::size_t i = static_cast<std::size_t>(v) * nr_ + j;
+      if (vs_[i] != before[i]) ++moved;
+      alike = alike && vs_[i] == vs_[j] && before[i] == before[j];
+    }
+    if (moved == 0) continue;
+    if (moved == nv_ && alike) {
+      record(t, j, before[j], vs_[j], false, vs_[j], -1);
+      continue;
+    }
+    for (int v = 0; v < nv_; ++v) {
+      const std::size_t i = static_cast<std::size_t>(v) * nr_ + j;
+      if (vs_[i] != before[i]) record(t, j, before[i], vs_[i], false, vs_[i], v);
+    }
+  }
+  sync_sides();
+}
+
+void Recorder::side_consistency(double t, std::size_t j, bool consistent[2]) {
+  // With root j at +1 (then -1) in every vertex mode, its dependent sides settled, and the
+  // current sliding set at its weights: does the field move g_j into that side?
+  std::vector<double> w(static_cast<std::size_t>(nv_), 1.0 / nv_);
+  if (!set_.empty() && prepare(t, x.data()))
+    for (int v = 0; v < nv_; ++v) w[static_cast<std::size_t>(v)] = sol_.weights[v];
   for (int c = 0; c < 2; ++c) {
     const int cand = c == 0 ? 1 : -1;
-    trial_sides_ = sides;
-    trial_sides_[i] = cand;
-    sys_.set_sliding_values(lam_good_);
-    sys_.root_rates(t, x.data(), trial_sides_.data(), r.data());
-    consistent[c] = cand * r[i] > 0.0;
+    std::vector<int> modes = vs_;
+    for (int v = 0; v < nv_; ++v) {
+      int* s = modes.data() + static_cast<std::size_t>(v) * nr_;
+      s[j] = cand;
+      settle_mode(t, s, set_, true, false, nullptr);
+    }
+    std::vector<double> r;
+    vertex_rates(t, x.data(), {static_cast<int>(j)}, modes, nv_, r, nullptr, nullptr);
+    double rate = 0.0;
+    for (int v = 0; v < nv_; ++v) rate += w[static_cast<std::size_t>(v)] * r[static_cast<std::size_t>(v)];
+    consistent[c] = cand * rate > 0.0;
   }
-  sys_.set_sliding_values(lam_good_);
 }
 
-int Recorder::leaving_side(double t, std::size_t i) {
-  // The side the field goes to; when neither (or both) do, the side its last value reached.
-  bool consistent[2];
-  side_consistency(t, i, consistent);
-  if (consistent[0]) return 1;
-  if (consistent[1]) return -1;
-  return i < lam_good_.size() && lam_good_[i] < 0.0 ? -1 : 1;
+bool Recorder::try_slide(double t, const std::vector<int>& add, const std::vector<int>* dirs) {
+  if (add.empty()) return false;
+  for (int j : add)
+    if (in_set(static_cast<std::size_t>(j)) || !can_slide(static_cast<std::size_t>(j))) return false;
+  std::vector<int> set = set_;
+  set.insert(set.end(), add.begin(), add.end());
+  const int k = static_cast<int>(set.size());
+  if (k > kMaxSliding) {
+    suspect("sliding_limit", t, "more than " + std::to_string(kMaxSliding) +
+                                    " surfaces would slide at once; the extra ones cross instead");
+    return false;
+  }
+  const int nv = 1 << k;
+  // The enlarged vertex modes: vertex v extends old vertex (v mod nv_) by the new roots at
+  // the sides of its high bits; every other root then takes its side from its value there
+  // (tau_c jumps with the sign, so a saturation edge can be crossed at one vertex only).
+  std::vector<int> modes(static_cast<std::size_t>(nv) * nr_);
+  std::vector<std::vector<char>> changed(static_cast<std::size_t>(nv), std::vector<char>(nr_, 0));
+  for (int v = 0; v < nv; ++v) {
+    int* s = modes.data() + static_cast<std::size_t>(v) * nr_;
+    std::copy(vs(v % nv_), vs(v % nv_) + nr_, s);
+    for (std::size_t b = 0; b < add.size(); ++b)
+      s[static_cast<std::size_t>(add[b])] = vertex_side(v, static_cast<int>(set_.size() + b));
+    settle_mode(t, s, set, true, false, &changed[static_cast<std::size_t>(v)]);
+  }
+  bool inexact = false;
+  const SlideResult res = solve_at(t, set, modes, &inexact);
+  if (!res.attractive()) {
+    // Each new surface attracts on its own (its + side pushes g down and its - side up, the
+    // others at their current weights) but no consistent weights exist: the run will cross
+    // where it should slide.
+    if (res.status != SlideSolve::Solved) {
+      bool all_in = true;
+      for (std::size_t b = 0; b < add.size(); ++b) {
+        const int a = static_cast<int>(set_.size() + b);
+        double rp = 0.0, rm = 0.0;
+        for (int v = 0; v < nv; ++v) (vertex_side(v, a) > 0 ? rp : rm) += rv_[static_cast<std::size_t>(v * k + a)];
+        all_in = all_in && rp < 0.0 && rm > 0.0;
+      }
+      if (all_in)
+        suspect("sliding_unsolved", t,
+                std::string("the fields on both sides point into the surface(s) but the sliding weights are ") +
+                    to_string(res.status) + " (" + sys_.roots()[static_cast<std::size_t>(add[0])].kind + ")");
+    }
+    sol_valid_ = false;
+    return false;
+  }
+  // Commit: the new roots slide; the sides that moved at the new vertices are jumps.
+  std::vector<int> old_side(add.size());
+  for (std::size_t b = 0; b < add.size(); ++b) old_side[b] = vs(0)[static_cast<std::size_t>(add[b])];
+  set_ = set;
+  nv_ = nv;
+  vs_ = std::move(modes);
+  sol_valid_ = false;
+  for (std::size_t b = 0; b < add.size(); ++b) {
+    record(t, static_cast<std::size_t>(add[b]), old_side[b], 0, true, dirs ? (*dirs)[static_cast<std::size_t>(add[b])] : 0, -1);
+    ++summary.stats.sliding_entries;
+  }
+  for (int v = 0; v < nv; ++v)
+    for (std::size_t j = 0; j < nr_; ++j)
+      if (changed[static_cast<std::size_t>(v)][j]) record(t, j, -vs(v)[j], vs(v)[j], false, vs(v)[j], v);
+  if (inexact && !set_inexact_) {
+    set_inexact_ = true;
+    suspect("rate_by_difference", t,
+            "a surface without an exact rate slides (" + sys_.roots()[static_cast<std::size_t>(add[0])].kind +
+                "): its weights come from difference quotients");
+  }
+  sync_sides();
+  return true;
 }
 
-bool Recorder::settle_filippov_by_flow(double t) {
-  // A filippov root that is not sliding but sits on its surface to within atol (a located
-  // crossing, a start on the surface, several crossings at one instant) takes its side from
-  // the flow, not from the round-off sign of g: the side whose field moves g into it; both
-  // sides pointing in: slide if it can; both pointing out: keep the side it has. Continuous
-  // mode only: sampled-data and fixed-step runs take every branch from the state.
-  if (opts_.mode != Mode::Continuous) return false;
-  const auto& specs = sys_.roots();
-  g_.resize(specs.size());
+void Recorder::leave(double t, std::size_t a, int to, bool located) {
+  const auto j = static_cast<std::size_t>(set_[a]);
+  const int nvn = nv_ / 2;
+  std::vector<int> modes(static_cast<std::size_t>(nvn) * nr_);
+  for (int v = 0; v < nv_; ++v) {
+    if (vertex_side(v, static_cast<int>(a)) != to) continue;
+    const int low = v & ((1 << a) - 1), high = (v >> (a + 1)) << a;
+    std::copy(vs(v), vs(v) + nr_, modes.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(low | high) * nr_));
+  }
+  set_.erase(set_.begin() + static_cast<std::ptrdiff_t>(a));
+  nv_ = nvn;
+  vs_ = std::move(modes);
+  for (int v = 0; v < nv_; ++v) vs(v)[j] = to;
+  skip_[j] = 1;  // g is still at round-off: keep the side it leaves to at this instant
+  sol_valid_ = false;
+  set_inexact_ = false;
+  sync_sides();
+  record(t, j, 0, to, located, to, -1);
+}
+
+void Recorder::reconcile_sliding(double t) {
+  // After any switch the sliding set must still slide: solvable, attractive and every
+  // |lambda| < 1. A root that fails leaves (to the side its weight reached, or where the
+  // field goes), and the rest are checked again.
+  for (std::size_t pass = 0; pass <= nr_ && !set_.empty(); ++pass) {
+    const int k = static_cast<int>(set_.size());
+    const SlideResult res = solve_at(t, set_, vs_, nullptr);
+    int worst = -1, to = 1;
+    for (int a = 0; a < k && worst < 0; ++a) {
+      if (res.status != SlideSolve::Solved) {
+        // The field on the side whose rate leaves the surface; both pointing in but no
+        // weights: the set cannot be held, and the run says so.
+        double rp = 0.0, rm = 0.0;
+        for (int v = 0; v < nv_; ++v) (vertex_side(v, a) > 0 ? rp : rm) += rv_[static_cast<std::size_t>(v * k + a)];
+        if (rp < 0.0 && rm > 0.0)
+          suspect("sliding_unsolved", t,
+                  std::string("a sliding set lost its weights (") + to_string(res.status) + ") while its fields still point in (" +
+                      sys_.roots()[static_cast<std::size_t>(set_[static_cast<std::size_t>(a)])].kind + ")");
+        worst = a;
+        to = rp >= 0.0 ? 1 : -1;
+      } else if (!(std::abs(res.lambda[a]) < 1.0) || !(res.jacobian(a, a) < -1e-8 * res.rate_scale)) {
+        worst = a;
+        to = res.lambda[a] >= 0.0 ? 1 : -1;
+      }
+    }
+    if (worst < 0) return;
+    leave(t, static_cast<std::size_t>(worst), to, false);
+  }
+}
+
+bool Recorder::settle_by_flow(double t) {
+  // A switch that is not sliding but sits on its surface to within atol (a located crossing,
+  // a start on the surface, several crossings at one instant) takes its side from the flow:
+  // the side whose field moves g into it; both sides pointing in: slide if it can; both
+  // pointing out: keep the side it has.
   bool any = false;
-  for (std::size_t pass = 0; pass <= specs.size(); ++pass) {
-    masked_roots(t, x.data(), g_.data());
+  const auto& specs = sys_.roots();
+  for (std::size_t pass = 0; pass <= nr_; ++pass) {
+    g_.resize(nr_);
+    sys_.root_values(t, x.data(), vs(0), g_.data());
+    const std::vector<double> g = g_;
     bool changed = false;
-    for (std::size_t i = 0; i < specs.size(); ++i) {
-      if (!specs[i].filippov || sides[i] == 0 || !(std::abs(g_[i]) <= opts_.atol)) continue;
+    for (std::size_t j = 0; j < nr_; ++j) {
+      if (!specs[j].filippov || in_set(j) || !can_slide(j) || masked(j, vs(0)) || !(std::abs(g[j]) <= opts_.atol)) continue;
       bool consistent[2];  // +1 side, -1 side
-      side_consistency(t, i, consistent);
-      int to = sides[i];
+      side_consistency(t, j, consistent);
+      int to = vs(0)[j];
       if (consistent[0] && !consistent[1]) to = 1;
       else if (consistent[1] && !consistent[0]) to = -1;
-      else if (!consistent[0] && !consistent[1] && try_slide(t, {static_cast<int>(i)})) to = 0;
-      if (to == sides[i]) continue;
-      if (to == 0) ++summary.stats.sliding_entries;
-      switch_side(t, i, to, false, to == 0 ? 0 : to);
-      rebuild_sliding();
-      changed = any = true;
+      else if (!consistent[0] && !consistent[1] && try_slide(t, {static_cast<int>(j)})) {
+        changed = any = true;
+        continue;
+      }
+      if (switch_all(t, j, to, false, to)) changed = any = true;
     }
     if (!changed) return any;
   }
@@ -231,105 +614,23 @@ bool Recorder::settle_filippov_by_flow(double t) {
 }
 
 void Recorder::settle_all(double t) {
-  // The other sides, the sliding set and the filippov sides decided by the flow depend on one
-  // another (a sign switch moves tau_c across a saturation edge, which changes what the next
-  // switch can do): iterate to a fixed point, bounded.
-  std::vector<std::vector<int>> seen;
-  for (std::size_t pass = 0; pass <= 2 * sys_.roots().size() + 2; ++pass) {
-    const std::vector<int> before = sides;
+  // The other sides, the sliding set and the switches decided by the flow depend on one
+  // another: iterate to a fixed point, bounded.
+  std::vector<std::pair<std::vector<int>, std::vector<int>>> seen;
+  for (std::size_t pass = 0; pass <= 2 * nr_ + 2; ++pass) {
+    const auto before = std::make_pair(set_, vs_);
     settle(t, true, false);
     reconcile_sliding(t);
-    settle_filippov_by_flow(t);
-    if (sides == before) return;
-    // A cycle (a sign switch on its surface moving tau_c back and forth across a saturation
-    // edge): no consistent choice of sides exists at this instant. Stop on the sides whose
-    // continuous switches agree with their root values; the integrator resolves the rest by
-    // located crossings.
-    if (std::find(seen.begin(), seen.end(), sides) != seen.end()) break;
-    seen.push_back(sides);
+    settle_by_flow(t);
+    if (std::make_pair(set_, vs_) == before) return;
+    if (std::find(seen.begin(), seen.end(), std::make_pair(set_, vs_)) != seen.end()) break;
+    seen.push_back({set_, vs_});
   }
+  // No consistent choice of modes at this instant: stop on these, and say the run is suspect.
   ++summary.stats.side_cycles;
+  suspect("side_cycle", t, "the modes found no fixed point at an event; the fixed-point guard ended the cycle");
   settle(t, true, false);
   reconcile_sliding(t);
-}
-
-void Recorder::reconcile_sliding(double t) {
-  // After any switch the sliding set must still slide: solvable, attractive (B_ii < 0) and
-  // |lambda_i| < 1 for each of its roots. A root that fails leaves (an unlocated event, to
-  // the side its value reached, or where the field goes), and the rest are checked again.
-  for (std::size_t pass = 0; pass <= sys_.roots().size() && !sliding_.empty(); ++pass) {
-    lam_valid_ = false;
-    const bool ok = solve_lambda(t, x.data(), sliding_);
-    const std::size_t k = sliding_.size();
-    std::vector<std::pair<int, int>> leave;  // root, side
-    for (std::size_t a = 0; a < k; ++a) {
-      const auto i = static_cast<std::size_t>(sliding_[a]);
-      if (!ok) leave.emplace_back(sliding_[a], leaving_side(t, i));
-      else if (!(B_[a * k + a] < 0.0) || !(std::abs(lam_[i]) < 1.0)) leave.emplace_back(sliding_[a], lam_[i] >= 0.0 ? 1 : -1);
-    }
-    if (leave.empty()) return;
-    for (const auto& [i, to] : leave) switch_side(t, static_cast<std::size_t>(i), to, false, to);
-    rebuild_sliding();
-  }
-}
-
-void Recorder::masked_roots(double t, const double* xs, double* g) {
-  const auto& specs = sys_.roots();
-  const bool solved = prepare(t, xs);
-  sys_.root_values(t, xs, sides.data(), g);
-  for (std::size_t i = 0; i < specs.size(); ++i) {
-    if (specs[i].latched && sides[i] == specs[i].latch_side) g[i] = specs[i].latch_side;
-    else if (held && !specs[i].plant) g[i] = 1.0;
-    // A sliding root leaves when its equivalent value reaches +-1 (or cannot be solved).
-    else if (specs[i].filippov && sides[i] == 0) g[i] = solved ? 1.0 - std::abs(lam_[i]) : -1.0;
-  }
-}
-
-bool Recorder::switch_side(double t, std::size_t i, int s, bool located, int direction) {
-  if (sides[i] == s) return false;
-  lam_valid_ = false;  // the sliding values depend on every side
-  Event e;
-  e.old_side = sides[i];
-  e.side = s;
-  sides[i] = s;
-  e.t = t;
-  e.root = static_cast<int>(i);
-  e.direction = direction;
-  e.located = located;
-  if (opts_.record_event_states) e.x = x;
-  summary.events.push_back(std::move(e));
-  ++summary.stats.events_by_kind[event_kind(sys_.roots()[i], summary.events.back())];
-  if (static_cast<long>(summary.events.size()) >= opts_.max_events && summary.status == Status::Ok) {
-    summary.status = Status::EventLimit;
-    summary.message = "event limit of " + std::to_string(opts_.max_events) + " reached at t = " +
-                      std::to_string(t) + " (last: " + sys_.roots()[i].kind + ")";
-  }
-  return true;
-}
-
-void Recorder::settle(double t, bool keep_on_zero, bool skip_plant) {
-  const auto& specs = sys_.roots();
-  g_.resize(specs.size());
-  // A root may depend on other sides (saturation on the Theta/Xi branches): iterate to the
-  // fixed point; the dependencies are acyclic, so nr + 1 passes suffice.
-  for (std::size_t pass = 0; pass <= specs.size() + 1; ++pass) {
-    masked_roots(t, x.data(), g_.data());
-    bool changed = false;
-    for (std::size_t i = 0; i < specs.size(); ++i) {
-      if (specs[i].latched && sides[i] == specs[i].latch_side) continue;
-      if ((held && !specs[i].plant) || (skip_plant && specs[i].plant)) continue;
-      if (specs[i].filippov && (sides[i] == 0 || skip_[i])) continue;  // sliding / just left
-      // A filippov root on its surface (to atol) takes its side from the flow, not from the
-      // round-off sign of g (settle_filippov_by_flow); only continuous-mode events decide it.
-      if (specs[i].filippov && !held && opts_.mode == Mode::Continuous && std::abs(g_[i]) <= opts_.atol) continue;
-      if (keep_on_zero && g_[i] == 0.0) continue;  // on the surface: keep the side it came from
-      const int s = side_of(specs[i], g_[i]);
-      if (s == sides[i]) continue;
-      changed = true;
-      switch_side(t, i, s, false, s);
-    }
-    if (!changed) return;
-  }
 }
 
 void Recorder::zeno_check(double t) {
@@ -341,76 +642,124 @@ void Recorder::zeno_check(double t) {
     summary.message = "Zeno burst: " + std::to_string(opts_.zeno_events) + " events within " +
                       std::to_string(recent_.back() - recent_.front()) + " s before t = " +
                       std::to_string(t) + " (last: " +
-                      sys_.roots()[summary.events.back().root].kind + ")";
+                      sys_.roots()[summary.events.empty() ? 0 : summary.events.back().root].kind + ")";
   }
 }
 
 bool Recorder::handle_roots(double t, const int* found) {
   const auto& specs = sys_.roots();
-  const std::vector<int> old_sides = sides;
+  // The left limit's modes and weights (the last solved ones when they cannot be solved here).
+  prepare(t, x.data());
+  const std::vector<int> old_sides = sides, old_vs = vs_;
+  const int old_nv = nv_;
+  std::vector<double> old_w(static_cast<std::size_t>(nv_), 1.0);
+  if (!set_.empty())
+    for (int v = 0; v < nv_; ++v) old_w[static_cast<std::size_t>(v)] = sol_.weights.size() == nv_ ? sol_.weights[v] : 1.0 / nv_;
+  const SlideVec lam_event = sol_.lambda;
+  const std::vector<double> x_left = x;  // an arrival moves the state onto its equilibrium
+  skip_.assign(nr_, 0);
   bool changed = false, terminal = false;
-  // The sliding values at the event, for the exits and the left row (the last solved ones
-  // when they cannot be solved here).
-  if (!prepare(t, x.data())) lam_ = lam_good_;
-  const std::vector<double> lam_event = lam_;
-  skip_.assign(specs.size(), 0);
-  // Filippov roots crossing at this instant: tried as one set first (two s_i reaching 0
-  // together couple through the dynamics), then one by one.
-  std::vector<int> crossing;
-  for (std::size_t i = 0; i < specs.size(); ++i)
-    if (found[i] != 0 && specs[i].filippov && sides[i] != 0) crossing.push_back(static_cast<int>(i));
-  std::vector<char> slide(specs.size(), 0);
-  if (crossing.size() > 1 && try_slide(t, crossing)) {
-    for (int i : crossing) slide[static_cast<std::size_t>(i)] = 1;
-  } else {
-    for (int i : crossing) slide[static_cast<std::size_t>(i)] = try_slide(t, {i});
-  }
-  for (std::size_t i = 0; i < specs.size(); ++i) {
-    if (found[i] == 0) continue;
-    int d = found[i] > 0 ? 1 : -1;
-    int to = d;
-    if (specs[i].filippov && sides[i] == 0) {
-      to = std::isfinite(lam_event[i]) && lam_event[i] != 0.0 ? (lam_event[i] > 0.0 ? 1 : -1) : leaving_side(t, i);
-      d = to;                             // the direction g = s leaves in
-      skip_[i] = 1;                       // g = s is still at round-off: keep that side
-    } else if (slide[i]) {
-      to = 0;
-      ++summary.stats.sliding_entries;
+
+  // 1. Roots crossed at every vertex mode (one surface, common to all) and at some only (a
+  //    surface of one vertex's own, such as the saturation edge of one sign of a switch).
+  std::vector<int> candidates, cand_dir(nr_, 0), arrivals;
+  for (std::size_t j = 0; j < nr_; ++j) {
+    if (in_set(j)) continue;
+    if (specs[j].hold) {
+      // Into the band while free: try to hold (after the other roots); out of it while held:
+      // release. Anything else is the surface just handled.
+      int d = 0;
+      for (int v = 0; v < nv_ && d == 0; ++v) d = found[static_cast<std::size_t>(v) * nr_ + j];
+      if (d == 0) continue;
+      if (d < 0 && vs(0)[j] > 0) arrivals.push_back(static_cast<int>(j));
+      else if (d > 0 && vs(0)[j] < 0) { switch_all(t, j, 1, true, 1); changed = true; }
+      else ++summary.stats.ignored_redetections;
+      continue;
     }
-    if (switch_side(t, i, to, true, d)) {
-      if (specs[i].filippov) rebuild_sliding();
+    int nf = 0, dsum = 0;
+    for (int v = 0; v < nv_; ++v) {
+      const int f = found[static_cast<std::size_t>(v) * nr_ + j];
+      if (f != 0) { ++nf; dsum += f > 0 ? 1 : -1; }
+    }
+    if (nf == 0) continue;
+    if (nf == nv_ && std::abs(dsum) == nv_) {
+      const int d = dsum > 0 ? 1 : -1;
+      bool already = true;
+      for (int v = 0; v < nv_; ++v) already = already && vs(v)[j] == d;
+      if (already) { ++summary.stats.ignored_redetections; continue; }  // the surface just handled
+      if (can_slide(j)) {
+        candidates.push_back(static_cast<int>(j));
+        cand_dir[j] = d;
+        continue;
+      }
+      switch_all(t, j, d, true, d);
       changed = true;
-      terminal = terminal || specs[i].terminal;
-    } else {
-      ++summary.stats.ignored_redetections;  // the surface just handled, seen again
+      terminal = terminal || specs[j].terminal;
+      continue;
+    }
+    for (int v = 0; v < nv_; ++v) {
+      const int f = found[static_cast<std::size_t>(v) * nr_ + j];
+      if (f == 0) continue;
+      const int d = f > 0 ? 1 : -1;
+      if (vs(v)[j] == d) { ++summary.stats.ignored_redetections; continue; }
+      const int old = vs(v)[j];
+      vs(v)[j] = d;
+      record(t, j, old, d, true, d, v);
+      changed = true;
+      terminal = terminal || specs[j].terminal;
+    }
+    sync_sides();
+    sol_valid_ = false;
+  }
+  // 2. Sliding roots whose weight reached 0 or 1 leave to that side (highest index first:
+  //    a leave renumbers the vertices of the bits above it only).
+  for (std::size_t a = set_.size(); a-- > 0;) {
+    if (found[static_cast<std::size_t>(old_nv) * nr_ + a] == 0) continue;
+    const double lam = a < static_cast<std::size_t>(lam_event.size()) ? lam_event[static_cast<int>(a)] : 0.0;
+    leave(t, a, std::isfinite(lam) && lam < 0.0 ? -1 : 1, true);
+    changed = true;
+  }
+  // 3. Crossings that may slide: tried as one set first (two s_i reaching 0 together couple
+  //    through the dynamics), then one by one; the others cross.
+  if (!candidates.empty()) {
+    const bool together = candidates.size() > 1 && try_slide(t, candidates, &cand_dir);
+    for (int j : candidates) {
+      if (together || try_slide(t, {j}, &cand_dir)) { changed = true; continue; }
+      if (switch_all(t, static_cast<std::size_t>(j), cand_dir[static_cast<std::size_t>(j)], true, cand_dir[static_cast<std::size_t>(j)])) changed = true;
     }
   }
+  for (int j : arrivals)
+    if (try_hold(t, static_cast<std::size_t>(j))) changed = true;
   if (!changed) {
     zeno_check(t);  // re-detections count towards a burst too: each one costs a restart
     return false;
   }
   if (obs_) {
-    // Left limit: the state with the old modes (and the old sliding values).
-    sys_.set_sliding_values(lam_event);
-    obs_->on_row(t, x.data(), q.data(), old_sides.data(), 1);
+    ModeView m;
+    m.sides = old_sides.data();
+    m.vertices = old_nv;
+    m.vertex_sides = old_vs.data();
+    m.weights = old_w.data();
+    m.roots = nr_;
+    obs_->on_row(t, x_left.data(), q.data(), m, 1);
   }
-  lam_valid_ = false;
-  // Every other side (and a found one, should another side's switch move its surface) is
-  // checked against the new mode, and the sliding set against the new sides.
   settle_all(t);
-  skip_.assign(specs.size(), 0);
-  if (obs_) {
-    prepare(t, x.data());
-    obs_->on_row(t, x.data(), q.data(), sides.data(), 2);
-  }
+  skip_.assign(nr_, 0);
+  emit(t, 2);
   zeno_check(t);
   if (terminal && summary.status == Status::Ok) {
     summary.status = Status::Terminated;
-    summary.message = "terminal root " + specs[summary.events.back().root].kind + " at t = " +
-                      std::to_string(t);
+    for (auto it = summary.events.rbegin(); it != summary.events.rend(); ++it) {
+      if (specs[static_cast<std::size_t>(it->root)].terminal) {
+        summary.message = "terminal root " + specs[static_cast<std::size_t>(it->root)].kind + " at t = " + std::to_string(t);
+        break;
+      }
+    }
   }
   return true;
 }
+
+// --------------------------------------------------------------- sampled, fixed-step ----
 
 void Recorder::do_sample(double t, double h) {
   // Branches from the state, as a digital controller computes them; latches persist.
@@ -422,10 +771,16 @@ void Recorder::do_sample(double t, double h) {
   settle(t, false, true);
   held = was_held;
   sys_.set_held(was_held);
+  sync_sides();
   sys_.sample(t, x.data(), sides.data(), h);
+  sol_valid_ = false;
+  // The held input changed: the plant's sliding set and its switches on their surfaces again.
+  if (held) settle_all(t);
 }
 
 void Recorder::update_sides_fixed_step(double t) { settle(t, false, false); }
+
+// ------------------------------------------------------------------------- output -------
 
 double Recorder::next_output_time() const {
   if (opts_.output_dt <= 0) return opts_.t_final;
@@ -442,8 +797,15 @@ void Recorder::emit_output(double t) {
 
 void Recorder::emit(double t, int kind) {
   if (!obs_) return;
-  prepare(t, x.data());
-  obs_->on_row(t, x.data(), q.data(), sides.data(), kind);
+  ModeView m = view();
+  std::vector<double> w(static_cast<std::size_t>(nv_), 1.0 / nv_);
+  if (!set_.empty()) {
+    prepare(t, x.data());
+    if (sol_.weights.size() == nv_)
+      for (int v = 0; v < nv_; ++v) w[static_cast<std::size_t>(v)] = sol_.weights[v];
+  }
+  m.weights = w.data();
+  obs_->on_row(t, x.data(), q.data(), m, kind);
 }
 
 void Recorder::finish(double t) {

@@ -13,7 +13,7 @@ import numpy as np
 ROOT_STRINGS = [
     "format", "format_version", "settle_version", "git_revision", "scenario_name",
     "scenario_toml", "scenario_path", "mode", "method", "status", "status_message",
-    "created_utc",
+    "trust", "suspicions", "created_utc",
 ]
 ROOT_NUMBERS = ["rtol", "atol", "t_final", "step", "t_end", "wall_seconds"]
 SOLVER_COUNTS = [

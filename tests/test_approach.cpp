@@ -176,8 +176,9 @@ TEST(Saturation, EntryTimeMatchesAnalyticCrossing) {
 
 TEST(Quadratures, ExponentialLawIaeAndIsvMatchClosedForms) {
   // s' = -rho1 s - rho2 sign(s) from s0 > 0, Delta = 0: s = (s0 + c) e^{-rho1 t} - c with
-  // c = rho2 / rho1 until it reaches 0 at T = ln(1 + s0 / c) / rho1, then it slides (u = 0).
-  // IAE = s0 / rho1 - c T and ISV = integral of u^2 = rho1 s0^2 / 2 + rho2 s0 (the tuning
+  // c = rho2 / rho1 until it reaches 0 at T = ln(1 + s0 / c) / rho1, then it slides: u
+  // chatters between -rho2 and +rho2 with mean 0 (docs/sliding.md). IAE = s0 / rho1 - c T
+  // and ISV = integral of u^2 = rho1 s0^2 / 2 + rho2 s0 + rho2^2 (t_f - T) (the tuning
   // tests' analytic problem rests on these).
   ApproachParams p;
   p.law = settle::models::ReachingLaw::Exponential;
@@ -191,7 +192,7 @@ TEST(Quadratures, ExponentialLawIaeAndIsvMatchClosedForms) {
   const double c = p.rho2 / p.rho1, T = std::log(1.0 + p.s0 / c) / p.rho1;
   ASSERT_LT(T, 3.0);
   EXPECT_NEAR(sum.quad_end[0], p.s0 / p.rho1 - c * T, 1e-9);
-  EXPECT_NEAR(sum.quad_end[1], p.rho1 * p.s0 * p.s0 / 2 + p.rho2 * p.s0, 1e-9);
+  EXPECT_NEAR(sum.quad_end[1], p.rho1 * p.s0 * p.s0 / 2 + p.rho2 * p.s0 + p.rho2 * p.rho2 * (3.0 - T), 1e-9);
 }
 
 // --- the reaching-law library of the approach-law study (MODEL.md §12) ----------------------

@@ -82,6 +82,7 @@ RunResult synthetic_run() {
   st.sliding_entries = 23;
   st.sliding_solves = 24;
   st.side_cycles = 25;
+  st.arrivals = 26;
   st.samples = 5000000000L;  // needs 64 bits
   st.events_by_kind = {{"sat_upper", 1}, {"xi", 1}};
   st.wall_seconds = 0.75;
@@ -289,6 +290,8 @@ TEST_F(H5IoTest, RoundTripIsExact) {
       {"status", settle::solver::to_string(run.summary.status)},
       {"status_message", run.summary.message},
       {"complete", run.summary.ok() ? "true" : "false"},
+      {"trust", run.summary.trusted() ? "trusted" : "suspect"},
+      {"suspicions", run.summary.suspicion_report()},
   };
   for (const auto& [k, v] : expect_attrs) {
     ASSERT_TRUE(r.attributes.count(k)) << k;
@@ -330,6 +333,7 @@ TEST_F(H5IoTest, RoundTripIsExact) {
       {"sliding_entries", st.sliding_entries},
       {"sliding_solves", st.sliding_solves},
       {"side_cycles", st.side_cycles},
+      {"arrivals", st.arrivals},
   };
   for (const auto& [name, value] : counts) {
     H5T_class_t cls = H5T_NO_CLASS;

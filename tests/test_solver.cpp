@@ -28,7 +28,8 @@ class Ramp final : public HybridSystem {
   std::vector<RootSpec> specs_;
 };
 
-// x' = -side: a sliding surface the mode-locked field crosses back and forth (Zeno).
+// x' = -side: a sliding surface of a root that is not declared a switch and has no exact
+// rate (before issue 12 the mode-locked field crossed it back and forth: Zeno).
 class Chatter final : public HybridSystem {
  public:
   Chatter() { specs_ = {{"sign", 0, ""}}; }
@@ -39,6 +40,27 @@ class Chatter final : public HybridSystem {
   int rhs(double, const double*, const int* s, double* xd) override { xd[0] = -s[0]; return 0; }
   int quadrature_rhs(double, const double*, const int*, double*) override { return 0; }
   void root_values(double, const double* x, const int*, double* g) override { g[0] = x[0]; }
+  std::vector<RootSpec> specs_;
+};
+
+// x' = -sign(x) + 2 sign(y), y' = -2 sign(x) - sign(y): on every surface the two one-sided
+// fields agree in direction (a crossing, never sliding), and |x| + |y| falls at rate 2, so the
+// trajectory spirals into the origin at t = (|x0| + |y0|) / 2 through infinitely many
+// crossings: a genuine Zeno point.
+class Spiral final : public HybridSystem {
+ public:
+  Spiral() { specs_ = {{"x", 0, ""}, {"y", 1, ""}}; }
+  std::size_t num_states() const override { return 2; }
+  std::size_t num_quadratures() const override { return 0; }
+  const std::vector<RootSpec>& roots() const override { return specs_; }
+  void initial_state(double, double* x) const override { x[0] = 1.0; x[1] = 0.5; }
+  int rhs(double, const double*, const int* s, double* xd) override {
+    xd[0] = -s[0] + 2.0 * s[1];
+    xd[1] = -2.0 * s[0] - s[1];
+    return 0;
+  }
+  int quadrature_rhs(double, const double*, const int*, double*) override { return 0; }
+  void root_values(double, const double* x, const int*, double* g) override { g[0] = x[0]; g[1] = x[1]; }
   std::vector<RootSpec> specs_;
 };
 
@@ -57,7 +79,7 @@ class SignSine final : public HybridSystem {
   const std::vector<RootSpec>& roots() const override { return specs_; }
   void initial_state(double, double* x) const override { x[0] = x0_; }
   int rhs(double t, const double*, const int* s, double* xd) override {
-    xd[0] = -switch_value(s, 0) + a_ * std::sin(t);
+    xd[0] = -s[0] + a_ * std::sin(t);
     return 0;
   }
   int quadrature_rhs(double, const double* x, const int*, double* q) override { q[0] = std::abs(x[0]); return 0; }
@@ -81,7 +103,7 @@ class SignGainStep final : public HybridSystem {
   const std::vector<RootSpec>& roots() const override { return specs_; }
   void initial_state(double, double* x) const override { x[0] = 0.0; }
   int rhs(double t, const double*, const int* s, double* xd) override {
-    xd[0] = -(s[1] > 0 ? 0.1 : 1.0) * switch_value(s, 0) + 0.5 * std::sin(t);
+    xd[0] = -(s[1] > 0 ? 0.1 : 1.0) * s[0] + 0.5 * std::sin(t);
     return 0;
   }
   int quadrature_rhs(double, const double*, const int*, double*) override { return 0; }
@@ -104,7 +126,7 @@ Options tight(double t_final) {
 class MaxAfter final : public Observer {
  public:
   explicit MaxAfter(double t0) : t0_(t0) {}
-  void on_row(double t, const double* x, const double*, const int*, int) override {
+  void on_row(double t, const double* x, const double*, const ModeView&, int) override {
     if (t > t0_) worst = std::max(worst, std::abs(x[0]));
     ++rows;
   }
@@ -183,15 +205,32 @@ TEST(Solver, SimultaneousRootsAreHandledTogether) {
 }
 
 TEST(Solver, ZenoBurstIsReportedNotHung) {
-  Chatter sys;
+  Spiral sys;
   Options o = quiet(5.0);
   const auto t0 = std::chrono::steady_clock::now();
   const auto s = integrate(sys, o);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(s.status, Status::Zeno) << s.message;
-  EXPECT_NEAR(s.t_end, 1.0, 1e-6);  // it reached the surface at t = 1, then chattered
+  EXPECT_NEAR(s.t_end, 0.75, 1e-6);  // |x| + |y| = 1.5 - 2 t reaches 0 at t = 0.75
   EXPECT_NE(s.message.find("Zeno"), std::string::npos);
   EXPECT_LT(wall, 30.0);
+}
+
+TEST(Solver, AnySurfaceBothFieldsPointIntoSlides) {
+  // x' = -side from x(0) = 1: the root is not declared a switch and has no exact rate, but
+  // both one-sided fields point into x = 0 from t = 1 on: it slides there (weights from a
+  // difference quotient of the root along each field), where it used to go Zeno, and the
+  // run says its weights are inexact.
+  Chatter sys;
+  const auto s = integrate(sys, quiet(5.0));
+  ASSERT_EQ(s.status, Status::Ok) << s.message;
+  EXPECT_EQ(s.stats.sliding_entries, 1);
+  ASSERT_FALSE(s.events.empty());
+  EXPECT_NEAR(s.events[0].t, 1.0, 1e-9);
+  EXPECT_EQ(s.events[0].side, 0);
+  EXPECT_LT(std::abs(s.x_end[0]), 1e-9);
+  ASSERT_FALSE(s.trusted());
+  EXPECT_EQ(s.suspicions[0].kind, "rate_by_difference");
 }
 
 TEST(Filippov, SignLawReachesZeroAtTheAnalyticTimeAndStaysThere) {

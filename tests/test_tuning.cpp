@@ -4,8 +4,10 @@
 // The problem (tests/tuning/analytic.toml): the exponential reaching law
 // s' = -rho1 s - rho2 sign(s), s(0) = s0 = 2, rho2 = 1, tuned in rho1. In closed form (checked
 // against the simulation in Quadratures.ExponentialLawIaeAndIsvMatchClosedForms)
-//   IAE(rho1) = s0/rho1 - rho2/rho1^2 ln(1 + rho1 s0/rho2),   ISV(rho1) = rho1 s0^2/2 + rho2 s0,
-// and the objective J = IAE/IAE(1) + 0.25 ISV/ISV(1) has one minimum, found here by golden
+//   IAE(rho1) = s0/rho1 - rho2/rho1^2 ln(1 + rho1 s0/rho2),
+//   ISV(rho1) = rho1 s0^2/2 + rho2 s0 + rho2^2 (t_f - T(rho1)),  T = ln(1 + rho1 s0/rho2)/rho1
+// (the last term: while it slides, u chatters between -rho2 and +rho2, docs/sliding.md),
+// and the objective J = IAE/IAE(1) + 0.4 ISV/ISV(1) has one minimum, found here by golden
 // section on the closed form, independently of settle.
 #include <gtest/gtest.h>
 
@@ -33,10 +35,11 @@ using settle_test::bin;
 using settle_test::sh;
 using settle_test::slurp;
 
-constexpr double kS0 = 2.0, kRho2 = 1.0, kWisv = 0.25;
+constexpr double kS0 = 2.0, kRho2 = 1.0, kWisv = 0.4, kTf = 4.0;
 
 double iae(double r) { return kS0 / r - kRho2 / (r * r) * std::log(1 + r * kS0 / kRho2); }
-double isv(double r) { return r * kS0 * kS0 / 2 + kRho2 * kS0; }
+double reach(double r) { return std::log(1 + r * kS0 / kRho2) / r; }
+double isv(double r) { return r * kS0 * kS0 / 2 + kRho2 * kS0 + kRho2 * kRho2 * (kTf - reach(r)); }
 double J(double r) { return iae(r) / iae(1.0) + kWisv * isv(r) / isv(1.0); }
 
 double golden(const std::function<double(double)>& f, double a, double b) {
@@ -102,7 +105,7 @@ TEST_P(AnalyticOptimum, ReachesTheClosedFormOptimum) {
   const Spec spec = spec_of(f.name, analytic(f.algorithm));
   Evaluator ev(spec);
   ev.measure_start();
-  // The start is the normalisation: J(start) = 1 + 0.25.
+  // The start is the normalisation: J(start) = 1 + 0.4.
   ASSERT_EQ(ev.start_raw().size(), 2u);
   EXPECT_NEAR(ev.start_raw()[0], iae(1.0), 1e-8);
   EXPECT_NEAR(ev.start_raw()[1], isv(1.0), 4e-8);  // the quadratures at rtol 1e-10
@@ -133,7 +136,7 @@ INSTANTIATE_TEST_SUITE_P(
                "name = \"GN_CRS2_LM\"\npolish = \"LN_BOBYQA\"\nmax_evaluations = 100\npolish_evaluations = 40\n"
                "xtol_rel = 1e-7\nftol_rel = 1e-12\nseed = 7",
                2e-5},
-        Family{"GN_ISRES", "name = \"GN_ISRES\"\nmax_evaluations = 300\nseed = 3\nxtol_rel = 1e-7\nftol_rel = 1e-12", 2e-2, 1e-5},
+        Family{"GN_ISRES", "name = \"GN_ISRES\"\nmax_evaluations = 300\nseed = 3\nxtol_rel = 1e-7\nftol_rel = 1e-12", 2e-2, 3e-5},
         Family{"ceres_lm", "name = \"ceres_lm\"\nmax_evaluations = 400\nceres_iterations = 200\nxtol_rel = 1e-9\nftol_rel = 1e-12",
                2e-2, 1e-4},
         Family{"ceres_dogleg",
@@ -153,7 +156,7 @@ TEST(Tuning, TheStartPointReproducesTheNormalisationExactly) {
   ASSERT_FALSE(ev.history().empty());
   EXPECT_EQ(ev.history()[0].x, spec.start());
   EXPECT_EQ(ev.history()[0].raw, ev.start_raw());
-  EXPECT_EQ(ev.history()[0].objective, 1.25);
+  EXPECT_EQ(ev.history()[0].objective, 1.4);
 }
 
 TEST(Tuning, LeastSquaresResidualsSumToTheObjective) {
@@ -220,21 +223,23 @@ TEST(Tuning, ParameterConditionConstraint) {
 }
 
 TEST(Tuning, ParameterConditionSeesTheTuningSet) {
-  // rho1 > rho2 + 3 with tuning.set raising rho2 to 2: the condition reads the base with
-  // tuning.set, so the optimum moves to rho1 = 5 (the unconstrained one is below it).
-  const std::string c = "[[constraint]]\nkind = \"greater\"\nlhs = \"approach.rho1\"\nrhs = \"approach.rho2\"\nmargin = 3.0\n";
-  std::string text = analytic("name = \"LN_COBYLA\"\nmax_evaluations = 80\nxtol_rel = 1e-9", c);
+  // rho1 > rho2 + 5 with tuning.set raising rho2 to 2: the condition reads the base with
+  // tuning.set, so the optimum moves to rho1 = 7 (the unconstrained one is 6.06, below it;
+  // with rho2 = 1 the condition would allow rho1 = 6.06).
+  const std::string c = "[[constraint]]\nkind = \"greater\"\nlhs = \"approach.rho1\"\nrhs = \"approach.rho2\"\nmargin = 5.0\n";
+  // (ftol off: J is flat enough near 7 that COBYLA's default ftol_rel 1e-6 stops it early.)
+  std::string text = analytic("name = \"LN_COBYLA\"\nmax_evaluations = 80\nxtol_rel = 1e-9\nftol_rel = 0.0", c);
   text = std::regex_replace(text, std::regex("\"solver.t_final=4.0\""), "\"solver.t_final=4.0\", \"approach.rho2=2.0\"");
   const Spec spec = spec_of("greater_set", text);
   Evaluator ev(spec);
   ev.measure_start();
   run_tuning(spec, ev);
   ASSERT_NE(ev.best(), nullptr);
-  EXPECT_NEAR(ev.best()->x[0], 5.0, 1e-6);
+  EXPECT_NEAR(ev.best()->x[0], 7.0, 1e-6);
 }
 
 TEST(Tuning, ParetoSweepTracesTheFront) {
-  // lambda_k = k / 4, k = 1..3: each point minimises (1 - l) IAE/IAE0 + l 0.25 ISV/ISV0, whose
+  // lambda_k = k / 4, k = 1..3: each point minimises (1 - l) IAE/IAE0 + l 0.4 ISV/ISV0, whose
   // optimum is known in closed form; the points move along the front (IAE up, ISV down).
   const Spec spec = spec_of("pareto", analytic("name = \"LN_BOBYQA\"\nmax_evaluations = 40\nxtol_rel = 1e-7\nftol_rel = 1e-12"));
   Evaluator ev(spec);
@@ -378,7 +383,7 @@ TEST(Tuning, FailedSimulationIsRecordedAndPenalised) {
     if (e.status == EvalStatus::Ok) {
       EXPECT_LE(ev.best()->objective, e.objective);
     }
-  EXPECT_LT(ev.best()->objective, 1.25);
+  EXPECT_LT(ev.best()->objective, 1.4);
   // And the record keeps them.
   const fs::path rec = scratch("failing.h5");
   write_record(rec.string(), spec, ev, out, "complete", {});
@@ -464,21 +469,21 @@ TEST(TuneCli, BadTuningFilesAreOneLineErrors) {
       {"start outside", std::regex_replace(ok, std::regex("start = 1.0"), "start = 50.0"), "outside [0.1, 20]"},
       {"algorithm", std::regex_replace(ok, std::regex("LN_BOBYQA"), "LN_NEWUOA"), "algorithm.name: expected one of"},
       {"constraint with BOBYQA", analytic("name = \"LN_BOBYQA\"", "[[constraint]]\nkind = \"peak_error\"\nafter = 1.0\nmax = 0.1\n"), "takes bounds only"},
-      {"no weights", std::regex_replace(ok, std::regex("iae = 1.0\nisv = 0.25"), "iae = 0.0\nisv = 0.0"), "every weight is 0"},
+      {"no weights", std::regex_replace(ok, std::regex("iae = 1.0\nisv = 0.4"), "iae = 0.0\nisv = 0.0"), "every weight is 0"},
       {"syntax", "[tuning\nbase = 1", "TOML syntax error"},
       {"missing base", "[tuning]\nname = \"x\"\n", "tuning.base: missing (required)"},
       {"log scale", std::regex_replace(ok, std::regex("lower = 0.1"), "lower = -1.0"), "param.lower: expected > 0 with scale = \"log\""},
       {"a bound the scenario refuses",
        std::regex_replace(ok, std::regex("key = \"approach.rho1\"\nlower = 0.1\nupper = 20.0\nscale = \"log\"\nstart = 1.0"),
                           "key = \"approach.rho2\"\nlower = 0.0\nupper = 2.0"),
-       "bad.toml:11: param.lower: case \"base\" is refused at approach.rho2 = 0: "},
+       "bad.toml:13: param.lower: case \"base\" is refused at approach.rho2 = 0: "},
       {"two settling constraints",
        analytic("name = \"LN_COBYLA\"", "[[constraint]]\nkind = \"settling_time\"\nband = 0.1\nmax = 2.0\n"
                                         "[[constraint]]\nkind = \"settling_time\"\nband = 0.01\nmax = 3.0\n"),
        "constraint.kind: one settling_time constraint at most"},
       {"ceres without output rows", std::regex_replace(analytic("name = \"ceres_lm\""), std::regex("solver.output_rate=1024.0"), "solver.output_rate=0.0"),
        "algorithm.name: Ceres' residuals are taken on the uniform output rows"},
-      {"vector length", std::regex_replace(ok, std::regex("isv = 0.25"), "isv = [0.25, 1.0]"), "expected a weight or an array of 1"},
+      {"vector length", std::regex_replace(ok, std::regex("isv = 0.4"), "isv = [0.4, 1.0]"), "expected a weight or an array of 1"},
       {"gate", analytic("name = \"LN_BOBYQA\"", "[[constraint]]\nkind = \"verify\"\ncheck = \"reaching.theorem\"\n"),
        "constraint.check: \"reaching.theorem\" is not a verify check (did you mean reaching.theorem1?)"},
       {"part constraint", analytic("name = \"LN_COBYLA\"", "[[constraint]]\nkind = \"part\"\npart = \"itae\"\nmax = 1.0\n"),
@@ -704,7 +709,7 @@ TEST(TuneCli, FairCompareRanksOnTheHeldOutCasesAgainstOneReference) {
   EXPECT_NE(md.find("| 1.0000 |"), std::string::npos) << md;
   EXPECT_TRUE(fs::exists(out / "ranking.csv"));
   // A record of another recipe (other weights) is refused.
-  std::string tc = std::regex_replace(analytic(alg, validation), std::regex("isv = 0.25"), "isv = 0.5");
+  std::string tc = std::regex_replace(analytic(alg, validation), std::regex("isv = 0.4"), "isv = 0.5");
   const std::string c = write_file("fair_c.toml", tc);
   const std::string hc = scratch("fair_c.h5").string();
   ASSERT_EQ(sh(bin() + " tune " + c + " -o " + hc + " -q --no-figures").code, 0);

@@ -56,11 +56,13 @@ namespace {
 struct Signals {
   const data::Channel* e = nullptr;
   const data::Channel* u = nullptr;
+  const data::Channel* u_sq = nullptr;  // the mean square of u over the sliding modes
 };
 
 Signals signals_of(const Spec& spec, const data::RunResult& run) {
   const bool approach = spec.base.model == data::Model::ApproachLaw;
-  return {run.trajectory.find(approach ? "s" : "e1"), run.trajectory.find(approach ? "u" : spec.isv_of)};
+  const std::string u = approach ? "u" : spec.isv_of;
+  return {run.trajectory.find(approach ? "s" : "e1"), run.trajectory.find(u), run.trajectory.find(u + "_sq")};
 }
 
 const std::vector<double>& metric(const Spec& spec, const data::Metrics& m, const std::string& name) {
@@ -162,13 +164,15 @@ CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& 
   if (want_residuals) {
     // Residuals whose squares sum to the case's weighted normalised objective, by the
     // trapezoidal rule on the uniform output rows: sqrt(w |e| dt) for IAE, sqrt(w t |e| dt)
-    // for ITAE, sqrt(w dt) u for ISV, per joint and row.
+    // for ITAE, and for ISV sqrt(w dt) u and sqrt(w dt (mean(u^2) - u^2)), per joint and row
+    // (u is the mean over the sliding modes; the second residual carries the chattering's
+    // share of the ISV, 0 where nothing slides).
     std::vector<std::size_t> rows;
     // The uniform rows, with the start and end rows (kinds 0, 3, 4), once per time.
     for (std::size_t r = 0; r < tr.size(); ++r)
       if ((tr.kind[r] == 0 || tr.kind[r] == 3 || tr.kind[r] == 4) && (rows.empty() || tr.t[r] > tr.t[rows.back()]))
         rows.push_back(r);
-    if (!sig.e || !sig.u || rows.size() < 2) {
+    if (!sig.e || !sig.u || !sig.u_sq || rows.size() < 2) {
       out.message = fmt::format("case {}: the least-squares form needs uniform output rows (solver.output_rate > 0)", c.name);
       return out;
     }
@@ -185,7 +189,11 @@ CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& 
           const double e = std::abs(sig.e->data[at]);
           if (p.metric == "iae") out.residuals.push_back(std::sqrt(scale * e * dt));
           else if (p.metric == "itae") out.residuals.push_back(std::sqrt(scale * std::max(t, 0.0) * e * dt));
-          else out.residuals.push_back(std::sqrt(scale * dt) * sig.u->data[at]);
+          else {
+            const double u = sig.u->data[at];
+            out.residuals.push_back(std::sqrt(scale * dt) * u);
+            out.residuals.push_back(std::sqrt(scale * dt * std::max(0.0, sig.u_sq->data[at] - u * u)));
+          }
         }
       }
     }

@@ -986,7 +986,20 @@ CheckResult check_self_convergence(const Setup& S, const View& v, const Sim* tig
   return c;
 }
 
-CheckResult check_gap(const Setup& S, const View& v, const data::Scenario& sc, const Sim* rk4, const Sim* sampled) {
+// The h -> 0 limit of the sampled-data runs at h, h/2, h/4 per metric: Richardson for first
+// order (a zero-order hold errs by O(h)), L = 2 X(h/4) - X(h/2), with the last difference
+// |X(h/4) - X(h/2)| as its error estimate.
+struct Limit {
+  double value = NAN, error = NAN;
+};
+std::vector<Limit> sampled_limit(const std::vector<double>& x2, const std::vector<double>& x3) {
+  std::vector<Limit> out;
+  for (std::size_t i = 0; i < std::min(x2.size(), x3.size()); ++i) out.push_back({2.0 * x3[i] - x2[i], std::abs(x3[i] - x2[i])});
+  return out;
+}
+
+CheckResult check_gap(const Setup& S, const View& v, const data::Scenario& sc, const Sim* rk4, const Sim* sampled,
+                      const Sim* half, const Sim* quarter) {
   const std::string id = "numerics.fixed_step_gap", title = "the paper's 1 ms settings against the accurate run";
   if (sc.solver.mode != solver::Mode::Continuous)
     return na(id, title, fmt::format("the run is in {} mode; the gap is measured from a continuous run", solver::to_string(sc.solver.mode)));
@@ -1025,6 +1038,78 @@ CheckResult check_gap(const Setup& S, const View& v, const data::Scenario& sc, c
   c.status = ok ? Status::Pass : Status::Fail;
   c.explanation = ok ? "The 1 ms runs reproduce every metric of the accurate run within the accepted relative difference."
                      : "A 1 ms run differs from the accurate run by more than the accepted relative difference: results at the paper's fixed step are not trustworthy to that level.";
+  if (ok || !half || !quarter) return c;
+  // Before the 1 ms run is blamed: does the continuous run agree with the h -> 0 limit of the
+  // sampled-data loop? If not, the continuous run is the outlier (issue 12).
+  if (!half->ok() || !quarter->ok()) {
+    c.details["sampled_limit"] = {{"status", "a sampled-data run at h/2 or h/4 failed"}};
+    return c;
+  }
+  const data::Metrics& a = half->run.metrics;
+  const data::Metrics& b = quarter->run.metrics;
+  const data::Metrics& m = *v.metrics;
+  const double floor = 10.0 * sc.solver.atol * std::max(1.0, v.t_end - v.t0);
+  json rows = json::array();
+  double dev = 0;  // the continuous run's largest deviation from the limit, in units of its estimate
+  std::string dev_what;
+  auto add = [&](const char* name, const std::vector<double>& x2, const std::vector<double>& x3, const std::vector<double>& cont) {
+    const auto L = sampled_limit(x2, x3);
+    for (std::size_t i = 0; i < std::min(L.size(), cont.size()); ++i) {
+      const double scale = std::max(std::abs(L[i].value), floor);
+      // Outside three times the estimate (and the round-off floor) counts as a disagreement.
+      const double allowed = 3.0 * L[i].error + 1e-6 * scale;
+      const double d = std::abs(cont[i] - L[i].value);
+      rows.push_back({{"metric", name}, {"component", i + 1}, {"continuous", num(cont[i])}, {"limit", num(L[i].value)},
+                      {"estimate", num(L[i].error)}, {"h/2", num(x2[i])}, {"h/4", num(x3[i])}});
+      if (d / allowed > dev) { dev = d / allowed; dev_what = fmt::format("{}[{}]: continuous {} against the limit {} ± {}", name, i + 1, g6(cont[i]), g6(L[i].value), g6(3.0 * L[i].error)); }
+    }
+  };
+  add("IAE", a.iae, b.iae, m.iae);
+  add("ITAE", a.itae, b.itae, m.itae);
+  add("ISV_tau_m", a.isv_m, b.isv_m, m.isv_m);
+  add("ISV_tau_c", a.isv_c, b.isv_c, m.isv_c);
+  c.details["sampled_limit"] = {{"steps", {S.tol["gap.step"], S.tol["gap.step"] / 2, S.tol["gap.step"] / 4}}, {"metrics", rows},
+                                {"note", "Richardson for first order: limit = 2 X(h/4) - X(h/2), estimate |X(h/4) - X(h/2)|"}};
+  if (dev > 1.0) {
+    c.evidence += "; the continuous run is the outlier: " + dev_what;
+    c.explanation = "The continuous run disagrees with the h → 0 limit of the sampled-data runs (h, h/2, h/4) by more than three times "
+                    "that limit's error estimate: the accurate run itself is suspect here, so the gap says nothing about the 1 ms settings.";
+  } else {
+    c.evidence += "; the continuous run agrees with the sampled-data h → 0 limit";
+    c.explanation += " The continuous run agrees with the h → 0 limit of the sampled-data runs, so the gap is the 1 ms setting's.";
+  }
+  return c;
+}
+
+// numerics.trusted: what the solver itself found wrong with a run that reached its end.
+CheckResult check_trusted(const Setup& S, const data::RunResult& run) {
+  const std::string id = "numerics.trusted", title = "the hybrid solve's own account (sliding solves, mode cycles, located events)";
+  CheckResult c;
+  c.id = id;
+  c.title = title;
+  const auto& sus = run.summary.suspicions;
+  json list = json::array();
+  for (const auto& x : sus) list.push_back({{"kind", x.kind}, {"count", x.count}, {"t_first", x.t_first}, {"detail", x.detail}});
+  c.details = {{"suspicions", list}, {"sliding_entries", run.summary.stats.sliding_entries},
+               {"arrivals", run.summary.stats.arrivals}, {"side_cycles", run.summary.stats.side_cycles}};
+  c.measured = q(static_cast<double>(sus.size()), sus.empty() ? "none" : fmt::format("{} kind{}", sus.size(), sus.size() == 1 ? "" : "s"));
+  c.bound = q(0.0, "none");
+  if (sus.empty()) {
+    c.status = Status::Pass;
+    c.evidence = fmt::format("{} sliding entries, {} finite-time arrivals held, every mode change consistent",
+                             run.summary.stats.sliding_entries, run.summary.stats.arrivals);
+    c.explanation = "The solver found a consistent mode at every event and solved every sliding set it held.";
+    return c;
+  }
+  c.status = Status::Fail;
+  c.evidence = run.summary.suspicion_report();
+  const std::string first = sus.front().kind;
+  c.explanation = first == "sliding_unsolved" ? "A sliding set whose fields point into its surfaces had no consistent weights: the run crossed where it should slide, and its numbers cannot be trusted."
+                : first == "side_cycle" ? "The modes found no fixed point at an event and a guard ended the cycle: the run's branch choice there is arbitrary."
+                : first == "unlocated_burst" ? "A burst of branch changes without located crossings: the modes followed round-off, not the field."
+                : first == "sliding_coupled" ? "Several switches slid at once through a piecewise input that couples their signs: the sliding motion depends on how their chattering correlates, which no continuous model determines; the run assumes independent chattering."
+                : first == "rate_by_difference" ? "A surface without an exact rate slid: its weights come from difference quotients, accurate to about 1e-10 relative rather than to the tolerances."
+                : "The solver found a reason not to trust the run.";
   return c;
 }
 
@@ -1035,7 +1120,7 @@ const std::vector<std::string>& check_ids() {
   static const std::vector<std::string> ids = {
       "params.conditions", "switching.continuity", "reaching.theorem1", "lyapunov.inequality",
       "tracking.settling", "approach.theorem2", "aso.activity", "nn.health",
-      "chattering", "saturation", "numerics.self_convergence", "numerics.fixed_step_gap"};
+      "chattering", "saturation", "numerics.self_convergence", "numerics.fixed_step_gap", "numerics.trusted"};
   return ids;
 }
 
@@ -1107,12 +1192,11 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
     r.solver.mode = solver::Mode::RK4;
     r.solver.step = tol["gap.step"];
     launch("rk4 at the paper's step", r);
-    if (S.arm) {
-      data::Scenario s2 = sc;
-      s2.solver.mode = solver::Mode::Sampled;
-      s2.solver.step = tol["gap.step"];
-      launch("sampled-data at the paper's step", s2);
-    }
+    data::Scenario s2 = sc;
+    s2.solver.mode = solver::Mode::Sampled;
+    s2.solver.step = tol["gap.step"];
+    s2.solver.max_events = std::max<long>(s2.solver.max_events, static_cast<long>(20.0 * (s2.solver.t_final - s2.solver.t0) / s2.solver.step));
+    launch("sampled-data at the paper's step", s2);
   }
   double band_p = NAN;
   if (S.has_aso && eta.rows && S.kappa > 0 && eta.eta > tol["lyapunov.eta"] && std::isfinite(eta.eta)) {
@@ -1152,7 +1236,37 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
   R.checks.push_back(check_chattering(S, primary, sc.solver.output_dt));
   R.checks.push_back(check_saturation(S, primary));
   R.checks.push_back(check_self_convergence(S, primary, find("self-convergence")));
-  R.checks.push_back(check_gap(S, primary, sc, find("rk4"), find("sampled-data")));
+  // The gap fails: is it the 1 ms setting's, or is the continuous run the outlier? The
+  // sampled-data loop at h/2 and h/4 gives its h -> 0 limit to decide (issue 12).
+  const Sim* half = nullptr;
+  const Sim* quarter = nullptr;
+  {
+    const Sim* smp = find("sampled-data");
+    if (sc.solver.mode == solver::Mode::Continuous && smp && smp->ok()) {
+      const Diff d = compare(S, make_view(smp->run), primary, S.tol["gap.part"]);
+      const Sim* rk = find("rk4");
+      const bool rk_off = rk && (!rk->ok() || compare(S, make_view(rk->run), primary, S.tol["gap.part"]).metric_rel > tol["gap.rel"]);
+      if (d.metric_rel > tol["gap.rel"] || rk_off) {
+        jobs.clear();
+        for (double f : {2.0, 4.0}) {
+          data::Scenario s3 = smp->run.scenario;
+          s3.solver.step = tol["gap.step"] / f;
+          s3.solver.max_events = std::max<long>(s3.solver.max_events, static_cast<long>(20.0 * (s3.solver.t_final - s3.solver.t0) / s3.solver.step));
+          launch(fmt::format("sampled-data at h/{:g} (the h → 0 limit)", f), s3);
+        }
+        for (auto& [purpose, fut] : jobs) {
+          sims.push_back({purpose, fut.get()});
+          say(fmt::format("verify: finished {} ({}, {:.2f} s)", purpose, solver::to_string(sims.back().run.summary.status), sims.back().run.wall_seconds));
+          R.simulations.push_back(sim_json(sims.back()));
+        }
+        if (solver::stop_requested()) { R.interrupted = true; return R; }
+        half = find("sampled-data at h/2");
+        quarter = find("sampled-data at h/4");
+      }
+    }
+  }
+  R.checks.push_back(check_gap(S, primary, sc, find("rk4"), find("sampled-data at the paper"), half, quarter));
+  R.checks.push_back(check_trusted(S, R.located));
   R.plot["phi_min"] = tol["nn.phi_min"];
   // A run that did not finish cannot support any claim: say so on every check.
   if (!primary.complete || !located.complete)
