@@ -358,6 +358,15 @@ int tune_main(const TuneArgs& a) {
     for (const auto& ph : outcome.phases)
       fmt::print("phase {} {}: {} evaluations, {}\n", ph.phase, ph.algorithm, ph.evaluations, ph.termination);
     if (outcome.stopped) fmt::print("stopped: {}\n", outcome.stop_reason);
+    {
+      std::size_t suspect = 0;
+      const Evaluation* first = nullptr;
+      for (const auto& e : ev.history())
+        if (e.status == EvalStatus::Suspect && ++suspect == 1) first = &e;
+      if (suspect > 0)
+        fmt::print("warning: {} suspect evaluation{} (recorded, never chosen as the best); first: {}\n", suspect,
+                   suspect == 1 ? "" : "s", first->message);
+    }
     fmt::print("wrote {}\nwrote {}\nwrote {}\n", out, beside(out, ".best.toml"), beside(out, ".summary.md"));
   }
   if (a.figures) {

@@ -59,7 +59,7 @@ class Anftsmc final : public Controller {
       s_[i] = e_[i] + k1 * sig(e_[i], l1) + k2 * sig(ed_[i], l2);
       sign_[i] = switch_sign(sides, r_sign_ + i);
       // Held on its arrival point (e = e' = 0): sig^(2 - lambda2)(e') takes its value there, 0.
-      const double p = c.arrived[static_cast<std::size_t>(i)] ? 0.0 : sig(ed_[i], 2.0 - l2);
+      const double p = c.arrived[static_cast<std::size_t>(i)] >= 1 ? 0.0 : sig(ed_[i], 2.0 - l2);
       u_[i] = c.qr_dd[i] - p * (1.0 + k1 * l1 * std::pow(std::abs(e_[i]), l1 - 1.0)) / (k2 * l2) - rho_ * sign_[i];
     }
     tau_c.noalias() = c.M_hat * u_;
@@ -86,15 +86,16 @@ class Anftsmc final : public Controller {
   // A held joint's switch holds e' = 0: at e' = 0 the rate of s, k2 lambda2 |e'|^(lambda2-1) e'',
   // no longer depends on the switch.
   void root_values(const LoopContext& c, const double*, const int*, double* g) override {
-    for (int i = 0; i < n_; ++i) g[r_sign_ + i] = c.arrived[static_cast<std::size_t>(i)] ? ed_[i] : s_[i];
+    for (int i = 0; i < n_; ++i) g[r_sign_ + i] = c.arrived[static_cast<std::size_t>(i)] >= 1 ? ed_[i] : s_[i];
   }
   void root_rates(const LoopContext&, const double*, const int*, double* gdot) override {
-    for (int i = 0; i < n_; ++i) gdot[r_sign_ + i] = arrived_[static_cast<std::size_t>(i)] ? edd_[i] : sdot_[i];
+    for (int i = 0; i < n_; ++i) gdot[r_sign_ + i] = arrived_[static_cast<std::size_t>(i)] >= 1 ? edd_[i] : sdot_[i];
   }
 
-  bool finite_time_arrival() const override { return true; }
-  double arrival_distance(int i) const override { return std::abs(s_[i]); }
-  double arrival_rate(int i, double e1d, double e1dd, const double*) const override {
+  // One level: s = 0 is the switch's sliding; the joint then arrives at e = e' = 0.
+  int arrival_levels() const override { return 1; }
+  double arrival_distance(int i, int) const override { return std::abs(s_[i]); }
+  double arrival_rate(int i, int, double e1d, double e1dd, const double*) const override {
     const double k1 = p_.an_k1, k2 = p_.an_k2, l1 = p_.an_lambda1, l2 = p_.an_lambda2;
     const double ed = -e1d, edd = -e1dd;  // e = q - q_r = -e1
     return std::abs(ed * (1.0 + k1 * l1 * std::pow(std::abs(e_[i]), l1 - 1.0)) + k2 * l2 * std::pow(std::abs(ed), l2 - 1.0) * edd);
@@ -122,7 +123,7 @@ class Anftsmc final : public Controller {
   int off_k_ = 0, sg_e_ = 0, sg_s_ = 0, sg_rho_ = 0, sg_sign_ = 0, sg_sw_ = 0, sg_sdot_ = 0, r_sign_ = 0;
   double xn_ = 0.0, rho_ = 0.0;
   VecN e_, ed_, s_, sign_, u_, tau_sw_, sdot_, edd_;
-  std::array<bool, kMaxJoints> arrived_{};
+  std::array<int, kMaxJoints> arrived_{};
 };
 
 }  // namespace

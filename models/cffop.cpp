@@ -155,19 +155,20 @@ class CffopFnitsmc final : public Controller {
     if (use_aso_) V1_cmd_ += 0.5 * Eigen::Map<const Eigen::VectorXd>(x + off_z_, n).squaredNorm();
     th1_.resize(n); th2_.resize(n); xi_.setZero(n); v_.resize(n);
     for (int i = 0; i < n; ++i) {
-      // Held on its arrival point (e1 = e2 = s = 0), every fractional power of the joint
-      // takes its value there: 0 (issue 12).
-      const bool at = c.arrived[static_cast<std::size_t>(i)];
+      // Held on an arrival level, the powers of its arguments take their value there, 0:
+      // those of s on s = 0, and every one of the joint on e1 = e2 = s = 0 (issue 12).
+      const bool at_s = c.arrived[static_cast<std::size_t>(i)] >= 1;
+      const bool at = c.arrived[static_cast<std::size_t>(i)] >= arrival_levels();
       th1_[i] = at ? 0.0 : theta(e1_[i], p_.omega1, p_.sigma1, p_.eps1[i], sides[r_th1_ + i] > 0);
       th2_[i] = at ? 0.0 : theta(e2_[i], p_.omega2, p_.sigma2, p_.eps2[i], sides[r_th2_ + i] > 0);
       if (p_.approach == ApproachLaw::Cffop) {
-        xi_[i] = at ? 0.0 : xi(s_[i], p_.alpha4, p_.beta3, p_.eps4[i], sides[r_xi_ + i] > 0, p_.xi_form);
+        xi_[i] = at_s ? 0.0 : xi(s_[i], p_.alpha4, p_.beta3, p_.eps4[i], sides[r_xi_ + i] > 0, p_.xi_form);
         v_[i] = p_.a3[i] * s_[i] + p_.a4[i] * xi_[i];     // eq 44
       } else if (adaptive()) {
         xi_[i] = switch_sign(sides, r_sign_ + i);
         v_[i] = x[off_k_ + i] * xi_[i];                   // k-hat sign(s) (BASELINES.md)
       } else {
-        v_[i] = p_.a1[i] * s_[i] + p_.a2[i] * (at ? 0.0 : sig(s_[i], p_.alpha2));  // eq 28
+        v_[i] = p_.a1[i] * s_[i] + p_.a2[i] * (at_s ? 0.0 : sig(s_[i], p_.alpha2));  // eq 28
       }
     }
     tau_eq_.noalias() = c.M_hat * (esd_ + p_.r1.cwiseProduct(th1_) + p_.r2.cwiseProduct(th2_));
@@ -198,7 +199,7 @@ class CffopFnitsmc final : public Controller {
     if (use_aso_) {
       VecN a(n);
       for (int i = 0; i < n; ++i)
-        a[i] = p_.K1[i] * x[off_z_ + i] + p_.K2[i] * (c.arrived[static_cast<std::size_t>(i)] ? 0.0 : sig(s_[i], p_.alpha1));
+        a[i] = p_.K1[i] * x[off_z_ + i] + p_.K2[i] * (c.arrived[static_cast<std::size_t>(i)] >= 1 ? 0.0 : sig(s_[i], p_.alpha1));
       tau_a2_.noalias() = c.M_hat * a;                     // eq 29
     }
     tau_c = tau_eq_ + tau_nn_ + tau_ac1_ + tau_a2_;        // eq 48-50
@@ -280,19 +281,24 @@ class CffopFnitsmc final : public Controller {
   void root_rates(const LoopContext&, const double*, const int*, double* gdot) override {
     // A held joint's switch holds e1' = 0 (its surface's rate no longer depends on it).
     if (adaptive())
-      for (int i = 0; i < n_; ++i) gdot[r_sign_ + i] = arrived_[static_cast<std::size_t>(i)] ? e1dd_[i] : sdot_[i];
+      for (int i = 0; i < n_; ++i) gdot[r_sign_ + i] = arrived_[static_cast<std::size_t>(i)] >= arrival_levels() ? e1dd_[i] : sdot_[i];
   }
 
-  bool finite_time_arrival() const override { return true; }
-  double arrival_distance(int i) const override { return std::abs(s_[i]); }
-  void arrive(int i, double* x) const override { x[off_I_ + i] = 0.0; }
-  double arrival_rate(int i, double e1d, double e1dd, const double* xdot) const override {
+  // CFFOP and the power law: s arrives first (level 1, through Xi or sig^alpha2), then
+  // e1 = e2 = 0 on s = 0 (level 2). AFNITSMC's s = 0 is its switch's sliding: level 1 is
+  // the full equilibrium.
+  int arrival_levels() const override { return adaptive() ? 1 : 2; }
+  double arrival_distance(int i, int) const override { return std::abs(s_[i]); }
+  void arrive(int i, int, double e1, double e1d, double* x) const override {
+    x[off_I_ + i] = -(e1d + p_.p1[i] * e1);  // s = e2 + I = 0 (eq 22)
+  }
+  double arrival_rate(int i, int, double e1d, double e1dd, const double* xdot) const override {
     return std::abs(e1dd + p_.p1[i] * e1d + xdot[off_I_ + i]);  // s' = e2' + I' (eq 22, 24)
   }
 
   void root_values(const LoopContext& c, const double* x, const int* sides, double* g) override {
     for (int i = 0; i < n_; ++i) {
-      if (adaptive()) g[r_sign_ + i] = c.arrived[static_cast<std::size_t>(i)] ? e1d_[i] : s_[i];
+      if (adaptive()) g[r_sign_ + i] = c.arrived[static_cast<std::size_t>(i)] >= arrival_levels() ? e1d_[i] : s_[i];
       g[r_th1_ + i] = std::abs(e1_[i]) - p_.eps1[i];
       g[r_th2_ + i] = std::abs(e2_[i]) - p_.eps2[i];
       if (p_.approach == ApproachLaw::Cffop) g[r_xi_ + i] = std::abs(s_[i]) - p_.eps4[i];
@@ -358,7 +364,7 @@ class CffopFnitsmc final : public Controller {
   int r_th1_ = 0, r_th2_ = 0, r_xi_ = 0, r_aso_ = -1, r_zero_ = 0, r_sign_ = 0;
   // Workspace from the last command().
   VecN e1_, e1d_, e2_, esd_, s_, th1_, th2_, xi_, v_, tau_eq_, tau_ac1_, tau_nn_, tau_a2_, Fhat_, sdot_, e1dd_;
-  std::array<bool, kMaxJoints> arrived_{};
+  std::array<int, kMaxJoints> arrived_{};
   Eigen::VectorXd Phi_, X_;
 };
 

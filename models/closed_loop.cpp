@@ -77,12 +77,17 @@ ClosedLoop::ClosedLoop(const PlantParams& plant, const ReferenceParams& ref,
     root_ref_ = roots_.add(r);
   }
   controller_->declare(states_, signals_, roots_);
-  if (controller_->finite_time_arrival() && opts_.arrival_level > 0) {
+  arrival_levels_ = opts_.arrival_level > 0 ? controller_->arrival_levels() : 0;
+  if (arrival_levels_ > 0) {
     root_arrival_ = static_cast<int>(roots_.specs.size());
     for (int i = 0; i < n_; ++i) {
-      solver::RootSpec r{"arrival", i, "max(|e1|, |e1'|, controller's |s|) / level - 1 (finite-time arrival band; held on e1 = e1' = 0)"};
-      r.hold = true;
-      roots_.add(r);
+      for (int l = 1; l <= arrival_levels_; ++l) {
+        solver::RootSpec r = l == arrival_levels_
+            ? solver::RootSpec{"arrival", i, "max(|e1|, |e1'|, controller's |s|) / level - 1 (finite-time arrival band; held on e1 = e1' = 0)"}
+            : solver::RootSpec{"arrival_s", i, "controller's |s| / level - 1 (finite-time arrival of s; held on s = 0)"};
+        r.hold = true;
+        roots_.add(r);
+      }
     }
   }
   root_thr_ = static_cast<int>(roots_.specs.size());
@@ -172,7 +177,12 @@ void ClosedLoop::evaluate_command(double t, const double* x, const int* sides) {
   ctx_.q = Eigen::Map<const Eigen::VectorXd>(x + off_q_, n_);
   ctx_.qd = Eigen::Map<const Eigen::VectorXd>(x + off_qd_, n_);
   reference_.eval(t, ctx_.qr, ctx_.qr_d, ctx_.qr_dd, root_ref_ >= 0 && sides[root_ref_] > 0);
-  for (int i = 0; i < n_; ++i) ctx_.arrived[static_cast<std::size_t>(i)] = root_arrival_ >= 0 && sides[root_arrival_ + i] < 0;
+  for (int i = 0; i < n_; ++i) {
+    int held = 0;
+    for (int l = 1; l <= arrival_levels_; ++l)
+      if (sides[root_arrival_ + i * arrival_levels_ + l - 1] < 0) held = l;
+    ctx_.arrived[static_cast<std::size_t>(i)] = held;
+  }
   nominal_.mass(ctx_.q, ctx_.M_hat);
   nominal_.coriolis(ctx_.q, ctx_.qd, C_);
   nominal_.gravity(ctx_.q, G_);
@@ -228,11 +238,11 @@ void ClosedLoop::root_values(double t, const double* x, const int* sides, double
     if (root_coulomb_[i] >= 0) g[root_coulomb_[i]] = ctx_.qd[i];
   }
   if (root_ref_ >= 0) g[root_ref_] = t - reference_.step_time();
-  if (root_arrival_ >= 0) {
-    for (int i = 0; i < n_; ++i) {
-      const double d = std::max({std::abs(ctx_.qr[i] - ctx_.q[i]), std::abs(ctx_.qr_d[i] - ctx_.qd[i]),
-                                 controller_->arrival_distance(i)});
-      g[root_arrival_ + i] = d / opts_.arrival_level - 1.0;
+  for (int i = 0; i < n_ && arrival_levels_ > 0; ++i) {
+    for (int l = 1; l <= arrival_levels_; ++l) {
+      double d = controller_->arrival_distance(i, l);
+      if (l == arrival_levels_) d = std::max({d, std::abs(ctx_.qr[i] - ctx_.q[i]), std::abs(ctx_.qr_d[i] - ctx_.qd[i])});
+      g[root_arrival_ + i * arrival_levels_ + l - 1] = d / opts_.arrival_level - 1.0;
     }
   }
   VecN v;
@@ -256,23 +266,29 @@ void ClosedLoop::root_rates(double t, const double* x, const int* sides, double*
 }
 
 bool ClosedLoop::arrive(int root, double t, double* x) {
-  const int i = root - root_arrival_;
-  if (root_arrival_ < 0 || i < 0 || i >= n_) return false;
+  const int k = root - root_arrival_;
+  if (root_arrival_ < 0 || k < 0 || k >= n_ * arrival_levels_) return false;
+  const int i = k / arrival_levels_, level = k % arrival_levels_ + 1;
   VecN qr, qr_d, qr_dd;
   reference_.eval(t, qr, qr_d, qr_dd, root_ref_ >= 0 && t >= reference_.step_time());
-  x[off_q_ + i] = qr[i];       // e1_i = 0
-  x[off_qd_ + i] = qr_d[i];    // e1'_i = 0
-  controller_->arrive(i, x);
+  if (level == arrival_levels_) {
+    x[off_q_ + i] = qr[i];       // e1_i = 0
+    x[off_qd_ + i] = qr_d[i];    // e1'_i = 0
+  }
+  controller_->arrive(i, level, qr[i] - x[off_q_ + i], qr_d[i] - x[off_qd_ + i], x);
   cache_valid_ = false;
   return true;
 }
 
 double ClosedLoop::hold_rate(int root, double t, const double* x, const int* sides, const double* xdot) {
-  const int i = root - root_arrival_;
-  if (root_arrival_ < 0 || i < 0 || i >= n_) return std::numeric_limits<double>::quiet_NaN();
+  const int k = root - root_arrival_;
+  if (root_arrival_ < 0 || k < 0 || k >= n_ * arrival_levels_) return std::numeric_limits<double>::quiet_NaN();
+  const int i = k / arrival_levels_, level = k % arrival_levels_ + 1;
   evaluate(t, x, sides, false, nullptr);
   const double e1d = ctx_.qr_d[i] - ctx_.qd[i], e1dd = ctx_.qr_dd[i] - xdot[off_qd_ + i];
-  return std::max({std::abs(e1d), std::abs(e1dd), controller_->arrival_rate(i, e1d, e1dd, xdot)}) / opts_.arrival_level;
+  double r = controller_->arrival_rate(i, level, e1d, e1dd, xdot);
+  if (level == arrival_levels_) r = std::max({r, std::abs(e1d), std::abs(e1dd)});
+  return r / opts_.arrival_level;
 }
 
 void ClosedLoop::sample(double t, double* x, const int* sides, double h) {

@@ -25,10 +25,10 @@ struct LoopContext {
   MatN M_hat;                 // nominal inertia M-hat(q) = -B^{-1}
   VecN N_hat;                 // nominal N-hat(q, q') = C-hat q' + G-hat + f-hat_d q' + f-hat_s
   VecN qdd;                   // the true acceleration: valid in derivatives() only
-  // Finite-time arrival held per joint (solver::RootSpec::hold): the joint sits on its
-  // equilibrium e1 = e1' = 0 with the controller's own states of it at 0, and every
-  // fractional power of those arguments takes its value there (0).
-  std::array<bool, kMaxJoints> arrived{};
+  // Finite-time arrival held per joint (solver::RootSpec::hold): the highest level held (0:
+  // none; Controller::arrival_levels()): the joint sits on that equilibrium, and every
+  // fractional power of its arguments takes its value there (0).
+  std::array<int, kMaxJoints> arrived{};
 };
 
 // The value sign() takes on a switch root's side: +-1 (the solver evaluates a sliding switch
@@ -74,21 +74,25 @@ class Controller {
   // The value of one of its vector signals ("e2", "s", "V1") after command(), for thresholds.
   virtual bool tracked(const std::string& name, VecN& v) const { return false; }
   // --- finite-time arrival (issue 12) ---------------------------------------------------
-  // Whether joint i's equilibrium (e1 = e1' = 0, its own states of the joint at 0) is one its
-  // reduced dynamics reach in finite time through powers sig^p with p < 1. The loop then
-  // declares an arrival root per joint; while it holds, c.arrived[i] is set: the controller
-  // evaluates those powers at 0, and holds each of its switches of joint i on e1'_i = 0
-  // (g = e1'_i, rate e1''_i) rather than on its surface, whose rate no longer depends on the
-  // switch there.
-  virtual bool finite_time_arrival() const { return false; }
-  // How far joint i is from its arrival point in the controller's own arguments (|s_i|),
-  // after command(); the loop adds |e1_i| and |e1'_i|.
-  virtual double arrival_distance(int i) const { return 0.0; }
-  // Put its own states of joint i at the arrival point (the integral term I_i = 0).
-  virtual void arrive(int i, double* x) const {}
-  // |d/dt| of its own arrival arguments of joint i (|s_i'|) along the field xdot, given
-  // e1'_i and e1''_i, after command() at the same point.
-  virtual double arrival_rate(int i, double e1d, double e1dd, const double* xdot) const { return 0.0; }
+  // Nested equilibria of joint i that its reduced dynamics reach in finite time through
+  // powers sig^p with p < 1, innermost last: level L = arrival_levels() is e1 = e1' = 0 with
+  // the controller's own arguments of the joint at 0; a lower level holds only the
+  // controller's own arguments (CFFOP's s reaches 0 first, through Xi, and e1, e2 follow
+  // on s = 0). The loop declares one arrival root per joint and level; while one holds,
+  // c.arrived[i] is the highest level held, and the controller evaluates the powers of that
+  // level's arguments at 0 (at level L every power of the joint), and holds each of its
+  // switches of joint i on e1'_i = 0 (g = e1'_i, rate e1''_i) rather than on its surface,
+  // whose rate no longer depends on the switch there.
+  virtual int arrival_levels() const { return 0; }
+  // How far joint i is from level `level` in the controller's own arguments (|s_i|), after
+  // command(); at level L the loop adds |e1_i| and |e1'_i|.
+  virtual double arrival_distance(int i, int level) const { return 0.0; }
+  // Put its own states of joint i on level `level`, given e1_i and e1'_i there (at level L
+  // both 0): CFFOP's I_i = -e2_i makes s_i = 0.
+  virtual void arrive(int i, int level, double e1, double e1d, double* x) const {}
+  // |d/dt| of its own arguments of level `level` (|s_i'|) along the field xdot, given e1'_i
+  // and e1''_i, after command() at the same point.
+  virtual double arrival_rate(int i, int level, double e1d, double e1dd, const double* xdot) const { return 0.0; }
 
   // Sampled-data mode: the increment of its own states over one period h, from the
   // derivatives xdot at the sample (after command() and derivatives()), written into dx at
@@ -171,7 +175,8 @@ class ClosedLoop final : public solver::HybridSystem {
   int root_ref_ = -1;                // step reference: t - step_time
   std::vector<int> root_coulomb_;    // per joint, -1 when no Coulomb friction
   int root_thr_ = -1;                // first threshold root
-  int root_arrival_ = -1;            // first arrival root (one per joint), -1 when none
+  int root_arrival_ = -1;            // first arrival root (joint-major, one per level), -1 when none
+  int arrival_levels_ = 0;
   // Evaluation workspace (no allocation in the right-hand side).
   LoopContext ctx_;
   VecN tau_c_, tau_m_, tau_d_, qdd_;

@@ -66,9 +66,12 @@ def main():
             bad = m & (status == 0) & ~feasible
             if bad.any():
                 ax.scatter(k[bad], obj[bad], s=12, facecolors="none", edgecolors=c, label=f"{label}: infeasible")
-            fail = m & (status != 0)
+            fail = m & (status == 1)
             if fail.any():
                 ax.scatter(k[fail], obj[fail], s=16, marker="x", color="tab:red", label="failed (penalty)")
+            sus = m & (status == 2)
+            if sus.any():
+                ax.scatter(k[sus], obj[sus], s=16, marker="+", color="tab:purple", label="suspect run (never the best)")
         best = np.minimum.accumulate(np.where(feasible, obj, np.inf))
         ax.step(k, best, where="post", color="black", lw=1.2, label="best feasible so far")
         finite = obj[feasible]

@@ -129,6 +129,7 @@ CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& 
     out.message = fmt::format("case {}: {}: {}", c.name, solver::to_string(run.summary.status), run.summary.message);
     return out;
   }
+  if (!run.summary.trusted()) out.suspect = fmt::format("case {}: suspect run: {}", c.name, run.summary.suspicion_report());
   for (const Part& p : spec.parts) out.raw.push_back(part_value(spec, run.metrics, p));
   for (double v : out.raw)
     if (!std::isfinite(v)) {
@@ -300,6 +301,11 @@ Evaluation Evaluator::finish(const std::vector<double>& z, std::vector<CaseResul
       worst = std::max(worst, r[std::min(j, r.size() - 1)] + c.margin - l[std::min(j, l.size() - 1)]);
     ev.constraints[k] = worst;
   }
+  for (std::size_t i = 0; i < S && ok; ++i) {
+    if (cases[i].suspect.empty()) continue;
+    ev.status = EvalStatus::Suspect;
+    if (ev.message.empty()) ev.message = cases[i].suspect;
+  }
   if (!ok) {
     ev.status = EvalStatus::Failed;
     ev.objective = spec_.penalty;
@@ -320,7 +326,7 @@ std::vector<const Evaluation*> Evaluator::evaluate(const std::vector<std::vector
     const std::size_t idx = first + k;
     if (idx < replay_.size() && todo.empty()) {
       const Evaluation& r = replay_[idx];
-      if (r.z != zs[k] || r.phase != phase || (want_residuals && r.residuals.empty() && r.status == EvalStatus::Ok))
+      if (r.z != zs[k] || r.phase != phase || (want_residuals && r.residuals.empty() && r.status != EvalStatus::Failed))
         throw std::runtime_error(fmt::format(
             "cannot resume: evaluation {} of the record was at another point; the tuning file, its scenarios or "
             "settle have changed since it was written", idx + 1));
@@ -355,7 +361,7 @@ std::vector<const Evaluation*> Evaluator::evaluate(const std::vector<std::vector
                         static_cast<double>(todo.size());
     for (std::size_t j = 0; j < todo.size(); ++j) {
       Evaluation ev = finish(zs[todo[j]], res[j], wall);
-      if (want_residuals && ev.status == EvalStatus::Ok) {
+      if (want_residuals && ev.status != EvalStatus::Failed) {
         if (residual_count_ == 0) residual_count_ = ev.residuals.size();
         if (ev.residuals.size() != residual_count_) {
           ev.status = EvalStatus::Failed;

@@ -23,7 +23,11 @@
 
 namespace settle::tuning {
 
-enum class EvalStatus { Ok = 0, Failed = 1 };
+// Ok; Failed: a simulation failed (the objective is the penalty); Suspect: every simulation
+// ran, but the solver found a reason not to trust one (Summary::suspicions, verify's
+// numerics.trusted): its objective is recorded and seen by the optimiser, but it is never
+// chosen as the best.
+enum class EvalStatus { Ok = 0, Failed = 1, Suspect = 2 };
 
 struct Evaluation {
   std::vector<double> z;           // scaled parameters in [0, 1]
@@ -46,6 +50,7 @@ struct CaseResult {
   std::vector<double> raw;         // parts
   std::vector<double> constraint;  // per constraint, normalised, <= 0 when met
   std::vector<double> residuals;   // when asked
+  std::string suspect;             // "" when the run is trusted, else why not
 };
 
 // Simulate one case at x and measure it (thread-safe). The residuals (want_residuals) carry

@@ -122,7 +122,7 @@ class Writer : public WriterBase {
       matrix(g.get(), "wall", {N}, wall, "/evaluations/wall", "wall time of the evaluation [s]");
       Handle d = write_dataset(g.get(), "status", {N}, st.data(), H5Types<std::int8_t>::file(),
                                H5Types<std::int8_t>::mem(), true, "/evaluations/status");
-      attr_string(d.get(), "description", "0 ok, 1 a simulation failed (penalised)", "/evaluations/status");
+      attr_string(d.get(), "description", "0 ok, 1 a simulation failed (penalised), 2 suspect: every simulation ran but one cannot be trusted (message; never the best)", "/evaluations/status");
       close(d, "H5Dclose /evaluations/status");
       Handle dp = write_dataset(g.get(), "phase", {N}, phase.data(), H5Types<std::int32_t>::file(),
                                 H5Types<std::int32_t>::mem(), true, "/evaluations/phase");
@@ -293,7 +293,7 @@ class Reader : public ReaderBase {
       e.constraints.assign(cons.begin() + static_cast<long>(i * C), cons.begin() + static_cast<long>((i + 1) * C));
       for (std::size_t k = 0; k < R; ++k)
         if (!std::isnan(res[i * R + k])) e.residuals.push_back(res[i * R + k]);
-      e.status = st[i] == 0 ? EvalStatus::Ok : EvalStatus::Failed;
+      e.status = st[i] == 0 ? EvalStatus::Ok : (st[i] == 2 ? EvalStatus::Suspect : EvalStatus::Failed);
       e.message = msg[i];
       e.wall = wall[i];
       e.phase = ph[i];

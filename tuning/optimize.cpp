@@ -228,7 +228,7 @@ class StopCallback final : public ceres::IterationCallback {
 std::string run_ceres(const Spec& spec, Evaluator& ev, Algorithm alg, std::vector<double>& z, int budget) {
   const std::size_t n = z.size();
   const Evaluation first = ev.evaluate(z, true);
-  if (first.status != EvalStatus::Ok || first.residuals.empty())
+  if (first.status == EvalStatus::Failed || first.residuals.empty())
     throw std::runtime_error("the least-squares form failed at the starting gains: " + first.message);
   std::optional<Stop> stop;
   std::exception_ptr error;
