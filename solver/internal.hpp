@@ -84,13 +84,16 @@ class Recorder {
   // Settle the sides of every non-sliding root of one vertex mode from its root values (a
   // surface jumped over); fills changed with the roots that moved. keep_on_zero: a root at
   // exactly 0 keeps its side; skip_plant: the plant's roots are CVODES' (sampled-data).
-  void settle_mode(double t, int* s, const std::vector<int>& set, bool keep_on_zero, bool skip_plant,
+  // False when the sides found no fixed point (they decide one another in a cycle).
+  bool settle_mode(double t, int* s, const std::vector<int>& set, bool keep_on_zero, bool skip_plant,
                    std::vector<char>* changed);
   // Try to add the roots `add` to the sliding set at the current state: slide when the
   // fields on both sides point into every surface of the enlarged set (the weights solve
   // strictly inside). Commits and returns true when they do.
-  // dirs (per root, optional): the crossing directions the slide events record.
-  bool try_slide(double t, const std::vector<int>& add, const std::vector<int>* dirs = nullptr);
+  // dirs (per root, optional): the crossing directions the slide events record;
+  // flag_failure: a numerical failure of the weights is a suspicion (not for the joint try
+  // of several crossings at once, which is followed by one-by-one tries).
+  bool try_slide(double t, const std::vector<int>& add, const std::vector<int>* dirs = nullptr, bool flag_failure = true);
   // Whether, with the current set at its weights, the field on root j's + side moves g_j up
   // (consistent[0]) and on its - side down (consistent[1]).
   void side_consistency(double t, std::size_t j, bool consistent[2]);

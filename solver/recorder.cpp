@@ -386,7 +386,7 @@ void Recorder::cv_roots(double t, const double* xs, double* g) {
 
 // ------------------------------------------------------------------ sliding set ---------
 
-void Recorder::settle_mode(double t, int* s, const std::vector<int>& set, bool keep_on_zero, bool skip_plant,
+bool Recorder::settle_mode(double t, int* s, const std::vector<int>& set, bool keep_on_zero, bool skip_plant,
                            std::vector<char>* changed) {
   const auto& specs = sys_.roots();
   g_.resize(nr_);
@@ -409,13 +409,19 @@ void Recorder::settle_mode(double t, int* s, const std::vector<int>& set, bool k
       any = true;
       if (changed) (*changed)[j] = 1;
     }
-    if (!any) return;
+    if (!any) return true;
   }
+  return false;  // still changing after every pass: the sides decide one another in a cycle
 }
 
 void Recorder::settle(double t, bool keep_on_zero, bool skip_plant) {
   const std::vector<int> before = vs_;
-  for (int v = 0; v < nv_; ++v) settle_mode(t, vs(v), set_, keep_on_zero, skip_plant, nullptr);
+  bool fixed = true;
+  for (int v = 0; v < nv_; ++v) fixed = settle_mode(t, vs(v), set_, keep_on_zero, skip_plant, nullptr) && fixed;
+  if (!fixed) {
+    ++summary.stats.side_cycles;
+    suspect("side_cycle", t, "the sides of the roots decide one another in a cycle: no mode agrees with its own root values");
+  }
   if (vs_ == before) return;
   sol_valid_ = false;
   // One event per root that moved in every vertex mode alike, else one per vertex.
@@ -462,7 +468,7 @@ void Recorder::side_consistency(double t, std::size_t j, bool consistent[2]) {
   }
 }
 
-bool Recorder::try_slide(double t, const std::vector<int>& add, const std::vector<int>* dirs) {
+bool Recorder::try_slide(double t, const std::vector<int>& add, const std::vector<int>* dirs, bool flag_failure) {
   if (add.empty()) return false;
   for (int j : add)
     if (in_set(static_cast<std::size_t>(j)) || !can_slide(static_cast<std::size_t>(j))) return false;
@@ -493,7 +499,9 @@ bool Recorder::try_slide(double t, const std::vector<int>& add, const std::vecto
     // Each new surface attracts on its own (its + side pushes g down and its - side up, the
     // others at their current weights) but no consistent weights exist: the run will cross
     // where it should slide.
-    if (res.status != SlideSolve::Solved) {
+    // (A rank-deficient set whose surfaces contradict each other has no joint sliding: the
+    // roots cross, correctly. A solve that failed numerically is the doubtful case.)
+    if (flag_failure && (res.status == SlideSolve::NoConvergence || res.status == SlideSolve::NonFinite)) {
       bool all_in = true;
       for (std::size_t b = 0; b < add.size(); ++b) {
         const int a = static_cast<int>(set_.size() + b);
@@ -567,7 +575,7 @@ void Recorder::reconcile_sliding(double t) {
         // weights: the set cannot be held, and the run says so.
         double rp = 0.0, rm = 0.0;
         for (int v = 0; v < nv_; ++v) (vertex_side(v, a) > 0 ? rp : rm) += rv_[static_cast<std::size_t>(v * k + a)];
-        if (rp < 0.0 && rm > 0.0)
+        if (rp < 0.0 && rm > 0.0 && (res.status == SlideSolve::NoConvergence || res.status == SlideSolve::NonFinite))
           suspect("sliding_unsolved", t,
                   std::string("a sliding set lost its weights (") + to_string(res.status) + ") while its fields still point in (" +
                       sys_.roots()[static_cast<std::size_t>(set_[static_cast<std::size_t>(a)])].kind + ")");
@@ -722,7 +730,7 @@ bool Recorder::handle_roots(double t, const int* found) {
   // 3. Crossings that may slide: tried as one set first (two s_i reaching 0 together couple
   //    through the dynamics), then one by one; the others cross.
   if (!candidates.empty()) {
-    const bool together = candidates.size() > 1 && try_slide(t, candidates, &cand_dir);
+    const bool together = candidates.size() > 1 && try_slide(t, candidates, &cand_dir, false);
     for (int j : candidates) {
       if (together || try_slide(t, {j}, &cand_dir)) { changed = true; continue; }
       if (switch_all(t, static_cast<std::size_t>(j), cand_dir[static_cast<std::size_t>(j)], true, cand_dir[static_cast<std::size_t>(j)])) changed = true;

@@ -1,7 +1,7 @@
 // settle/solver: the Filippov weights of a sliding set (solver/sliding.hpp).
 #include "solver/sliding.hpp"
 
-#include <Eigen/LU>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 
@@ -58,6 +58,7 @@ SlideResult solve_sliding(int k, const double* rates, const double* target) {
   const double tol = 1e-13 * std::max(scale, tscale) + 1e-300;
   SlideVec F(k);
   constexpr int kMaxIterations = 60;
+  double last_res = INFINITY;
   for (int it = 0; it <= kMaxIterations; ++it) {
     out.iterations = it;
     // R(lambda) and its Jacobian: dw_v / dlambda_i = side_i(v) / 2 * prod_{l != i} (1 +
@@ -85,13 +86,19 @@ SlideResult solve_sliding(int k, const double* rates, const double* target) {
       return out;
     }
     if (it == kMaxIterations) break;
-    Eigen::FullPivLU<SlideMat> lu(out.jacobian);
-    lu.setThreshold(1e-12);
-    if (lu.rank() < k) {
+    // The minimum-norm least-squares step: where two surfaces act alike (a rank-deficient
+    // Jacobian) the weights are not unique but the field may be, and the smallest step
+    // reaches it; where they contradict each other the residual stops falling.
+    const double res = F.cwiseAbs().maxCoeff();
+    Eigen::CompleteOrthogonalDecomposition<SlideMat> cod(out.jacobian);
+    cod.setThreshold(1e-12);
+    const bool deficient = cod.rank() < k;
+    if (deficient && it > 0 && !(res < 0.5 * last_res)) {
       out.status = SlideSolve::Singular;
       return out;
     }
-    const SlideVec step = lu.solve(-F);
+    last_res = res;
+    const SlideVec step = cod.solve(-F);
     out.lambda += step;
     if (!out.lambda.allFinite()) {
       out.status = SlideSolve::NonFinite;

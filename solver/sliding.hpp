@@ -15,8 +15,10 @@
 // R is multilinear in lambda; where the vertex rates are affine in the signs (the usual
 // case: no piecewise function changes branch between the vertices in a way that couples two
 // signs) it is affine and one Newton step is exact. The solve is Newton's method on R with
-// an LU of the Jacobian; it either converges to a residual at round-off of the rates or says
-// why not. Nothing allocates.
+// minimum-norm least-squares steps (Eigen's complete orthogonal decomposition), so a
+// rank-deficient set whose field is still determined (two switches acting alike) is solved
+// too; it either converges to a residual at round-off of the rates or says why not. Nothing
+// allocates.
 #pragma once
 
 #include <Eigen/Core>
@@ -33,7 +35,9 @@ inline int vertex_side(int v, int a) { return (v >> a) & 1 ? -1 : 1; }
 
 enum class SlideSolve {
   Solved,
-  Singular,       // the Jacobian dR/dlambda has lost rank: the surfaces do not act jointly
+  Singular,       // dR/dlambda has lost rank and no weights reach the target: the surfaces
+                  // contradict each other (no joint sliding), or a switch does not act on its
+                  // own surface (equal rates on its two sides)
   NoConvergence,  // Newton did not reach the round-off residual (a strongly multilinear R)
   NonFinite,      // a rate or a target is not finite
 };

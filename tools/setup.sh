@@ -11,6 +11,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev clang libclang-rt-14-dev
   nlohmann-json3-dev
   python3 python3-h5py python3-numpy python3-matplotlib python3-jsonschema
+  python3-siconos
 )
 
 missing=()
