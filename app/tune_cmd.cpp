@@ -325,9 +325,12 @@ int tune_main(const TuneArgs& a) {
       } catch (const std::exception& e) {
         wrote = std::string("the record could not be written: ") + e.what();
       }
-      fmt::print(stderr, "settle: no evaluation met every constraint{} ({} evaluations); {}, no best scenario\n",
+      std::size_t suspect = 0;
+      for (const auto& e : ev.history()) suspect += e.status == EvalStatus::Suspect;
+      fmt::print(stderr, "settle: no evaluation met every constraint{} ({} evaluations{}); {}, no best scenario\n",
                  sum.gates.empty() ? "" : fmt::format(" and gate ({} candidates verified)", sum.gates.size()),
-                 ev.history().size(), wrote);
+                 ev.history().size(),
+                 suspect ? fmt::format(", {} of them suspect runs, which are never chosen", suspect) : "", wrote);
       return 1;
     }
     const Evaluation best = *b;

@@ -393,6 +393,38 @@ TEST(Tuning, FailedSimulationIsRecordedAndPenalised) {
   EXPECT_EQ(failed_in_record, failed);
 }
 
+TEST(Tuning, SuspectEvaluationsAreRecordedButNeverTheBest) {
+  // ANFTSMC from a start on the reference, tuned in k0-hat(0): from about 3 its switching
+  // torque alone saturates joint 1 and both switches slide through the limit, where the run
+  // is suspect (sliding_coupled, issue 12). Those evaluations are recorded with their
+  // objective and status 2, and the best is a trusted one.
+  const std::string text = std::string("[tuning]\nname = \"suspect\"\nbase = \"") + SETTLE_SOURCE_DIR +
+                           "/data/scenarios/paper_case1.toml\"\n"
+                           "set = [\"controller.kind=\\\"anftsmc\\\"\", \"plant.q0=[0.2, 2.0]\", \"solver.t_final=1.0\", \"solver.output_rate=100.0\"]\n"
+                           "[[param]]\nkey = \"controller.anftsmc.k0\"\ncomponent = 1\nlower = 0.5\nupper = 5.0\nstart = 1.0\n"
+                           "[objective]\niae = 1.0\n[algorithm]\nname = \"GN_DIRECT_L\"\nmax_evaluations = 9\n";
+  const Spec spec = spec_of("suspect", text);
+  Evaluator ev(spec);
+  ev.measure_start();
+  const RunOutcome out = run_tuning(spec, ev);
+  int suspect = 0;
+  for (const auto& e : ev.history()) {
+    if (e.status != EvalStatus::Suspect) continue;
+    ++suspect;
+    EXPECT_GE(e.x[0], 2.5);
+    EXPECT_NE(e.message.find("sliding_coupled"), std::string::npos) << e.message;
+    EXPECT_NE(e.objective, spec.penalty);  // a real objective, not the failure penalty
+  }
+  EXPECT_GT(suspect, 0);
+  ASSERT_NE(ev.best(), nullptr);
+  EXPECT_EQ(ev.best()->status, EvalStatus::Ok);
+  const fs::path rec = scratch("suspect.h5");
+  write_record(rec.string(), spec, ev, out, "complete", {});
+  int in_record = 0;
+  for (const auto& e : read_record(rec.string()).evaluations) in_record += e.status == EvalStatus::Suspect;
+  EXPECT_EQ(in_record, suspect);
+}
+
 // --- through the executable --------------------------------------------------------------
 
 TEST(TuneCli, WritesRecordBestScenarioSummaryAndPlot) {

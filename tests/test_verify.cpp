@@ -80,6 +80,12 @@ TEST(Verify, PaperCase2ChecksAndReportFiles) {
   EXPECT_EQ(v.status.at("saturation"), "fail");
   EXPECT_EQ(v.status.at("numerics.fixed_step_gap"), "fail");
   EXPECT_NE(v.status.at("numerics.self_convergence"), "n/a");
+  EXPECT_EQ(v.status.at("numerics.trusted"), "pass");
+  // The gap is the 1 ms setting's: the continuous run agrees with the h -> 0 limit of the
+  // sampled-data runs at h, h/2, h/4 (issue 12).
+  const auto& gap = v.check("numerics.fixed_step_gap");
+  ASSERT_TRUE(gap["details"].contains("sampled_limit")) << gap.dump();
+  EXPECT_NE(gap["evidence"].get<std::string>().find("agrees with the sampled-data h → 0 limit"), std::string::npos) << gap["evidence"];
 
   // The numbers behind the statuses are the model's, not constants.
   const auto& sw = v.check("switching.continuity");
@@ -122,6 +128,40 @@ TEST(Verify, PaperCase2ChecksAndReportFiles) {
   EXPECT_EQ(val.code, 0) << val.text;
   // No temporary file left behind.
   for (const auto& e : fs::directory_iterator(d)) EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
+  fs::remove_all(d);
+}
+
+// The gap check does not blame the 1 ms run when the continuous run is the outlier: a
+// continuous run at rtol = atol = 1e-3 disagrees with the sampled-data limit, and says so.
+TEST(Verify, ALooseContinuousRunIsTheOutlierNotTheFixedStep) {
+  const auto d = tmpdir("outlier");
+  const auto v = verify(scen("paper_case1") + " --set solver.t_final=1 --set solver.rtol=1e-3 --set solver.atol=1e-3", d);
+  ASSERT_EQ(v.out.code, 0) << v.out.text;
+  EXPECT_EQ(v.status.at("numerics.fixed_step_gap"), "fail");
+  const auto& gap = v.check("numerics.fixed_step_gap");
+  EXPECT_NE(gap["evidence"].get<std::string>().find("the continuous run is the outlier"), std::string::npos) << gap["evidence"];
+  EXPECT_NE(gap["explanation"].get<std::string>().find("the accurate run itself is suspect"), std::string::npos);
+  fs::remove_all(d);
+}
+
+// ANFTSMC whose switching torque alone exceeds the limit (issue 12): the continuous run now
+// tracks (IAE 0.0127, the sampled-data limit), and numerics.trusted fails naming the cause:
+// both switches slide through the saturated joint 1, where the sliding motion depends on
+// how the chattering correlates. Its report validates against the schema (a baseline's
+// controller name used to be missing from it).
+TEST(Verify, SaturatingSwitchesAreFlaggedByNumericsTrusted) {
+  const auto d = tmpdir("anftsmc");
+  const auto v = verify(scen("paper_case1") + " --set controller.kind='\"anftsmc\"' --set controller.anftsmc.k0=[4.2,0.0,0.0]"
+                                             " --set plant.q0=[0.2,2.0] --set solver.t_final=3 --no-figures",
+                        d);
+  ASSERT_EQ(v.out.code, 0) << v.out.text;
+  EXPECT_EQ(v.status.at("numerics.trusted"), "fail");
+  const auto& t = v.check("numerics.trusted");
+  EXPECT_NE(t["evidence"].get<std::string>().find("sliding_coupled"), std::string::npos) << t.dump();
+  EXPECT_EQ(t["details"]["suspicions"][0]["kind"], "sliding_coupled");
+  const auto val = sh(std::string(SETTLE_PYTHON3) + " " + SETTLE_SOURCE_DIR + "/tests/validate_report.py " + SETTLE_SOURCE_DIR +
+                      "/verify/report.schema.json " + (d / "report.json").string());
+  EXPECT_EQ(val.code, 0) << val.text;
   fs::remove_all(d);
 }
 
