@@ -127,6 +127,9 @@ void Recorder::start(double t0) {
   nv_ = 1;
   sol_valid_ = false;
   set_inexact_ = false;
+  coupled_flagged_ = false;
+  recent_.clear();
+  recent_unlocated_.clear();
   summary = Summary{};
   summary.options = opts_;
   sides_from_state(sys_, t0, x.data(), sides, g_);
@@ -137,7 +140,7 @@ void Recorder::start(double t0) {
   sys_.root_values(t0, x.data(), vs(0), g_.data());
   const std::vector<double> g0 = g_;
   for (std::size_t i = 0; i < nr_; ++i) {
-    if (g0[i] != 0.0 || masked(i, vs(0)) || in_set(i)) continue;
+    if (g0[i] != 0.0 || masked(i, vs(0)) || in_set(i) || sys_.roots()[i].hold) continue;
     if (can_slide(i) && try_slide(t0, {static_cast<int>(i)})) continue;
     bool consistent[2];
     side_consistency(t0, i, consistent);
@@ -182,8 +185,9 @@ bool Recorder::try_hold(double t, std::size_t j) {
   sol_valid_ = false;
   settle_all(t);  // the group's switches slide on their held functions
   // Consistent when the held field keeps the state in the band to t_final, to first order:
-  // g + g' (t_f - t) <= 0, with g' a forward difference along the field (g is a norm of the
-  // group's arguments, all 0 here, so a central one would see no slope).
+  // g + g' (t_f - t) <= 0, with g' the system's exact right derivative along the field
+  // (hold_rate), else a forward difference (g is a norm of the group's arguments, all 0
+  // here, so a central one would see no slope).
   bool ok = vs(0)[j] < 0;
   if (ok) {
     std::vector<double> F(nx_);
@@ -193,9 +197,7 @@ bool Recorder::try_hold(double t, std::size_t j) {
       sys_.root_values(t, x.data(), vs(0), gtmp_.data());
       const double g0 = gtmp_[j];
       double rate = sys_.hold_rate(static_cast<int>(j), t, x.data(), vs(0), F.data());
-      if (!std::isnan(rate)) {
-        // exact
-      } else {
+      if (std::isnan(rate)) {
         double fn = 0.0;
         for (double v : F) fn = std::max(fn, std::abs(v));
         const double d = 1e-8 / (1.0 + fn);
@@ -662,7 +664,7 @@ bool Recorder::handle_roots(double t, const int* found) {
   const int old_nv = nv_;
   std::vector<double> old_w(static_cast<std::size_t>(nv_), 1.0);
   if (!set_.empty())
-    for (int v = 0; v < nv_; ++v) old_w[static_cast<std::size_t>(v)] = sol_.weights.size() == nv_ ? sol_.weights[v] : 1.0 / nv_;
+    for (int v = 0; v < nv_; ++v) old_w[static_cast<std::size_t>(v)] = sol_ok_ && sol_.weights.size() == nv_ ? sol_.weights[v] : 1.0 / nv_;
   const SlideVec lam_event = sol_.lambda;
   const std::vector<double> x_left = x;  // an arrival moves the state onto its equilibrium
   skip_.assign(nr_, 0);
@@ -807,11 +809,9 @@ void Recorder::emit(double t, int kind) {
   if (!obs_) return;
   ModeView m = view();
   std::vector<double> w(static_cast<std::size_t>(nv_), 1.0 / nv_);
-  if (!set_.empty()) {
-    prepare(t, x.data());
-    if (sol_.weights.size() == nv_)
-      for (int v = 0; v < nv_; ++v) w[static_cast<std::size_t>(v)] = sol_.weights[v];
-  }
+  // (Where the weights cannot be solved, the row shows the plain mean of the vertex modes.)
+  if (!set_.empty() && prepare(t, x.data()) && sol_.weights.size() == nv_)
+    for (int v = 0; v < nv_; ++v) w[static_cast<std::size_t>(v)] = sol_.weights[v];
   m.weights = w.data();
   obs_->on_row(t, x.data(), q.data(), m, kind);
 }
