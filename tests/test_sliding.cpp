@@ -247,6 +247,20 @@ struct Seq {
 };
 Seq limit_of(double xh, double xh2) { return {2.0 * xh2 - xh, std::abs(xh2 - xh)}; }
 
+// The scenario in sampled-data mode at h and h/2: the runs, in that order.
+std::vector<RunResult> sampled_pair(const std::string& name, const std::vector<std::string>& sets, double h) {
+  std::vector<RunResult> out;
+  for (double step : {h, h / 2}) {
+    std::vector<std::string> s = sets;
+    s.push_back("solver.mode=\"sampled\"");
+    s.push_back("solver.step=" + std::to_string(step));
+    s.push_back("solver.max_events=100000000");
+    out.push_back(run(name, s));
+    EXPECT_EQ(out.back().summary.status, Status::Ok) << name << " h " << step << ": " << out.back().summary.message;
+  }
+  return out;
+}
+
 TEST(SampledLimit, ApproachLawIsSampledAndConvergesToTheContinuousRun) {
   // Every law, with and without an active output limit: the continuous run equals the h -> 0
   // limit of the sampled-data runs within the sequence's own error estimate.
@@ -268,21 +282,8 @@ TEST(SampledLimit, ApproachLawIsSampledAndConvergesToTheContinuousRun) {
     base.push_back("solver.t_final=1.0");
     const RunResult cont = run("approach_fig4.toml", base);
     ASSERT_EQ(cont.summary.status, Status::Ok) << c.law << cont.summary.message;
-    double x[2];
-    double v[2];
-    int k = 0;
-    for (double h : {2e-4, 1e-4}) {
-      std::vector<std::string> s = base;
-      s.push_back("solver.mode=\"sampled\"");
-      s.push_back("solver.step=" + std::to_string(h));
-      s.push_back("solver.max_events=10000000");
-      const RunResult r = run("approach_fig4.toml", s);
-      ASSERT_EQ(r.summary.status, Status::Ok) << c.law << " h " << h << ": " << r.summary.message;
-      x[k] = r.metrics.iae[0];
-      v[k] = r.metrics.isv_m[0];
-      ++k;
-    }
-    const Seq iae = limit_of(x[0], x[1]), isv = limit_of(v[0], v[1]);
+    const auto r = sampled_pair("approach_fig4.toml", base, 2e-4);
+    const Seq iae = limit_of(r[0].metrics.iae[0], r[1].metrics.iae[0]), isv = limit_of(r[0].metrics.isv_m[0], r[1].metrics.isv_m[0]);
     EXPECT_LE(std::abs(cont.metrics.iae[0] - iae.limit), 3.0 * iae.estimate + 1e-9) << c.law << " IAE " << cont.metrics.iae[0] << " vs " << iae.limit;
     EXPECT_LE(std::abs(cont.metrics.isv_m[0] - isv.limit), 3.0 * isv.estimate + 1e-6 * std::abs(isv.limit))
         << c.law << " ISV " << cont.metrics.isv_m[0] << " vs " << isv.limit;
@@ -297,18 +298,8 @@ TEST(SampledLimit, AnftsmcWithASaturatingSwitchMatchesTheSampledLimit) {
                                          "solver.t_final=3.0"};
   const RunResult cont = run("paper_case1.toml", sets);
   ASSERT_EQ(cont.summary.status, Status::Ok) << cont.summary.message;
-  double x[2];
-  int k = 0;
-  for (double h : {1e-4, 5e-5}) {
-    std::vector<std::string> s = sets;
-    s.push_back("solver.mode=\"sampled\"");
-    s.push_back("solver.step=" + std::to_string(h));
-    s.push_back("solver.max_events=100000000");
-    const RunResult r = run("paper_case1.toml", s);
-    ASSERT_EQ(r.summary.status, Status::Ok) << r.summary.message;
-    x[k++] = r.metrics.iae[0];
-  }
-  const Seq iae = limit_of(x[0], x[1]);
+  const auto r = sampled_pair("paper_case1.toml", sets, 1e-4);
+  const Seq iae = limit_of(r[0].metrics.iae[0], r[1].metrics.iae[0]);
   EXPECT_NEAR(cont.metrics.iae[0] / iae.limit - 1.0, 0.0, 0.01);  // the bar: 1 %
   EXPECT_NEAR(cont.metrics.iae[0] / iae.limit - 1.0, 0.0, 5e-4);  // measured 1e-4
   EXPECT_LT(cont.metrics.iae[1], 1e-8);  // joint 2 stays on the reference (held arrival)
