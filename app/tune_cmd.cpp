@@ -91,6 +91,15 @@ SetSummary validate(const Spec& spec, const std::vector<double>& best_x, int thr
   return s;
 }
 
+// How many evaluations were suspect runs (EvalStatus::Suspect), and the first of them.
+std::pair<std::size_t, const Evaluation*> suspect_evaluations(const Evaluator& ev) {
+  std::size_t n = 0;
+  const Evaluation* first = nullptr;
+  for (const auto& e : ev.history())
+    if (e.status == EvalStatus::Suspect && ++n == 1) first = &e;
+  return {n, first};
+}
+
 std::string summary_table(const Spec& spec, const Summary& sum, const Evaluation& best, std::size_t evaluations) {
   const std::size_t P = spec.parts.size();
   std::string out = fmt::format("# settle tune: {}\n\n", spec.name);
@@ -325,8 +334,7 @@ int tune_main(const TuneArgs& a) {
       } catch (const std::exception& e) {
         wrote = std::string("the record could not be written: ") + e.what();
       }
-      std::size_t suspect = 0;
-      for (const auto& e : ev.history()) suspect += e.status == EvalStatus::Suspect;
+      const std::size_t suspect = suspect_evaluations(ev).first;
       fmt::print(stderr, "settle: no evaluation met every constraint{} ({} evaluations{}); {}, no best scenario\n",
                  sum.gates.empty() ? "" : fmt::format(" and gate ({} candidates verified)", sum.gates.size()),
                  ev.history().size(),
@@ -361,15 +369,9 @@ int tune_main(const TuneArgs& a) {
     for (const auto& ph : outcome.phases)
       fmt::print("phase {} {}: {} evaluations, {}\n", ph.phase, ph.algorithm, ph.evaluations, ph.termination);
     if (outcome.stopped) fmt::print("stopped: {}\n", outcome.stop_reason);
-    {
-      std::size_t suspect = 0;
-      const Evaluation* first = nullptr;
-      for (const auto& e : ev.history())
-        if (e.status == EvalStatus::Suspect && ++suspect == 1) first = &e;
-      if (suspect > 0)
-        fmt::print("warning: {} suspect evaluation{} (recorded, never chosen as the best); first: {}\n", suspect,
-                   suspect == 1 ? "" : "s", first->message);
-    }
+    if (const auto [suspect, first] = suspect_evaluations(ev); suspect > 0)
+      fmt::print("warning: {} suspect evaluation{} (recorded, never chosen as the best); first: {}\n", suspect,
+                 suspect == 1 ? "" : "s", first->message);
     fmt::print("wrote {}\nwrote {}\nwrote {}\n", out, beside(out, ".best.toml"), beside(out, ".summary.md"));
   }
   if (a.figures) {

@@ -39,7 +39,7 @@ class TrajectoryRecorder final : public solver::Observer {
     std::fill(sig_.begin(), sig_.end(), 0.0);
     for (int v = 0; v < mode.vertices; ++v) {
       loop_.signals(t, x, mode.vertex(v), vsig_.data());
-      const double w = mode.vertices == 1 ? 1.0 : mode.weights[v];
+      const double w = mode.weight(v);
       for (std::size_t i = 0; i < sig_.size(); ++i) sig_[i] += w * vsig_[i];
     }
     const auto& gb = loop_.signal_layout().blocks();
@@ -74,7 +74,7 @@ class ApproachRecorder final : public solver::Observer {
     double sdot = 0.0, u = 0.0, u_sq = 0.0, sign = 0.0;
     for (int v = 0; v < mode.vertices; ++v) {
       const int* sides = mode.vertex(v);
-      const double w = mode.vertices == 1 ? 1.0 : mode.weights[v];
+      const double w = mode.weight(v);
       double xd[2] = {0.0, 0.0};
       sys_.rhs(t, x, sides, xd);
       sdot += w * xd[0];

@@ -69,7 +69,6 @@ class Anftsmc final : public Controller {
 
   void derivatives(const LoopContext& c, const double*, const int*, const VecN&, const VecN&,
                    double* xdot) override {
-    const double k1 = p_.an_k1, k2 = p_.an_k2, l1 = p_.an_lambda1, l2 = p_.an_lambda2;
     const double ns = s_.norm();
     for (int j = 0; j < 3; ++j) xdot[off_k_ + j] = p_.an_gamma[j] * ns * std::pow(xn_, j);
     sdot_.resize(n_);
@@ -78,8 +77,7 @@ class Anftsmc final : public Controller {
     for (int i = 0; i < n_; ++i) {
       const double edd = c.qdd[i] - c.qr_dd[i];
       edd_[i] = edd;
-      sdot_[i] = ed_[i] * (1.0 + k1 * l1 * std::pow(std::abs(e_[i]), l1 - 1.0)) +
-                 k2 * l2 * std::pow(std::abs(ed_[i]), l2 - 1.0) * edd;
+      sdot_[i] = s_rate(i, ed_[i], edd);
     }
   }
 
@@ -96,9 +94,7 @@ class Anftsmc final : public Controller {
   int arrival_levels() const override { return 1; }
   double arrival_distance(int i, int) const override { return std::abs(s_[i]); }
   double arrival_rate(int i, int, double e1d, double e1dd, const double*) const override {
-    const double k1 = p_.an_k1, k2 = p_.an_k2, l1 = p_.an_lambda1, l2 = p_.an_lambda2;
-    const double ed = -e1d, edd = -e1dd;  // e = q - q_r = -e1
-    return std::abs(ed * (1.0 + k1 * l1 * std::pow(std::abs(e_[i]), l1 - 1.0)) + k2 * l2 * std::pow(std::abs(ed), l2 - 1.0) * edd);
+    return std::abs(s_rate(i, -e1d, -e1dd));  // e = q - q_r = -e1
   }
 
   void signals(double* out) const override {
@@ -118,6 +114,13 @@ class Anftsmc final : public Controller {
   }
 
  private:
+  // s_i' = e' (1 + k1 lambda1 |e|^(lambda1-1)) + k2 lambda2 |e'|^(lambda2-1) e'', at the e_ of
+  // the last command().
+  double s_rate(int i, double ed, double edd) const {
+    const double k1 = p_.an_k1, k2 = p_.an_k2, l1 = p_.an_lambda1, l2 = p_.an_lambda2;
+    return ed * (1.0 + k1 * l1 * std::pow(std::abs(e_[i]), l1 - 1.0)) + k2 * l2 * std::pow(std::abs(ed), l2 - 1.0) * edd;
+  }
+
   CffopParams p_;
   int n_;
   int off_k_ = 0, sg_e_ = 0, sg_s_ = 0, sg_rho_ = 0, sg_sign_ = 0, sg_sw_ = 0, sg_sdot_ = 0, r_sign_ = 0;

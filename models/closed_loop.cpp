@@ -258,17 +258,23 @@ void ClosedLoop::root_values(double t, const double* x, const int* sides, double
 
 void ClosedLoop::root_rates(double t, const double* x, const int* sides, double* gdot) {
   evaluate(t, x, sides, true, rates_xdot_.data());
-  for (std::size_t j = 0; j < roots_.specs.size(); ++j) gdot[j] = std::numeric_limits<double>::quiet_NaN();
   for (int i = 0; i < n_; ++i)
     if (root_coulomb_[i] >= 0) gdot[root_coulomb_[i]] = qdd_[i];  // g = q'_i
   if (root_ref_ >= 0) gdot[root_ref_] = 1.0;                     // g = t - t_s
   controller_->root_rates(ctx_, x, sides, gdot);
 }
 
-bool ClosedLoop::arrive(int root, double t, double* x) {
+bool ClosedLoop::arrival_of(int root, int* joint, int* level) const {
   const int k = root - root_arrival_;
   if (root_arrival_ < 0 || k < 0 || k >= n_ * arrival_levels_) return false;
-  const int i = k / arrival_levels_, level = k % arrival_levels_ + 1;
+  *joint = k / arrival_levels_;
+  *level = k % arrival_levels_ + 1;
+  return true;
+}
+
+bool ClosedLoop::arrive(int root, double t, double* x) {
+  int i = 0, level = 0;
+  if (!arrival_of(root, &i, &level)) return false;
   VecN qr, qr_d, qr_dd;
   reference_.eval(t, qr, qr_d, qr_dd, root_ref_ >= 0 && t >= reference_.step_time());
   if (level == arrival_levels_) {
@@ -281,9 +287,8 @@ bool ClosedLoop::arrive(int root, double t, double* x) {
 }
 
 double ClosedLoop::hold_rate(int root, double t, const double* x, const int* sides, const double* xdot) {
-  const int k = root - root_arrival_;
-  if (root_arrival_ < 0 || k < 0 || k >= n_ * arrival_levels_) return std::numeric_limits<double>::quiet_NaN();
-  const int i = k / arrival_levels_, level = k % arrival_levels_ + 1;
+  int i = 0, level = 0;
+  if (!arrival_of(root, &i, &level)) return std::numeric_limits<double>::quiet_NaN();
   evaluate(t, x, sides, false, nullptr);
   const double e1d = ctx_.qr_d[i] - ctx_.qd[i], e1dd = ctx_.qr_dd[i] - xdot[off_qd_ + i];
   double r = controller_->arrival_rate(i, level, e1d, e1dd, xdot);

@@ -64,7 +64,7 @@ class Controller {
   virtual void root_values(const LoopContext& c, const double* x, const int* sides,
                            double* g) = 0;
   // Switch roots (RootSpec::filippov): g' of each of its switch roots, after derivatives()
-  // at the same point, written at g[first_root...]; the others may stay NaN.
+  // at the same point, written at g[first_root...]; the others stay NaN (the solver's).
   virtual void root_rates(const LoopContext& c, const double* x, const int* sides, double* gdot) {}
   // Its declared signals from the last command()/derivatives(), written into the flat
   // signal vector.
@@ -157,6 +157,8 @@ class ClosedLoop final : public solver::HybridSystem {
   void plant_acceleration(double t, const VecN& q, const VecN& qd, const VecN& tau_m,
                           const int* sides, VecN& qdd) const;
   double coulomb_sign(int i, const int* sides) const;
+  // The joint and level (1-based) of arrival root `root`; false when it is not one.
+  bool arrival_of(int root, int* joint, int* level) const;
 
   PlantParams plant_;
   int n_;

@@ -1,10 +1,8 @@
 // settle/solver: options, names, the side fixed point and the run summary.
 #include "solver/hybrid.hpp"
 
-#include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -79,11 +77,6 @@ bool Options::IsValid(std::string* error) const {
   if (mode != Mode::Continuous && (t_final - t0) / step > 1e9)
     return fail("step gives more than 1e9 samples or steps");
   return true;
-}
-
-void HybridSystem::root_rates(double, const double*, const int*, double* gdot) {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  std::fill(gdot, gdot + roots().size(), nan);
 }
 
 void sides_from_state(HybridSystem& sys, double t, const double* x, std::vector<int>& sides,

@@ -108,11 +108,11 @@ class HybridSystem {
   virtual void root_values(double t, const double* x, const int* sides, double* g) = 0;
 
   // --- sliding ---------------------------------------------------------------------
-  // The rates g'_i along the field at (t, x, sides) (sides all +-1: one vertex mode). Write
-  // the exact rate of every root the system can differentiate (at least every filippov
-  // root) and leave NaN where it cannot: the solver then takes a central difference of
-  // root_values() along the field. The default knows none.
-  virtual void root_rates(double t, const double* x, const int* sides, double* gdot);
+  // The rates g'_i along the field at (t, x, sides) (sides all +-1: one vertex mode). The
+  // solver fills gdot with NaN before the call: write the exact rate of every root the system
+  // can differentiate (at least every filippov root) and leave the others, for which the
+  // solver takes a central difference of root_values() along the field. The default knows none.
+  virtual void root_rates(double t, const double* x, const int* sides, double* gdot) {}
 
   // Finite-time arrival (RootSpec::hold): put x on the equilibrium of hold root `root` at t
   // (the arguments of its powers exactly 0). False when the system cannot.
@@ -242,6 +242,7 @@ struct ModeView {
   const double* weights = nullptr;    // vertices, summing to 1
   std::size_t roots = 0;
   const int* vertex(int v) const { return vertex_sides + static_cast<std::size_t>(v) * roots; }
+  double weight(int v) const { return weights ? weights[v] : 1.0; }
 };
 
 // Receives every output row. kind: 0 = uniform output time, 1 = event (left limit, old

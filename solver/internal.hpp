@@ -61,7 +61,11 @@ class Recorder {
   bool masked(std::size_t j, const int* s) const;  // a latched root done, or a held controller root
   bool can_slide(std::size_t j) const;             // may this root become a sliding surface here?
   void sync_sides();                                // sides from the vertex modes
-  ModeView view() const;
+  // The weights of the vertex modes at (t, x): the solved ones, or their plain mean where
+  // they cannot be solved (one weight of 1 when nothing slides).
+  std::vector<double> mode_weights(double t);
+  // An observer's view of modes `modes` (one vertex per weight) with sides `s`.
+  ModeView view(const std::vector<int>& s, const std::vector<int>& modes, const std::vector<double>& w) const;
   // Record a change of root j's side (in every vertex, or in one) as an event.
   void record(double t, std::size_t j, int old_side, int new_side, bool located, int direction, int vertex);
   // Root j to side s in every vertex mode (not a sliding root). False if it already was.
@@ -79,8 +83,17 @@ class Recorder {
   void vertex_rates(double t, const double* xs, const std::vector<int>& set, const std::vector<int>& modes,
                     int nv, std::vector<double>& rates, std::vector<double>* fields, bool* inexact);
   double difference_rate(double t, const double* xs, const int* s, std::size_t j, const double* f);
-  // Solve the weights of `set` under `modes` at the current state.
+  // Solve the weights of `set` under `modes` at the current state (rates into rv_).
   SlideResult solve_at(double t, const std::vector<int>& set, const std::vector<int>& modes, bool* inexact);
+  // The weights of `set` from the rates in rv_, with the stabilisation target from the root
+  // values at (t, xs) in last_mode.
+  SlideResult solve_rates(double t, const double* xs, const std::vector<int>& set, const int* last_mode);
+  // The sum of sliding root a's rates in rv_ (k roots) over the vertices where it is at `side`,
+  // and whether the fields on both of its sides point into its surface.
+  double side_rate_sum(int a, int k, int side) const;
+  bool points_in(int a, int k) const;
+  // A weight solve that failed for numerical reasons, not because no sliding exists.
+  static bool failed_numerically(SlideSolve s) { return s == SlideSolve::NoConvergence || s == SlideSolve::NonFinite; }
   // Settle the sides of every non-sliding root of one vertex mode from its root values (a
   // surface jumped over); fills changed with the roots that moved. keep_on_zero: a root at
   // exactly 0 keeps its side; skip_plant: the plant's roots are CVODES' (sampled-data).

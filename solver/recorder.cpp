@@ -45,13 +45,21 @@ void Recorder::sync_sides() {
   for (int j : set_) sides[static_cast<std::size_t>(j)] = 0;
 }
 
-ModeView Recorder::view() const {
+std::vector<double> Recorder::mode_weights(double t) {
+  // (Where the weights cannot be solved, the plain mean of the vertex modes.)
+  std::vector<double> w(static_cast<std::size_t>(nv_), 1.0 / nv_);
+  if (!set_.empty() && prepare(t, x.data()) && sol_.weights.size() == nv_)
+    for (int v = 0; v < nv_; ++v) w[static_cast<std::size_t>(v)] = sol_.weights[v];
+  return w;
+}
+
+ModeView Recorder::view(const std::vector<int>& s, const std::vector<int>& modes, const std::vector<double>& w) const {
   ModeView m;
-  m.sides = sides.data();
-  m.vertices = nv_;
-  m.vertex_sides = vs_.data();
+  m.sides = s.data();
+  m.vertices = static_cast<int>(w.size());
+  m.vertex_sides = modes.data();
+  m.weights = w.data();
   m.roots = nr_;
-  m.weights = nullptr;
   return m;
 }
 
@@ -275,34 +283,31 @@ void Recorder::vertex_rates(double t, const double* xs, const std::vector<int>& 
   }
 }
 
-SlideResult Recorder::solve_at(double t, const std::vector<int>& set, const std::vector<int>& modes, bool* inexact) {
-  const int k = static_cast<int>(set.size()), nv = 1 << k;
-  std::vector<double> rates;
-  vertex_rates(t, x.data(), set, modes, nv, rates, nullptr, inexact);
-  rv_ = rates;
+SlideResult Recorder::solve_rates(double t, const double* xs, const std::vector<int>& set, const int* last_mode) {
   // g' = -kappa g on the surfaces (drift stabilisation; g is at round-off where the run
-  // entered them, and stays there). A sliding root's g is the same in every vertex mode.
+  // entered them, and stays there). A sliding root's g is the same in every vertex mode; the
+  // last one evaluated is the system's cached point.
   gtmp_.resize(nr_);
-  sys_.root_values(t, x.data(), modes.data() + static_cast<std::size_t>(nv - 1) * nr_, gtmp_.data());
+  sys_.root_values(t, xs, last_mode, gtmp_.data());
   double target[kMaxSliding];
-  for (int a = 0; a < k; ++a) target[a] = -opts_.sliding_stabilisation * gtmp_[static_cast<std::size_t>(set[static_cast<std::size_t>(a)])];
+  for (std::size_t a = 0; a < set.size(); ++a) target[a] = -opts_.sliding_stabilisation * gtmp_[static_cast<std::size_t>(set[a])];
   ++summary.stats.sliding_solves;
-  return solve_sliding(k, rates.data(), target);
+  return solve_sliding(static_cast<int>(set.size()), rv_.data(), target);
+}
+
+SlideResult Recorder::solve_at(double t, const std::vector<int>& set, const std::vector<int>& modes, bool* inexact) {
+  const int nv = 1 << set.size();
+  vertex_rates(t, x.data(), set, modes, nv, rv_, nullptr, inexact);
+  return solve_rates(t, x.data(), set, modes.data() + static_cast<std::size_t>(nv - 1) * nr_);
 }
 
 bool Recorder::prepare(double t, const double* xs) {
   if (set_.empty()) return true;
   if (sol_valid_ && sol_t_ == t && std::equal(xs, xs + nx_, sol_x_.begin())) return sol_ok_;
-  const int k = static_cast<int>(set_.size());
   vertex_rates(t, xs, set_, vs_, nv_, rv_, &fv_, nullptr);
-  gtmp_.resize(nr_);
-  sys_.root_values(t, xs, vs(nv_ - 1), gtmp_.data());  // the last vertex evaluated: cached
-  double target[kMaxSliding];
-  for (int a = 0; a < k; ++a) target[a] = -opts_.sliding_stabilisation * gtmp_[static_cast<std::size_t>(set_[static_cast<std::size_t>(a)])];
-  ++summary.stats.sliding_solves;
-  sol_ = solve_sliding(k, rv_.data(), target);
+  sol_ = solve_rates(t, xs, set_, vs(nv_ - 1));
   sol_ok_ = sol_.status == SlideSolve::Solved;
-  if (k >= 2 && sol_ok_ && !coupled_flagged_) coupled_check(t);
+  if (set_.size() >= 2 && sol_ok_ && !coupled_flagged_) coupled_check(t);
   sol_valid_ = true;
   sol_t_ = t;
   sol_x_.assign(xs, xs + nx_);
@@ -451,9 +456,7 @@ void Recorder::settle(double t, bool keep_on_zero, bool skip_plant) {
 void Recorder::side_consistency(double t, std::size_t j, bool consistent[2]) {
   // With root j at +1 (then -1) in every vertex mode, its dependent sides settled, and the
   // current sliding set at its weights: does the field move g_j into that side?
-  std::vector<double> w(static_cast<std::size_t>(nv_), 1.0 / nv_);
-  if (!set_.empty() && prepare(t, x.data()))
-    for (int v = 0; v < nv_; ++v) w[static_cast<std::size_t>(v)] = sol_.weights[v];
+  const std::vector<double> w = mode_weights(t);
   for (int c = 0; c < 2; ++c) {
     const int cand = c == 0 ? 1 : -1;
     std::vector<int> modes = vs_;
@@ -469,6 +472,16 @@ void Recorder::side_consistency(double t, std::size_t j, bool consistent[2]) {
     consistent[c] = cand * rate > 0.0;
   }
 }
+
+double Recorder::side_rate_sum(int a, int k, int side) const {
+  double r = 0.0;
+  const int nv = 1 << k;
+  for (int v = 0; v < nv; ++v)
+    if (vertex_side(v, a) == side) r += rv_[static_cast<std::size_t>(v * k + a)];
+  return r;
+}
+
+bool Recorder::points_in(int a, int k) const { return side_rate_sum(a, k, +1) < 0.0 && side_rate_sum(a, k, -1) > 0.0; }
 
 bool Recorder::try_slide(double t, const std::vector<int>& add, const std::vector<int>* dirs, bool flag_failure) {
   if (add.empty()) return false;
@@ -503,14 +516,9 @@ bool Recorder::try_slide(double t, const std::vector<int>& add, const std::vecto
     // where it should slide.
     // (A rank-deficient set whose surfaces contradict each other has no joint sliding: the
     // roots cross, correctly. A solve that failed numerically is the doubtful case.)
-    if (flag_failure && (res.status == SlideSolve::NoConvergence || res.status == SlideSolve::NonFinite)) {
+    if (flag_failure && failed_numerically(res.status)) {
       bool all_in = true;
-      for (std::size_t b = 0; b < add.size(); ++b) {
-        const int a = static_cast<int>(set_.size() + b);
-        double rp = 0.0, rm = 0.0;
-        for (int v = 0; v < nv; ++v) (vertex_side(v, a) > 0 ? rp : rm) += rv_[static_cast<std::size_t>(v * k + a)];
-        all_in = all_in && rp < 0.0 && rm > 0.0;
-      }
+      for (std::size_t b = 0; b < add.size(); ++b) all_in = all_in && points_in(static_cast<int>(set_.size() + b), k);
       if (all_in)
         suspect("sliding_unsolved", t,
                 std::string("the fields on both sides point into the surface(s) but the sliding weights are ") +
@@ -575,14 +583,12 @@ void Recorder::reconcile_sliding(double t) {
       if (res.status != SlideSolve::Solved) {
         // The field on the side whose rate leaves the surface; both pointing in but no
         // weights: the set cannot be held, and the run says so.
-        double rp = 0.0, rm = 0.0;
-        for (int v = 0; v < nv_; ++v) (vertex_side(v, a) > 0 ? rp : rm) += rv_[static_cast<std::size_t>(v * k + a)];
-        if (rp < 0.0 && rm > 0.0 && (res.status == SlideSolve::NoConvergence || res.status == SlideSolve::NonFinite))
+        if (failed_numerically(res.status) && points_in(a, k))
           suspect("sliding_unsolved", t,
                   std::string("a sliding set lost its weights (") + to_string(res.status) + ") while its fields still point in (" +
                       sys_.roots()[static_cast<std::size_t>(set_[static_cast<std::size_t>(a)])].kind + ")");
         worst = a;
-        to = rp >= 0.0 ? 1 : -1;
+        to = side_rate_sum(a, k, +1) >= 0.0 ? 1 : -1;
       } else if (!(std::abs(res.lambda[a]) < 1.0) || !(res.jacobian(a, a) < -1e-8 * res.rate_scale)) {
         worst = a;
         to = res.lambda[a] >= 0.0 ? 1 : -1;
@@ -658,13 +664,10 @@ void Recorder::zeno_check(double t) {
 
 bool Recorder::handle_roots(double t, const int* found) {
   const auto& specs = sys_.roots();
-  // The left limit's modes and weights (the last solved ones when they cannot be solved here).
-  prepare(t, x.data());
+  // The left limit's modes and weights, and the weights at the event for the exits.
   const std::vector<int> old_sides = sides, old_vs = vs_;
   const int old_nv = nv_;
-  std::vector<double> old_w(static_cast<std::size_t>(nv_), 1.0);
-  if (!set_.empty())
-    for (int v = 0; v < nv_; ++v) old_w[static_cast<std::size_t>(v)] = sol_ok_ && sol_.weights.size() == nv_ ? sol_.weights[v] : 1.0 / nv_;
+  const std::vector<double> old_w = mode_weights(t);
   const SlideVec lam_event = sol_.lambda;
   const std::vector<double> x_left = x;  // an arrival moves the state onto its equilibrium
   skip_.assign(nr_, 0);
@@ -744,15 +747,7 @@ bool Recorder::handle_roots(double t, const int* found) {
     zeno_check(t);  // re-detections count towards a burst too: each one costs a restart
     return false;
   }
-  if (obs_) {
-    ModeView m;
-    m.sides = old_sides.data();
-    m.vertices = old_nv;
-    m.vertex_sides = old_vs.data();
-    m.weights = old_w.data();
-    m.roots = nr_;
-    obs_->on_row(t, x_left.data(), q.data(), m, 1);
-  }
+  if (obs_) obs_->on_row(t, x_left.data(), q.data(), view(old_sides, old_vs, old_w), 1);
   settle_all(t);
   skip_.assign(nr_, 0);
   emit(t, 2);
@@ -807,13 +802,8 @@ void Recorder::emit_output(double t) {
 
 void Recorder::emit(double t, int kind) {
   if (!obs_) return;
-  ModeView m = view();
-  std::vector<double> w(static_cast<std::size_t>(nv_), 1.0 / nv_);
-  // (Where the weights cannot be solved, the row shows the plain mean of the vertex modes.)
-  if (!set_.empty() && prepare(t, x.data()) && sol_.weights.size() == nv_)
-    for (int v = 0; v < nv_; ++v) w[static_cast<std::size_t>(v)] = sol_.weights[v];
-  m.weights = w.data();
-  obs_->on_row(t, x.data(), q.data(), m, kind);
+  const std::vector<double> w = mode_weights(t);
+  obs_->on_row(t, x.data(), q.data(), view(sides, vs_, w), kind);
 }
 
 void Recorder::finish(double t) {

@@ -16,7 +16,10 @@ chattering quantity, whose O(h) error changes sign), L = X3 with max(|X3 - X2|, 
 A quantity agrees when |C - L| <= that estimate + |C - C'| + 1e-9 max(1, |L|), where C' is the
 continuous run 100 times tighter (the continuous run's own error). With --before TREE (a
 checkout before issue 12, built in TREE/build) the table also shows the old continuous runs. Writes DIR/matrix.md and DIR/matrix.json;
-prints the table. --quick uses h = 1e-3, 3e-4, 1e-4 (ratio 10/3) and 1 s arm runs.
+prints the table. --quick uses h = 1e-3, 3e-4, 1e-4 (ratio 10/3) and 1 s arm runs: a check that
+the tool runs, not a verdict. Its sequences are not yet asymptotic for the baselines (AFNITSMC's
+q2' at 1 s: -0.0929887, -0.0929397, -0.0929475 at h = 1e-4, 3e-5, 1e-5 against the
+continuous -0.0929484), so its estimates can be far too small.
 """
 import argparse
 import json

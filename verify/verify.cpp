@@ -986,6 +986,15 @@ CheckResult check_self_convergence(const Setup& S, const View& v, const Sim* tig
   return c;
 }
 
+// The scenario in sampled-data mode at period h, with room for a chattering law's branch
+// changes at every sample (up to 20 per sample: its switches and the limits they cross).
+data::Scenario sampled_at(data::Scenario s, double h) {
+  s.solver.mode = solver::Mode::Sampled;
+  s.solver.step = h;
+  s.solver.max_events = std::max<long>(s.solver.max_events, static_cast<long>(20.0 * (s.solver.t_final - s.solver.t0) / h));
+  return s;
+}
+
 // The h -> 0 limit of the sampled-data runs at h, h/2, h/4 per metric: Richardson for first
 // order (a zero-order hold errs by O(h)), L = 2 X(h/4) - X(h/2), with the last difference
 // |X(h/4) - X(h/2)| as its error estimate.
@@ -1192,11 +1201,7 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
     r.solver.mode = solver::Mode::RK4;
     r.solver.step = tol["gap.step"];
     launch("rk4 at the paper's step", r);
-    data::Scenario s2 = sc;
-    s2.solver.mode = solver::Mode::Sampled;
-    s2.solver.step = tol["gap.step"];
-    s2.solver.max_events = std::max<long>(s2.solver.max_events, static_cast<long>(20.0 * (s2.solver.t_final - s2.solver.t0) / s2.solver.step));
-    launch("sampled-data at the paper's step", s2);
+    launch("sampled-data at the paper's step", sampled_at(sc, tol["gap.step"]));
   }
   double band_p = NAN;
   if (S.has_aso && eta.rows && S.kappa > 0 && eta.eta > tol["lyapunov.eta"] && std::isfinite(eta.eta)) {
@@ -1213,16 +1218,30 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
     a.solver.output_dt = 0;
     launch("reaching-time run (band located)", a);
   }
-  for (auto& [purpose, fut] : jobs) {
-    sims.push_back({purpose, fut.get()});
-    say(fmt::format("verify: finished {} ({}, {:.2f} s)", purpose, solver::to_string(sims.back().run.summary.status), sims.back().run.wall_seconds));
-  }
+  auto collect = [&] {
+    for (auto& [purpose, fut] : jobs) {
+      sims.push_back({purpose, fut.get()});
+      say(fmt::format("verify: finished {} ({}, {:.2f} s)", purpose, solver::to_string(sims.back().run.summary.status), sims.back().run.wall_seconds));
+    }
+    jobs.clear();
+  };
+  collect();
   if (solver::stop_requested()) { R.interrupted = true; return R; }
   auto find = [&](const std::string& prefix) -> const Sim* {
     for (const auto& s : sims)
       if (s.purpose.rfind(prefix, 0) == 0) return &s;
     return nullptr;
   };
+  // The gap fails: is it the 1 ms setting's, or is the continuous run the outlier? The
+  // sampled-data loop at h/2 and h/4 gives its h -> 0 limit to decide (issue 12).
+  if (const Sim* smp = find("sampled-data at the paper");
+      smp && smp->ok() &&
+      check_gap(S, primary, sc, find("rk4"), smp, nullptr, nullptr).status == Status::Fail) {
+    const data::Scenario base = smp->run.scenario;
+    for (double f : {2.0, 4.0}) launch(fmt::format("sampled-data at h/{:g} (the h → 0 limit)", f), sampled_at(base, tol["gap.step"] / f));
+    collect();
+    if (solver::stop_requested()) { R.interrupted = true; return R; }
+  }
   for (const auto& s : sims) R.simulations.push_back(sim_json(s));
 
   R.checks.push_back(check_params(S));
@@ -1236,36 +1255,8 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
   R.checks.push_back(check_chattering(S, primary, sc.solver.output_dt));
   R.checks.push_back(check_saturation(S, primary));
   R.checks.push_back(check_self_convergence(S, primary, find("self-convergence")));
-  // The gap fails: is it the 1 ms setting's, or is the continuous run the outlier? The
-  // sampled-data loop at h/2 and h/4 gives its h -> 0 limit to decide (issue 12).
-  const Sim* half = nullptr;
-  const Sim* quarter = nullptr;
-  {
-    const Sim* smp = find("sampled-data");
-    if (sc.solver.mode == solver::Mode::Continuous && smp && smp->ok()) {
-      const Diff d = compare(S, make_view(smp->run), primary, S.tol["gap.part"]);
-      const Sim* rk = find("rk4");
-      const bool rk_off = rk && (!rk->ok() || compare(S, make_view(rk->run), primary, S.tol["gap.part"]).metric_rel > tol["gap.rel"]);
-      if (d.metric_rel > tol["gap.rel"] || rk_off) {
-        jobs.clear();
-        for (double f : {2.0, 4.0}) {
-          data::Scenario s3 = smp->run.scenario;
-          s3.solver.step = tol["gap.step"] / f;
-          s3.solver.max_events = std::max<long>(s3.solver.max_events, static_cast<long>(20.0 * (s3.solver.t_final - s3.solver.t0) / s3.solver.step));
-          launch(fmt::format("sampled-data at h/{:g} (the h → 0 limit)", f), s3);
-        }
-        for (auto& [purpose, fut] : jobs) {
-          sims.push_back({purpose, fut.get()});
-          say(fmt::format("verify: finished {} ({}, {:.2f} s)", purpose, solver::to_string(sims.back().run.summary.status), sims.back().run.wall_seconds));
-          R.simulations.push_back(sim_json(sims.back()));
-        }
-        if (solver::stop_requested()) { R.interrupted = true; return R; }
-        half = find("sampled-data at h/2");
-        quarter = find("sampled-data at h/4");
-      }
-    }
-  }
-  R.checks.push_back(check_gap(S, primary, sc, find("rk4"), find("sampled-data at the paper"), half, quarter));
+  R.checks.push_back(check_gap(S, primary, sc, find("rk4"), find("sampled-data at the paper"), find("sampled-data at h/2"),
+                               find("sampled-data at h/4")));
   R.checks.push_back(check_trusted(S, R.located));
   R.plot["phi_min"] = tol["nn.phi_min"];
   // A run that did not finish cannot support any claim: say so on every check.
