@@ -4,8 +4,12 @@
 
 namespace settle::models {
 
-void TwoLinkArm::mass(const VecN& q, MatN& M) const {
-  const double c2 = std::cos(q[1]);
+TwoLinkArm::Trig TwoLinkArm::trig(const VecN& q) {
+  return {std::cos(q[0]), std::cos(q[0] + q[1]), std::sin(q[1]), std::cos(q[1])};
+}
+
+void TwoLinkArm::mass(const Trig& k, MatN& M) const {
+  const double c2 = k.c2;
   const double a = p_.m2 * p_.l2 * p_.l2, b = p_.m2 * p_.l1 * p_.l2 * c2;
   M.resize(2, 2);
   M(0, 0) = (p_.m1 + p_.m2) * p_.l1 * p_.l1 + a + 2.0 * b + p_.J1;
@@ -13,9 +17,9 @@ void TwoLinkArm::mass(const VecN& q, MatN& M) const {
   M(1, 1) = a + p_.J2;
 }
 
-void TwoLinkArm::coriolis(const VecN& q, const VecN& qd, MatN& C) const {
+void TwoLinkArm::coriolis(const Trig& k, const VecN& qd, MatN& C) const {
   // Christoffel form of the paper's C q' (MODEL.md §1), h = m2 l1 l2 sin q2.
-  const double h = p_.m2 * p_.l1 * p_.l2 * std::sin(q[1]);
+  const double h = p_.m2 * p_.l1 * p_.l2 * k.s2;
   C.resize(2, 2);
   C(0, 0) = -h * qd[1];
   C(0, 1) = -h * (qd[0] + qd[1]);
@@ -23,8 +27,8 @@ void TwoLinkArm::coriolis(const VecN& q, const VecN& qd, MatN& C) const {
   C(1, 1) = 0.0;
 }
 
-void TwoLinkArm::gravity(const VecN& q, VecN& G) const {
-  const double c1 = std::cos(q[0]), c12 = std::cos(q[0] + q[1]);
+void TwoLinkArm::gravity(const Trig& k, VecN& G) const {
+  const double c1 = k.c1, c12 = k.c12;
   G.resize(2);
   G[0] = (p_.m1 + p_.m2) * p_.l1 * p_.g * c1 + p_.m2 * p_.l2 * p_.g * c12;
   G[1] = p_.m2 * p_.l2 * p_.g * c12;

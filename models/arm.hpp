@@ -20,10 +20,19 @@ class RobotModel {
 class TwoLinkArm final : public RobotModel {
  public:
   explicit TwoLinkArm(const ArmParams& p) : p_(p) {}
+  // The trigonometric functions of q the model needs, computed once for every arm at q (the
+  // nominal and the true arm share the measured q).
+  struct Trig {
+    double c1 = 1, c12 = 1, s2 = 0, c2 = 1;  // cos q1, cos(q1 + q2), sin q2, cos q2
+  };
+  static Trig trig(const VecN& q);
   int joints() const override { return 2; }
-  void mass(const VecN& q, MatN& M) const override;
-  void coriolis(const VecN& q, const VecN& qd, MatN& C) const override;
-  void gravity(const VecN& q, VecN& G) const override;
+  void mass(const VecN& q, MatN& M) const override { mass(trig(q), M); }
+  void coriolis(const VecN& q, const VecN& qd, MatN& C) const override { coriolis(trig(q), qd, C); }
+  void gravity(const VecN& q, VecN& G) const override { gravity(trig(q), G); }
+  void mass(const Trig& k, MatN& M) const;
+  void coriolis(const Trig& k, const VecN& qd, MatN& C) const;
+  void gravity(const Trig& k, VecN& G) const;
   double potential(const VecN& q) const override;
   const ArmParams& params() const { return p_; }
 

@@ -56,6 +56,11 @@ class CffopFnitsmc final : public Controller {
     }
     Phi_.setZero(l_);
     X_.setZero(4 * n);
+    for (int i = 0; i < n; ++i) {
+      th1_law_.emplace_back(p_.omega1, p_.sigma1, p_.eps1[i]);
+      th2_law_.emplace_back(p_.omega2, p_.sigma2, p_.eps2[i]);
+      if (p_.approach == ApproachLaw::Cffop) xi_law_.emplace_back(p_.alpha4, p_.beta3, p_.eps4[i], p_.xi_form);
+    }
   }
 
   std::string name() const override { return to_string(p_.kind); }
@@ -159,10 +164,10 @@ class CffopFnitsmc final : public Controller {
       // those of s on s = 0, and every one of the joint on e1 = e2 = s = 0 (issue 12).
       const bool at_s = c.arrived[static_cast<std::size_t>(i)] >= 1;
       const bool at = c.arrived[static_cast<std::size_t>(i)] >= arrival_levels();
-      th1_[i] = at ? 0.0 : theta(e1_[i], p_.omega1, p_.sigma1, p_.eps1[i], sides[r_th1_ + i] > 0);
-      th2_[i] = at ? 0.0 : theta(e2_[i], p_.omega2, p_.sigma2, p_.eps2[i], sides[r_th2_ + i] > 0);
+      th1_[i] = at ? 0.0 : th1_law_[i](e1_[i], sides[r_th1_ + i] > 0);
+      th2_[i] = at ? 0.0 : th2_law_[i](e2_[i], sides[r_th2_ + i] > 0);
       if (p_.approach == ApproachLaw::Cffop) {
-        xi_[i] = at_s ? 0.0 : xi(s_[i], p_.alpha4, p_.beta3, p_.eps4[i], sides[r_xi_ + i] > 0, p_.xi_form);
+        xi_[i] = at_s ? 0.0 : xi_law_[i](s_[i], sides[r_xi_ + i] > 0);
         v_[i] = p_.a3[i] * s_[i] + p_.a4[i] * xi_[i];     // eq 44
       } else if (adaptive()) {
         xi_[i] = switch_sign(sides, r_sign_ + i);
@@ -366,6 +371,8 @@ class CffopFnitsmc final : public Controller {
   VecN e1_, e1d_, e2_, esd_, s_, th1_, th2_, xi_, v_, tau_eq_, tau_ac1_, tau_nn_, tau_a2_, Fhat_, sdot_, e1dd_;
   std::array<int, kMaxJoints> arrived_{};
   Eigen::VectorXd Phi_, X_;
+  std::vector<ThetaLaw> th1_law_, th2_law_;  // per joint (eq 22)
+  std::vector<XiLaw> xi_law_;                // per joint (eq 44)
 };
 
 }  // namespace

@@ -125,13 +125,13 @@ double ClosedLoop::coulomb_sign(int i, const int* sides) const {
   return switch_sign(sides, root_coulomb_[i]);
 }
 
-void ClosedLoop::plant_acceleration(double t, const VecN& q, const VecN& qd, const VecN& tau_m,
-                                    const int* sides, VecN& qdd) const {
+void ClosedLoop::plant_acceleration(double t, const VecN& qd, const VecN& tau_m, const int* sides,
+                                    VecN& qdd) const {
   MatN M, C;
   VecN G, tau_d, rhs(n_);
-  truth_.mass(q, M);
-  truth_.coriolis(q, qd, C);
-  truth_.gravity(q, G);
+  truth_.mass(trig_, M);
+  truth_.coriolis(trig_, qd, C);
+  truth_.gravity(trig_, G);
   disturbance_.eval(t, tau_d);
   for (int i = 0; i < n_; ++i) {
     rhs[i] = tau_m[i] - G[i] - plant_.friction.viscous[i] * qd[i] -
@@ -155,7 +155,7 @@ void ClosedLoop::evaluate(double t, const double* x, const int* sides, bool want
   // point, as the fixed-step stages do) only needs its derivatives.
   if (!same_point) evaluate_command(t, x, sides);
   if (!want_derivs) return;
-  plant_acceleration(t, ctx_.q, ctx_.qd, tau_m_, sides, qdd_);
+  plant_acceleration(t, ctx_.qd, tau_m_, sides, qdd_);
   ctx_.qdd = qdd_;
   for (int i = 0; i < n_; ++i) {
     xdot[off_q_ + i] = ctx_.qd[i];
@@ -183,9 +183,10 @@ void ClosedLoop::evaluate_command(double t, const double* x, const int* sides) {
       if (sides[root_arrival_ + i * arrival_levels_ + l - 1] < 0) held = l;
     ctx_.arrived[static_cast<std::size_t>(i)] = held;
   }
-  nominal_.mass(ctx_.q, ctx_.M_hat);
-  nominal_.coriolis(ctx_.q, ctx_.qd, C_);
-  nominal_.gravity(ctx_.q, G_);
+  trig_ = TwoLinkArm::trig(ctx_.q);  // shared by the nominal and the true arm (same q)
+  nominal_.mass(trig_, ctx_.M_hat);
+  nominal_.coriolis(trig_, ctx_.qd, C_);
+  nominal_.gravity(trig_, G_);
   ctx_.N_hat.noalias() = C_ * ctx_.qd;
   for (int i = 0; i < n_; ++i) {
     ctx_.N_hat[i] += G_[i] + plant_.friction_nominal.viscous[i] * ctx_.qd[i] +

@@ -153,9 +153,9 @@ class ClosedLoop final : public solver::HybridSystem {
   void evaluate(double t, const double* x, const int* sides, bool want_derivs, double* xdot);
   // The context, tau_c and tau_m at (t, x, sides), recorded as the cached point.
   void evaluate_command(double t, const double* x, const int* sides);
-  // The true plant's acceleration for an applied torque (eq 6).
-  void plant_acceleration(double t, const VecN& q, const VecN& qd, const VecN& tau_m,
-                          const int* sides, VecN& qdd) const;
+  // The true plant's acceleration for an applied torque (eq 6), at the q of the last
+  // evaluate_command() (its trig_).
+  void plant_acceleration(double t, const VecN& qd, const VecN& tau_m, const int* sides, VecN& qdd) const;
   double coulomb_sign(int i, const int* sides) const;
   // The joint and level (1-based) of arrival root `root`; false when it is not one.
   bool arrival_of(int root, int* joint, int* level) const;
@@ -163,6 +163,7 @@ class ClosedLoop final : public solver::HybridSystem {
   PlantParams plant_;
   int n_;
   TwoLinkArm truth_, nominal_;
+  TwoLinkArm::Trig trig_;  // of the q of the last evaluate_command()
   Reference reference_;
   Disturbance disturbance_;
   std::unique_ptr<Controller> controller_;

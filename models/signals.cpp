@@ -1,5 +1,7 @@
 #include "models/signals.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -61,11 +63,25 @@ Disturbance::Disturbance(const DisturbanceParams& p, int joints) : n_(joints) {
         if (s.joint < 0 || s.joint >= joints) throw std::invalid_argument("disturbance term joint out of range");
       break;
   }
+  for (const auto& s : terms_) {
+    const std::pair<double, double> a{s.omega, s.phase};
+    auto it = std::find(args_.begin(), args_.end(), a);
+    arg_of_.push_back(static_cast<std::size_t>(it - args_.begin()));
+    if (it == args_.end()) args_.push_back(a);
+  }
 }
 
 void Disturbance::eval(double t, VecN& tau_d) const {
   tau_d.setZero(n_);
-  for (const auto& s : terms_) tau_d[s.joint] += s.amplitude * std::sin(s.omega * t + s.phase);
+  std::array<double, 16> small;
+  std::vector<double> large;
+  double* sines = small.data();
+  if (args_.size() > small.size()) {
+    large.resize(args_.size());
+    sines = large.data();
+  }
+  for (std::size_t k = 0; k < args_.size(); ++k) sines[k] = std::sin(args_[k].first * t + args_[k].second);
+  for (std::size_t k = 0; k < terms_.size(); ++k) tau_d[terms_[k].joint] += terms_[k].amplitude * sines[arg_of_[k]];
 }
 
 }  // namespace settle::models

@@ -1,6 +1,7 @@
 // settle/models: references (eq 46 and others) and disturbances (eq 47 and sinusoid sums).
 #pragma once
 
+#include <utility>
 #include <vector>
 
 #include "models/params.hpp"
@@ -31,6 +32,10 @@ class Disturbance {
 
  private:
   std::vector<SinusoidTerm> terms_;
+  // The distinct arguments (omega, phase) among the terms, each sine taken once per eval
+  // (eq 47's sin(200 pi t) acts on both joints), and each term's index into them.
+  std::vector<std::pair<double, double>> args_;
+  std::vector<std::size_t> arg_of_;
   int n_;
 };
 
