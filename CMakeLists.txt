@@ -48,16 +48,18 @@ add_custom_target(settle_git_revision
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
-# solver/: the hybrid integrator over CVODES. Knows nothing about robots.
+# solver/: the hybrid integrator over CVODES and ARKODE. Knows nothing about robots.
 add_library(settle_solver STATIC
   solver/hybrid.cpp
   solver/recorder.cpp
   solver/sliding.cpp
+  solver/driver.cpp
   solver/cvodes_driver.cpp
+  solver/arkode_driver.cpp
   solver/fixed_step.cpp)
 target_include_directories(settle_solver PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(settle_solver PUBLIC
-  SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
+  SUNDIALS::cvodes_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
   SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
   SUNDIALS::sunnonlinsolfixedpoint_shared Eigen3::Eigen)
 

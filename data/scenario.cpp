@@ -49,6 +49,16 @@ struct KeyInfo {
   const char* section;
 };
 
+// The solver's methods, as the schema's range text: "bdf", "adams", ...
+const char* method_choices() {
+  static const std::string text = [] {
+    std::string t;
+    for (const auto& m : solver::methods()) t += (t.empty() ? "\"" : ", \"") + std::string(m.name) + "\"";
+    return t;
+  }();
+  return text.c_str();
+}
+
 const std::vector<KeyInfo>& schema() {
   static const std::vector<KeyInfo> rows = {
       // scenario
@@ -159,9 +169,10 @@ const std::vector<KeyInfo>& schema() {
       {"approach.band", "double", "0", ">= 0", "stop when |s| reaches this band (a terminal root); 0 = run to t_final", "MODEL.md §11"},
       // solver
       {"solver.mode", "string", "\"continuous\"", "\"continuous\", \"sampled\", \"rk4\", \"euler\"", "integration mode", "SOLVER.md"},
-      {"solver.method", "string", "\"bdf\"", "\"bdf\", \"adams\"", "CVODES linear multistep method", "SOLVER.md item 5"},
-      {"solver.rtol", "double", "1e-8", "> 0", "CVODES relative tolerance", "SOLVER.md"},
-      {"solver.atol", "double", "1e-10", "> 0", "CVODES absolute tolerance", "SOLVER.md"},
+      {"solver.method", "string", "\"bdf\"", method_choices(), "integrator: CVODES linear multistep (bdf, adams) or ARKODE Runge-Kutta (explicit bs23, dp45, verner56; implicit dirk45); docs/performance.md says which is fastest where", "SOLVER.md item 5"},
+      {"solver.hold_method", "string", "\"dp45\"", method_choices(), "sampled-data mode: the integrator of the plant between samples (the held input makes it smooth; solver.method is then unused)", "SOLVER.md \"Sampled-data\""},
+      {"solver.rtol", "double", "1e-8", "> 0", "relative tolerance (states and quadratures)", "SOLVER.md"},
+      {"solver.atol", "double", "1e-10", "> 0", "absolute tolerance (states and quadratures)", "SOLVER.md"},
       {"solver.t_final", "double", "10 (assumed)", ">= 1e-9", "simulation horizon t_f [s]", "MODEL.md §2"},
       {"solver.output_rate", "double", "1000", ">= 0, at most 1e8 rows over t_final", "uniform output rate [Hz]; 0 = event and end points only", "SOLVER.md item 7"},
       {"solver.step", "double", "1e-3", "> 0, at most 1e9 steps over t_final (sampled, rk4, euler)", "sample period (sampled) or fixed step (euler, rk4) [s]", "SOLVER.md"},
@@ -840,10 +851,14 @@ void Loader::read_solver(Scenario& sc) {
       const std::string m = modes[choice("solver.mode", "continuous", modes)];
       if (!solver::parse_mode(m, &S.mode))
         fail(find("solver.mode"), "solver.mode", "a mode known to the solver", quote(m));
-      const std::vector<std::string> methods = {"bdf", "adams"};
+      std::vector<std::string> methods;
+      for (const auto& mi : solver::methods()) methods.push_back(mi.name);
       const std::string me = methods[choice("solver.method", "bdf", methods)];
       if (!solver::parse_method(me, &S.method))
         fail(find("solver.method"), "solver.method", "a method known to the solver", quote(me));
+      const std::string hm = methods[choice("solver.hold_method", "dp45", methods)];
+      if (!solver::parse_method(hm, &S.hold_method))
+        fail(find("solver.hold_method"), "solver.hold_method", "a method known to the solver", quote(hm));
     }
     S.rtol = number("solver.rtol", d.rtol, gt(0));
     S.atol = number("solver.atol", d.atol, gt(0));

@@ -17,7 +17,25 @@ void request_stop(int signal_number) { g_stop.store(signal_number == 0 ? -1 : si
 int stop_requested() { return g_stop.load(std::memory_order_relaxed); }
 void clear_stop_request() { g_stop.store(0); }
 
-const char* to_string(Method m) { return m == Method::BDF ? "bdf" : "adams"; }
+const std::vector<MethodInfo>& methods() {
+  static const std::vector<MethodInfo> list = {
+      {Method::BDF, "bdf", "CVODES BDF, orders 1-5, Newton with a dense difference-quotient Jacobian"},
+      {Method::Adams, "adams", "CVODES Adams-Moulton, orders 1-12, fixed-point iteration"},
+      {Method::BS23, "bs23", "ARKODE explicit Bogacki-Shampine 3(2)"},
+      {Method::DP45, "dp45", "ARKODE explicit Dormand-Prince 5(4)"},
+      {Method::Verner56, "verner56", "ARKODE explicit Verner 6(5)"},
+      {Method::DIRK45, "dirk45", "ARKODE diagonally implicit ARK5(4)8L[2]SA, Newton with a dense difference-quotient Jacobian"},
+  };
+  return list;
+}
+
+bool uses_cvodes(Method m) { return m == Method::BDF || m == Method::Adams; }
+
+const char* to_string(Method m) {
+  for (const auto& i : methods())
+    if (i.method == m) return i.name;
+  return "?";
+}
 
 const char* to_string(Mode m) {
   switch (m) {
@@ -30,8 +48,9 @@ const char* to_string(Mode m) {
 }
 
 bool parse_method(const std::string& s, Method* m) {
-  if (s == "bdf") { *m = Method::BDF; return true; }
-  if (s == "adams") { *m = Method::Adams; return true; }
+  for (const auto& i : methods()) {
+    if (s == i.name) { *m = i.method; return true; }
+  }
   return false;
 }
 

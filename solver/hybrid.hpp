@@ -166,7 +166,23 @@ inline std::string event_kind(const RootSpec& r, const Event& e) {
   return r.kind + (e.side == 0 ? "_slide" : (e.old_side == 0 ? "_leave" : ""));
 }
 
-enum class Method { BDF, Adams };
+// The continuous and sampled-data integrators. CVODES: BDF with Newton and a dense
+// difference-quotient Jacobian, Adams with fixed-point iteration (linear multistep: they restart
+// at order 1 after every event). ARKODE: one-step Runge-Kutta pairs, explicit of orders 3
+// (Bogacki-Shampine), 5 (Dormand-Prince) and 6 (Verner), and a diagonally implicit one of
+// order 5 (Kennedy-Carpenter ARK5(4)8L[2]SA) with Newton and a dense Jacobian. (ARKODE's
+// Fehlberg 8(7) was tried and left out: its errors stall near 1e-6 whatever the tolerance,
+// since events and outputs are interpolated by a Hermite polynomial of degree 5 at most.)
+enum class Method { BDF, Adams, BS23, DP45, Verner56, DIRK45 };
+struct MethodInfo {
+  Method method;
+  const char* name;         // the scenario's solver.method
+  const char* description;  // one line, for docs and reports
+};
+// Every method, in one list (scenario choices, docs and parsing read it).
+const std::vector<MethodInfo>& methods();
+bool uses_cvodes(Method m);
+
 enum class Mode { Continuous, Sampled, Euler, RK4 };
 
 const char* to_string(Method m);
@@ -177,7 +193,11 @@ bool parse_mode(const std::string& s, Mode* m);
 // Integration options (Ceres style: documented defaults, validated beside their definition).
 struct Options {
   Mode mode = Mode::Continuous;
-  Method method = Method::BDF;     // BDF + Newton (dense DQ Jacobian) or Adams + fixed point
+  Method method = Method::BDF;     // see Method
+  // Sampled-data mode: the integrator of the plant between samples. The controller is held
+  // there, so the field is smooth and a one-step method of higher order takes one step per
+  // period (docs/performance.md); `method` is not used in that mode.
+  Method hold_method = Method::DP45;
   double t0 = 0.0;
   double t_final = 10.0;
   double rtol = 1e-8;              // CVODES relative tolerance (states and quadratures)
@@ -198,6 +218,9 @@ struct Options {
   bool record_event_states = true; // keep the state vector in each Event
 
   bool IsValid(std::string* error) const;
+  // The integrator a run of these options uses: hold_method in sampled-data mode, else method
+  // (the fixed-step modes use none).
+  Method integrator() const { return mode == Mode::Sampled ? hold_method : method; }
 };
 
 enum class Status { Ok, Terminated, SolverFailure, Zeno, EventLimit, StepLimit, WallLimit,

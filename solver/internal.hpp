@@ -161,7 +161,6 @@ class Recorder {
   std::vector<double> fv_, rv_, qv_, gtmp_, rtmp_, xt_;
 };
 
-Summary integrate_cvodes(HybridSystem& sys, const Options& opts, Observer* obs);
 Summary integrate_fixed_step(HybridSystem& sys, const Options& opts, Observer* obs);
 
 }  // namespace settle::solver

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "solver/driver.hpp"
 #include "solver/internal.hpp"
 
 namespace settle::solver {
@@ -819,7 +820,10 @@ Summary integrate(HybridSystem& sys, const Options& opts, Observer* observer) {
   if (!opts.IsValid(&err)) throw std::invalid_argument("invalid solver options: " + err);
   if (opts.mode == Mode::Euler || opts.mode == Mode::RK4)
     return integrate_fixed_step(sys, opts, observer);
-  return integrate_cvodes(sys, opts, observer);
+  Options o = opts;
+  o.method = o.integrator();  // the holds' integrator in sampled-data mode
+  auto driver = uses_cvodes(o.method) ? make_cvodes_driver(sys, o, observer) : make_arkode_driver(sys, o, observer);
+  return driver->run();
 }
 
 }  // namespace settle::solver

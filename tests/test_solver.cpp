@@ -186,127 +186,159 @@ Options quiet(double tf) {
   return o;
 }
 
+// Every integrator the solver offers: the event, sliding and sampled-data machinery must work
+// with each (issue 13).
+std::vector<Method> every_method() {
+  std::vector<Method> out;
+  for (const auto& m : methods()) out.push_back(m.method);
+  return out;
+}
+
 }  // namespace
 
 TEST(Solver, SimultaneousRootsAreHandledTogether) {
-  Ramp sys;
-  Options o = quiet(3.0);
-  o.rtol = 1e-11;
-  const auto s = integrate(sys, o);
-  ASSERT_EQ(s.status, Status::Ok) << s.message;
-  ASSERT_EQ(s.events.size(), 3u);
-  EXPECT_NEAR(s.events[0].t, 1.0, 1e-12);
-  EXPECT_NEAR(s.events[1].t, 1.0, 1e-12);
-  EXPECT_EQ(s.events[0].root + s.events[1].root, 1);  // a and b, one restart
-  EXPECT_NEAR(s.events[2].t, 2.5, 1e-12);
-  EXPECT_EQ(s.stats.reinits, 2);
-  EXPECT_NEAR(s.quad_end[0], 4.5, 1e-9);  // integral of t from 0 to 3
-  EXPECT_EQ(s.sides_end, (std::vector<int>{1, 1, 1}));
+  for (Method method : every_method()) {
+    SCOPED_TRACE(to_string(method));
+    Ramp sys;
+    Options o = quiet(3.0);
+    o.method = method;
+    o.rtol = 1e-11;
+    const auto s = integrate(sys, o);
+    ASSERT_EQ(s.status, Status::Ok) << s.message;
+    ASSERT_EQ(s.events.size(), 3u);
+    EXPECT_NEAR(s.events[0].t, 1.0, 1e-12);
+    EXPECT_NEAR(s.events[1].t, 1.0, 1e-12);
+    EXPECT_EQ(s.events[0].root + s.events[1].root, 1);  // a and b, one restart
+    EXPECT_NEAR(s.events[2].t, 2.5, 1e-12);
+    EXPECT_EQ(s.stats.reinits, 2);
+    EXPECT_NEAR(s.quad_end[0], 4.5, 1e-9);  // integral of t from 0 to 3
+    EXPECT_EQ(s.sides_end, (std::vector<int>{1, 1, 1}));
+  }
 }
 
 TEST(Solver, ZenoBurstIsReportedNotHung) {
-  Spiral sys;
-  Options o = quiet(5.0);
-  const auto t0 = std::chrono::steady_clock::now();
-  const auto s = integrate(sys, o);
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_EQ(s.status, Status::Zeno) << s.message;
-  EXPECT_NEAR(s.t_end, 0.75, 1e-6);  // |x| + |y| = 1.5 - 2 t reaches 0 at t = 0.75
-  EXPECT_NE(s.message.find("Zeno"), std::string::npos);
-  EXPECT_LT(wall, 30.0);
+  for (Method method : every_method()) {
+    SCOPED_TRACE(to_string(method));
+    Spiral sys;
+    Options o = quiet(5.0);
+    o.method = method;
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto s = integrate(sys, o);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(s.status, Status::Zeno) << s.message;
+    EXPECT_NEAR(s.t_end, 0.75, 1e-6);  // |x| + |y| = 1.5 - 2 t reaches 0 at t = 0.75
+    EXPECT_NE(s.message.find("Zeno"), std::string::npos);
+    EXPECT_LT(wall, 30.0);
+  }
 }
 
 TEST(Solver, AnySurfaceBothFieldsPointIntoSlides) {
-  // x' = -side from x(0) = 1: the root is not declared a switch and has no exact rate, but
-  // both one-sided fields point into x = 0 from t = 1 on: it slides there (weights from a
-  // difference quotient of the root along each field), where it used to go Zeno, and the
-  // run says its weights are inexact.
-  Chatter sys;
-  const auto s = integrate(sys, quiet(5.0));
-  ASSERT_EQ(s.status, Status::Ok) << s.message;
-  EXPECT_EQ(s.stats.sliding_entries, 1);
-  ASSERT_FALSE(s.events.empty());
-  EXPECT_NEAR(s.events[0].t, 1.0, 1e-9);
-  EXPECT_EQ(s.events[0].side, 0);
-  EXPECT_LT(std::abs(s.x_end[0]), 1e-9);
-  ASSERT_FALSE(s.trusted());
-  EXPECT_EQ(s.suspicions[0].kind, "rate_by_difference");
+  for (Method method : every_method()) {
+    SCOPED_TRACE(to_string(method));
+    // x' = -side from x(0) = 1: the root is not declared a switch and has no exact rate, but
+    // both one-sided fields point into x = 0 from t = 1 on: it slides there (weights from a
+    // difference quotient of the root along each field), where it used to go Zeno, and the
+    // run says its weights are inexact.
+    Chatter sys;
+    const auto s = integrate(sys, [&] { Options q = quiet(5.0); q.method = method; return q; }());
+    ASSERT_EQ(s.status, Status::Ok) << s.message;
+    EXPECT_EQ(s.stats.sliding_entries, 1);
+    ASSERT_FALSE(s.events.empty());
+    EXPECT_NEAR(s.events[0].t, 1.0, 1e-9);
+    EXPECT_EQ(s.events[0].side, 0);
+    EXPECT_LT(std::abs(s.x_end[0]), 1e-9);
+    ASSERT_FALSE(s.trusted());
+    EXPECT_EQ(s.suspicions[0].kind, "rate_by_difference");
+  }
 }
 
 TEST(Filippov, SignLawReachesZeroAtTheAnalyticTimeAndStaysThere) {
-  // x' = -sign(x) + 0.5 sin t, x(0) = 1: x = 1.5 - t - 0.5 cos t until T = 1.5 - 0.5 cos T,
-  // then x = 0 for ever (lambda = 0.5 sin t never leaves [-0.5, 0.5]).
-  double T = 1.0;
-  for (int k = 0; k < 60; ++k) T -= (T - 1.5 + 0.5 * std::cos(T)) / (1.0 + 0.5 * std::sin(T));
-  SignSine sys(0.5, 1.0);
-  Options o;
-  o.t_final = 30.0;
-  o.rtol = 1e-12;
-  o.atol = 1e-14;
-  o.output_dt = 1e-2;
-  MaxAfter obs(T);
-  const Summary sum = integrate(sys, o, &obs);
-  ASSERT_EQ(sum.status, Status::Ok) << sum.message;
-  ASSERT_EQ(sum.events.size(), 1u);
-  EXPECT_EQ(event_kind(sys.roots()[0], sum.events[0]), "sign_slide");
-  EXPECT_EQ(sum.events[0].side, 0);
-  EXPECT_EQ(sum.events[0].direction, -1);
-  EXPECT_NEAR(sum.events[0].t, T, 1e-10);  // measured 3.4e-11: the integration error of x
-  EXPECT_EQ(sum.stats.sliding_entries, 1);
-  EXPECT_GT(obs.rows, 2900);
-  EXPECT_LT(obs.worst, 1e-13) << "x must stay on the surface to round-off";
-  EXPECT_LT(std::abs(sum.x_end[0]), 1e-13);
-  // integral of |x| = integral_0^T (1.5 - t - 0.5 cos t) dt: the quadrature sees no chatter.
-  EXPECT_NEAR(sum.quad_end[0], 1.5 * T - 0.5 * T * T - 0.5 * std::sin(T), 1e-10);
-  // Holding the surface is cheap: a chattering integrator would take millions of steps
-  // (measured: 3814 over the 30 s with the drift stabilisation, fewer than 3000 without).
-  EXPECT_LT(sum.stats.steps, 10000);
+  for (Method method : every_method()) {
+    SCOPED_TRACE(to_string(method));
+    // x' = -sign(x) + 0.5 sin t, x(0) = 1: x = 1.5 - t - 0.5 cos t until T = 1.5 - 0.5 cos T,
+    // then x = 0 for ever (lambda = 0.5 sin t never leaves [-0.5, 0.5]).
+    double T = 1.0;
+    for (int k = 0; k < 60; ++k) T -= (T - 1.5 + 0.5 * std::cos(T)) / (1.0 + 0.5 * std::sin(T));
+    SignSine sys(0.5, 1.0);
+    Options o;
+    o.method = method;
+    o.t_final = 30.0;
+    o.rtol = 1e-12;
+    o.atol = 1e-14;
+    o.output_dt = 1e-2;
+    MaxAfter obs(T);
+    const Summary sum = integrate(sys, o, &obs);
+    ASSERT_EQ(sum.status, Status::Ok) << sum.message;
+    ASSERT_EQ(sum.events.size(), 1u);
+    EXPECT_EQ(event_kind(sys.roots()[0], sum.events[0]), "sign_slide");
+    EXPECT_EQ(sum.events[0].side, 0);
+    EXPECT_EQ(sum.events[0].direction, -1);
+    EXPECT_NEAR(sum.events[0].t, T, 1e-10);  // measured 3.4e-11: the integration error of x
+    EXPECT_EQ(sum.stats.sliding_entries, 1);
+    EXPECT_GT(obs.rows, 2900);
+    // x stays on the surface (measured: below 1e-13 with BDF, 1.2e-12 with verner56).
+    EXPECT_LT(obs.worst, 5e-12) << "x must stay on the surface";
+    EXPECT_LT(std::abs(sum.x_end[0]), 5e-12);
+    // integral of |x| = integral_0^T (1.5 - t - 0.5 cos t) dt: the quadrature sees no chatter
+    // (measured: 1.8e-10 off with Adams, less with the others).
+    EXPECT_NEAR(sum.quad_end[0], 1.5 * T - 0.5 * T * T - 0.5 * std::sin(T), 5e-10);
+    // Holding the surface is cheap: a chattering integrator would take millions of steps
+    // (measured with BDF: 3814 over the 30 s with the drift stabilisation, fewer than 3000
+    // without; the third-order bs23 needs about 1e5 at rtol 1e-12 anyway).
+    EXPECT_LT(sum.stats.steps, method == Method::BS23 ? 300000 : 10000);
+  }
 }
 
 TEST(Filippov, LeavesTheSurfaceWhereTheEquivalentValueReachesOne) {
-  // x' = -sign(x) + 2 sin t from x(0) = 0: starts on the surface and slides (lambda = 2 sin t)
-  // until t1 = pi/6, leaves upwards; x = -(t - t1) + 2 (cos t1 - cos t) returns to 0 at t2,
-  // where lambda would be 2 sin t2 < -1: the field points down on both sides, so x crosses
-  // (no sliding) and follows x' = 1 + 2 sin t below 0.
-  const double t1 = M_PI / 6;
-  auto x_up = [&](double t) { return -(t - t1) + 2.0 * (std::cos(t1) - std::cos(t)); };
-  double t2 = 3.8;
-  for (int k = 0; k < 60; ++k) t2 -= x_up(t2) / (-1.0 + 2.0 * std::sin(t2));
-  ASSERT_LT(2.0 * std::sin(t2), -1.0);
-  SignSine sys(2.0, 0.0);
-  const Summary sum = integrate(sys, tight(4.5));
-  ASSERT_EQ(sum.status, Status::Ok) << sum.message;
-  EXPECT_EQ(sum.stats.sliding_entries, 1);  // at t0, on the surface
-  ASSERT_EQ(sum.events.size(), 3u);
-  const auto& r = sys.roots()[0];
-  EXPECT_EQ(event_kind(r, sum.events[0]), "sign_slide");
-  EXPECT_EQ(sum.events[0].t, 0.0);
-  EXPECT_EQ(event_kind(r, sum.events[1]), "sign_leave");
-  EXPECT_EQ(sum.events[1].side, +1);
-  EXPECT_NEAR(sum.events[1].t, t1, 1e-10);
-  EXPECT_EQ(event_kind(r, sum.events[2]), "sign");
-  EXPECT_EQ(sum.events[2].side, -1);
-  EXPECT_NEAR(sum.events[2].t, t2, 1e-10);
-  EXPECT_NEAR(sum.x_end[0], (4.5 - t2) - 2.0 * (std::cos(4.5) - std::cos(t2)), 1e-10);
+  for (Method method : every_method()) {
+    SCOPED_TRACE(to_string(method));
+    // x' = -sign(x) + 2 sin t from x(0) = 0: starts on the surface and slides (lambda = 2 sin t)
+    // until t1 = pi/6, leaves upwards; x = -(t - t1) + 2 (cos t1 - cos t) returns to 0 at t2,
+    // where lambda would be 2 sin t2 < -1: the field points down on both sides, so x crosses
+    // (no sliding) and follows x' = 1 + 2 sin t below 0.
+    const double t1 = M_PI / 6;
+    auto x_up = [&](double t) { return -(t - t1) + 2.0 * (std::cos(t1) - std::cos(t)); };
+    double t2 = 3.8;
+    for (int k = 0; k < 60; ++k) t2 -= x_up(t2) / (-1.0 + 2.0 * std::sin(t2));
+    ASSERT_LT(2.0 * std::sin(t2), -1.0);
+    SignSine sys(2.0, 0.0);
+    const Summary sum = integrate(sys, [&] { Options q = tight(4.5); q.method = method; return q; }());
+    ASSERT_EQ(sum.status, Status::Ok) << sum.message;
+    EXPECT_EQ(sum.stats.sliding_entries, 1);  // at t0, on the surface
+    ASSERT_EQ(sum.events.size(), 3u);
+    const auto& r = sys.roots()[0];
+    EXPECT_EQ(event_kind(r, sum.events[0]), "sign_slide");
+    EXPECT_EQ(sum.events[0].t, 0.0);
+    EXPECT_EQ(event_kind(r, sum.events[1]), "sign_leave");
+    EXPECT_EQ(sum.events[1].side, +1);
+    EXPECT_NEAR(sum.events[1].t, t1, 1e-10);
+    EXPECT_EQ(event_kind(r, sum.events[2]), "sign");
+    EXPECT_EQ(sum.events[2].side, -1);
+    EXPECT_NEAR(sum.events[2].t, t2, 1e-10);
+    EXPECT_NEAR(sum.x_end[0], (4.5 - t2) - 2.0 * (std::cos(4.5) - std::cos(t2)), 1e-10);
+  }
 }
 
 TEST(Filippov, ASwitchElsewhereEndsTheSlidingItNoLongerSupports) {
-  // Slides from t = 0 (|lambda| = 0.5 |sin t| < 1); at t = 2 the gain drops to 0.1, lambda
-  // would be 5 sin 2 = 4.5: the root leaves at once (unlocated, upwards, where the field
-  // goes) and x = -0.1 (t - 2) + 0.5 (cos 2 - cos t) afterwards.
-  SignGainStep sys;
-  const Summary sum = integrate(sys, tight(2.5));
-  ASSERT_EQ(sum.status, Status::Ok) << sum.message;
-  ASSERT_EQ(sum.events.size(), 3u);
-  const auto& r = sys.roots()[0];
-  EXPECT_EQ(event_kind(r, sum.events[0]), "sign_slide");
-  EXPECT_EQ(sum.events[1].root, 1);
-  EXPECT_NEAR(sum.events[1].t, 2.0, 1e-14);
-  EXPECT_EQ(event_kind(r, sum.events[2]), "sign_leave");
-  EXPECT_FALSE(sum.events[2].located);
-  EXPECT_EQ(sum.events[2].side, +1);
-  EXPECT_EQ(sum.events[2].t, sum.events[1].t);
-  EXPECT_NEAR(sum.x_end[0], -0.1 * 0.5 + 0.5 * (std::cos(2.0) - std::cos(2.5)), 1e-11);
+  for (Method method : every_method()) {
+    SCOPED_TRACE(to_string(method));
+    // Slides from t = 0 (|lambda| = 0.5 |sin t| < 1); at t = 2 the gain drops to 0.1, lambda
+    // would be 5 sin 2 = 4.5: the root leaves at once (unlocated, upwards, where the field
+    // goes) and x = -0.1 (t - 2) + 0.5 (cos 2 - cos t) afterwards.
+    SignGainStep sys;
+    const Summary sum = integrate(sys, [&] { Options q = tight(2.5); q.method = method; return q; }());
+    ASSERT_EQ(sum.status, Status::Ok) << sum.message;
+    ASSERT_EQ(sum.events.size(), 3u);
+    const auto& r = sys.roots()[0];
+    EXPECT_EQ(event_kind(r, sum.events[0]), "sign_slide");
+    EXPECT_EQ(sum.events[1].root, 1);
+    EXPECT_NEAR(sum.events[1].t, 2.0, 1e-14);
+    EXPECT_EQ(event_kind(r, sum.events[2]), "sign_leave");
+    EXPECT_FALSE(sum.events[2].located);
+    EXPECT_EQ(sum.events[2].side, +1);
+    EXPECT_EQ(sum.events[2].t, sum.events[1].t);
+    EXPECT_NEAR(sum.x_end[0], -0.1 * 0.5 + 0.5 * (std::cos(2.0) - std::cos(2.5)), 1e-11);
+  }
 }
 
 TEST(Filippov, SampledModeChattersAtTheSamplingPeriod) {
@@ -330,25 +362,29 @@ TEST(Filippov, SampledModeChattersAtTheSamplingPeriod) {
 }
 
 TEST(Solver, SampledDataMatchesDiscreteSolution) {
-  const double k = 3.0, h = 0.01;
-  SampledP sys(k);
-  Options o = quiet(1.0);
-  o.mode = Mode::Sampled;
-  o.step = h;
-  o.rtol = 1e-12;
-  o.atol = 1e-14;
-  const auto s = integrate(sys, o);
-  ASSERT_EQ(s.status, Status::Ok) << s.message;
-  const double exact = std::pow(1 - k * h, 100);
-  EXPECT_NEAR(s.x_end[0], exact, 1e-11);
-  // z advanced by Euler at each sample: z = h * sum_{j=0}^{99} x_j (the last sample is at
-  // t = 0.99; none is taken at t_final).
-  double z = 0, x = 1;
-  for (int j = 0; j < 100; ++j) { z += h * x; x *= 1 - k * h; }
-  EXPECT_NEAR(s.x_end[1], z, 1e-11);
-  // The exact continuous loop would give e^{-3}: the sampled one differs visibly.
-  EXPECT_GT(std::abs(s.x_end[0] - std::exp(-3.0)), 1e-3);
-  EXPECT_EQ(s.stats.samples, 100);  // t = 0, 0.01, ..., 0.99
+  for (Method method : every_method()) {
+    SCOPED_TRACE(to_string(method));
+    const double k = 3.0, h = 0.01;
+    SampledP sys(k);
+    Options o = quiet(1.0);
+    o.method = method;
+    o.mode = Mode::Sampled;
+    o.step = h;
+    o.rtol = 1e-12;
+    o.atol = 1e-14;
+    const auto s = integrate(sys, o);
+    ASSERT_EQ(s.status, Status::Ok) << s.message;
+    const double exact = std::pow(1 - k * h, 100);
+    EXPECT_NEAR(s.x_end[0], exact, 1e-11);
+    // z advanced by Euler at each sample: z = h * sum_{j=0}^{99} x_j (the last sample is at
+    // t = 0.99; none is taken at t_final).
+    double z = 0, x = 1;
+    for (int j = 0; j < 100; ++j) { z += h * x; x *= 1 - k * h; }
+    EXPECT_NEAR(s.x_end[1], z, 1e-11);
+    // The exact continuous loop would give e^{-3}: the sampled one differs visibly.
+    EXPECT_GT(std::abs(s.x_end[0] - std::exp(-3.0)), 1e-3);
+    EXPECT_EQ(s.stats.samples, 100);  // t = 0, 0.01, ..., 0.99
+  }
 }
 
 TEST(Solver, FixedStepEulerAndRK4AreTheTextbookMaps) {
@@ -368,7 +404,8 @@ TEST(Solver, FixedStepEulerAndRK4AreTheTextbookMaps) {
 
 TEST(Solver, ContinuousModeConvergesToTheExactSolution) {
   Decay sys;
-  for (Method m : {Method::BDF, Method::Adams}) {
+  for (Method m : every_method()) {
+    SCOPED_TRACE(to_string(m));
     Options o = quiet(5.0);
     o.method = m;
     o.rtol = 1e-11;
@@ -379,25 +416,38 @@ TEST(Solver, ContinuousModeConvergesToTheExactSolution) {
   }
 }
 
-TEST(Solver, FailureSaysWhenAndWhere) {
+// The blow-up of Decay(true) with `method` under a step budget.
+static Summary blow_up(Method method, long max_steps) {
   Decay sys(true);
   Options o = quiet(2.0);
-  const auto s = integrate(sys, o);
-  EXPECT_EQ(s.status, Status::SolverFailure) << s.message;
-  EXPECT_LT(s.t_end, 1.0);
-  EXPECT_GT(s.t_end, 0.999);
-  EXPECT_NE(s.message.find("non-finite right-hand side in decay_state"), std::string::npos) << s.message;
-  EXPECT_GT(s.x_end[0], 1e4);  // the trajectory up to the failure is kept
+  o.method = method;
+  o.max_steps = max_steps;
+  return integrate(sys, o);
+}
+
+TEST(Solver, FailureSaysWhenAndWhere) {
+  for (Method method : every_method()) {
+    SCOPED_TRACE(to_string(method));
+    // Adams' fixed-point iteration does not fail on the NaN: it keeps shrinking its step at
+    // the blow-up until the step budget ends the run, with the same diagnosis.
+    const auto s = blow_up(method, 200000);
+    if (method == Method::Adams) EXPECT_EQ(s.status, Status::StepLimit) << s.message;
+    else EXPECT_EQ(s.status, Status::SolverFailure) << s.message;
+    EXPECT_LT(s.t_end, 1.0);
+    EXPECT_GT(s.t_end, 0.999);
+    EXPECT_NE(s.message.find("non-finite right-hand side in decay_state"), std::string::npos) << s.message;
+    EXPECT_GT(s.x_end[0], 1e4);  // the trajectory up to the failure is kept
+  }
 }
 
 TEST(Solver, StepLimitIsReported) {
-  Decay sys(true);
-  Options o = quiet(2.0);
-  o.max_steps = 50;
-  const auto s = integrate(sys, o);
-  EXPECT_EQ(s.status, Status::StepLimit) << s.message;
-  EXPECT_NE(s.message.find("step limit of 50"), std::string::npos) << s.message;
-  EXPECT_LE(s.stats.steps, 50);
+  for (Method method : every_method()) {
+    SCOPED_TRACE(to_string(method));
+    const auto s = blow_up(method, 50);
+    EXPECT_EQ(s.status, Status::StepLimit) << s.message;
+    EXPECT_NE(s.message.find("step limit of 50"), std::string::npos) << s.message;
+    EXPECT_LE(s.stats.steps, 50);
+  }
 }
 
 TEST(Solver, OptionsAreValidated) {

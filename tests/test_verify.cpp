@@ -8,12 +8,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "cli_helpers.hpp"
+#include "solver/hybrid.hpp"
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -64,6 +66,30 @@ const std::string kExactCase2 =
 
 // The paper's Case 2 with ASO (2 s): the printed Ξ jumps, the ASO freezes at once, the network
 // dies, joint 1 saturates; the parameters satisfy the paper's conditions and the errors settle.
+// The report schema's list of integrators is the solver's (one list, one place: a method
+// added to the solver without the schema would make every report of it invalid).
+TEST(Verify, SchemaNamesEveryMethodOfTheSolver) {
+  std::ifstream in(std::string(SETTLE_SOURCE_DIR) + "/verify/report.schema.json");
+  const auto schema = nlohmann::json::parse(in);
+  std::vector<std::string> listed, offered;
+  std::function<void(const nlohmann::json&)> find = [&](const nlohmann::json& j) {
+    if (j.is_object()) {
+      for (auto it = j.begin(); it != j.end(); ++it) {
+        if (it.key() == "method" && it.value().contains("enum")) {
+          listed = it.value()["enum"].get<std::vector<std::string>>();
+          return;
+        }
+        find(it.value());
+      }
+    } else if (j.is_array()) {
+      for (const auto& e : j) find(e);
+    }
+  };
+  find(schema);
+  for (const auto& m : settle::solver::methods()) offered.push_back(m.name);
+  EXPECT_EQ(listed, offered);
+}
+
 TEST(Verify, PaperCase2ChecksAndReportFiles) {
   const auto d = tmpdir("case2");
   const auto v = verify(scen("paper_case2_aso") + " --set solver.t_final=2", d);
@@ -176,7 +202,9 @@ TEST(Verify, ExactModelMeetsTheorem1) {
   EXPECT_EQ(v.status.at("aso.activity"), "pass");
   EXPECT_EQ(v.check("aso.activity")["details"]["frozen_from"], nullptr);
   EXPECT_EQ(v.status.at("saturation"), "pass");
-  EXPECT_EQ(v.status.at("numerics.self_convergence"), "fail");  // rtol = atol = 1e-6
+  // rtol = atol = 1e-6 is not self-converged: a fail with Adams, a warn with the shipped bs23
+  // (its metrics move by less under the tighter rerun, still more than the printed digits).
+  EXPECT_NE(v.status.at("numerics.self_convergence"), "pass");
   const auto& t1 = v.check("reaching.theorem1");
   const double V0 = t1["inputs"]["V1_0"].get<double>(), k = t1["inputs"]["kappa"].get<double>(), lam = t1["inputs"]["lambda"].get<double>();
   EXPECT_NEAR(V0, 0.5 * (0.1 * 0.1 + 0.1 * 0.1), 1e-12);  // s(0) = 0, zeta(0) = (0.1, 0.1)

@@ -113,7 +113,7 @@ json to_json(const Report& r, const std::vector<std::pair<std::string, std::stri
                 {"model", sc.model == data::Model::TwoLink ? "two_link" : "approach_law"},
                 {"controller", sc.model == data::Model::TwoLink ? models::to_string(sc.controller.kind) : "approach_law"},
                 {"mode", solver::to_string(sc.solver.mode)},
-                {"method", solver::to_string(sc.solver.method)},
+                {"method", solver::to_string(sc.solver.integrator())},
                 {"rtol", sc.solver.rtol},
                 {"atol", sc.solver.atol},
                 {"step", sc.solver.step},
@@ -172,7 +172,7 @@ void write_reports(const Report& r, const std::string& dir, const std::vector<st
   md << "# settle verify: " << sc.name << "\n\n";
   md << fmt::format("Input: {} `{}` · controller `{}` · mode `{}` · method `{}` · rtol {:g} · atol {:g} · run status `{}`\n\n",
                     input_kind(r), r.input.path, j["input"]["controller"].get<std::string>(), solver::to_string(sc.solver.mode),
-                    solver::to_string(sc.solver.method), sc.solver.rtol, sc.solver.atol, solver::to_string(r.located.summary.status));
+                    solver::to_string(sc.solver.integrator()), sc.solver.rtol, sc.solver.atol, solver::to_string(r.located.summary.status));
   md << fmt::format("settle {} ({}), {}\n\n", data::kVersion, data::kGitRevision, j["created_utc"].get<std::string>());
   md << fmt::format("**{} pass, {} fail, {} warn, {} n/a**\n\n", r.count(Status::Pass), r.count(Status::Fail), r.count(Status::Warn), r.count(Status::NA));
   md << "| check | status | measured | bound | evidence |\n|---|---|---|---|---|\n";

@@ -186,7 +186,7 @@ json sim_json(const Sim& s) {
   const auto& o = s.run.scenario.solver;
   return {{"purpose", s.purpose},
           {"mode", solver::to_string(o.mode)},
-          {"method", solver::to_string(o.method)},
+          {"method", solver::to_string(o.integrator())},
           {"rtol", o.rtol},
           {"atol", o.atol},
           {"step", o.step},
