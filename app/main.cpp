@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -34,7 +35,7 @@ void print_summary(const RunResult& r) {
   fmt::print("{} {}   mode {}   method {}   rtol {:g}   atol {:g}\n",
              approach ? "model     " : "controller",
              approach ? "approach_law (s' = -rho1 s - rho2 Xi(s), eq 44)" : settle::models::to_string(sc.controller.kind),
-             settle::solver::to_string(sc.solver.mode), settle::solver::to_string(sc.solver.method),
+             settle::solver::to_string(sc.solver.mode), settle::solver::to_string(sc.solver.integrator()),
              sc.solver.rtol, sc.solver.atol);
   fmt::print("status     {}  (t = {:.9g} of {:g} s)\n", settle::solver::to_string(r.summary.status),
              r.summary.t_end, sc.solver.t_final);
@@ -46,7 +47,7 @@ void print_summary(const RunResult& r) {
   if (approach) {
     fmt::print("\nintegral of |s|  {:.9g} s   integral of u^2  {:.9g} 1/s   s(t_end) = {:.9g}\n",
                r.metrics.iae.at(0), r.metrics.isv_m.at(0),
-               r.trajectory.states.at(0).data.empty() ? 0.0 : r.trajectory.states.at(0).data.back());
+               r.summary.x_end.empty() ? 0.0 : r.summary.x_end.front());
   } else {
     fmt::print("\nper joint                 ");
     for (std::size_t i = 0; i < r.metrics.iae.size(); ++i) fmt::print("{:>16}", fmt::format("joint {}", i + 1));
@@ -116,8 +117,10 @@ int main(int argc, char** argv) {
   sim->add_option("-o,--output", out_path, "write the run to this HDF5 file");
   sim->add_option("--mode", mode, "continuous | sampled | rk4 | euler (overrides solver.mode)")
       ->check(CLI::IsMember({"continuous", "sampled", "rk4", "euler"}));
-  sim->add_option("--method", method, "bdf | adams (overrides solver.method)")
-      ->check(CLI::IsMember({"bdf", "adams"}));
+  std::vector<std::string> method_names;
+  for (const auto& m : settle::solver::methods()) method_names.push_back(m.name);
+  sim->add_option("--method", method, fmt::format("{} (overrides solver.method)", fmt::join(method_names, " | ")))
+      ->check(CLI::IsMember(method_names));
   sim->add_option("--rtol", rtol, "relative tolerance (overrides solver.rtol)")->check(CLI::PositiveNumber);
   sim->add_option("--atol", atol, "absolute tolerance (overrides solver.atol)")->check(CLI::PositiveNumber);
   sim->add_option("--step", step, "sample period / fixed step [s] (overrides solver.step)")
@@ -213,8 +216,17 @@ int main(int argc, char** argv) {
     }
     RunResult run;
     install_signal_handlers();
+    // With -o the rows stream into the run file as they come (memory does not grow with
+    // t_final); the file is published only once it is complete.
+    std::unique_ptr<settle::data::RunFileStream> stream;
     try {
-      run = settle::data::simulate(sc);
+      if (!out_path.empty()) stream = std::make_unique<settle::data::RunFileStream>(out_path);
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "settle: {}\n", e.what());
+      return 1;
+    }
+    try {
+      run = settle::data::simulate(sc, {}, stream.get());
     } catch (const std::invalid_argument& e) {
       fmt::print(stderr, "settle: {}: {}\n", scenario_path, e.what());
       return 2;
@@ -223,9 +235,9 @@ int main(int argc, char** argv) {
       return 3;
     }
     print_summary(run);
-    if (!out_path.empty()) {
+    if (stream) {
       try {
-        settle::data::write_hdf5(run, out_path);
+        stream->finish(run);
         fmt::print("wrote      {}\n", out_path);
       } catch (const std::exception& e) {
         fmt::print(stderr, "settle: {}\n", e.what());

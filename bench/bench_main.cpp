@@ -2,8 +2,16 @@
 //   BM_Rhs/Case2           one right-hand-side evaluation of Case 2 (21 nodes, 92 states)
 //   BM_Run/<case>/<mode>   a whole 10 s run (continuous at rtol 1e-8, sampled 1 ms, rk4 1 ms);
 //                          Case 2 also at atol 1e-8 and with BDF + difference-quotient Jacobian
+//   BM_PeakRss/<T>         peak resident memory of `settle simulate -o` on Case 2 over T = 10,
+//                          100, 1000 s at 1 kHz output (rows stream into the file: the peak must
+//                          not grow with T); each run in a child process, whose peak is its own
 #include <benchmark/benchmark.h>
 
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -62,6 +70,36 @@ BENCHMARK_CAPTURE(BM_Run, Case2/rk4, "paper_case2_aso", "rk4")->Unit(benchmark::
 BENCHMARK_CAPTURE(BM_Run, Case2/continuous_atol1e-8, "paper_case2_aso", "continuous", "solver.atol=1e-8")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Run, Case2/continuous_bdf, "paper_case2_aso", "continuous", "solver.method=\"bdf\"")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Run, Case2noASO/continuous, "paper_case2_no_aso", "continuous")->Unit(benchmark::kMillisecond);
+
+// Peak RSS [MiB] of one streamed run of Case 2 over t_final seconds, in a child process.
+double peak_rss_of_run(double t_final) {
+  const std::string out = "/tmp/settle_bench_rss_" + std::to_string(::getpid()) + ".h5";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const auto sc = data::load_scenario(path("paper_case2_aso"),
+                                        {"solver.t_final=" + std::to_string(t_final), "solver.rtol=1e-6", "solver.atol=1e-8"});
+    data::RunFileStream stream(out);
+    const auto r = data::simulate(sc, {}, &stream);
+    stream.finish(r);
+    std::_Exit(r.summary.ok() ? 0 : 1);
+  }
+  int status = 0;
+  struct rusage ru {};
+  ::wait4(pid, &status, 0, &ru);
+  std::remove(out.c_str());
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) return -1.0;
+  return static_cast<double>(ru.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+void BM_PeakRss(benchmark::State& st) {
+  const double t_final = static_cast<double>(st.range(0));
+  double rss = 0.0;
+  for (auto _ : st) rss = peak_rss_of_run(t_final);
+  if (rss < 0) st.SkipWithError("the run failed");
+  st.counters["peak_rss_MiB"] = rss;
+  st.counters["rows"] = t_final * 1000.0;
+}
+BENCHMARK(BM_PeakRss)->Arg(10)->Arg(100)->Arg(1000)->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace
 

@@ -74,9 +74,13 @@ void WriterBase::finish_file(Handle& file) {
   close(file, "H5Fclose");
 }
 
+std::string temporary_name(const std::string& path) {
+  return fmt::format("{}.tmp.{}", path, static_cast<long>(::getpid()));
+}
+
 void write_published(const std::string& path, const std::function<void(const std::string&)>& build) {
   silence_hdf5();
-  const std::string tmp = fmt::format("{}.tmp.{}", path, static_cast<long>(::getpid()));
+  const std::string tmp = temporary_name(path);
   try {
     build(tmp);  // every handle is closed when build() returns or throws
     publish_file(tmp, path);

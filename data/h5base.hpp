@@ -205,6 +205,56 @@ class WriterBase : public Checked<std::runtime_error> {
     return dset;  // still open, for attributes; the caller closes it (checked)
   }
 
+  // An extendible dataset of rows, shape (0, row_dims...) growing along its first dimension
+  // (append_rows), chunked and compressed as write_dataset's chunked datasets are.
+  Handle create_rows(hid_t loc, const char* name, const std::vector<hsize_t>& row_dims,
+                     hid_t file_type, const std::string& where) {
+    std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk;
+    hsize_t per_row = 1;
+    for (hsize_t d : row_dims) {
+      dims.push_back(d);
+      maxdims.push_back(d);
+      per_row *= d;
+    }
+    chunk = dims;
+    chunk[0] = std::min(kMaxChunkRows, std::max<hsize_t>(1, kMaxChunkValues / per_row));
+    const int rank = static_cast<int>(dims.size());
+    Handle space = open(H5Screate_simple(rank, dims.data(), maxdims.data()), H5Sclose,
+                        "H5Screate_simple " + where);
+    Handle dcpl = open(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "H5Pcreate " + where);
+    check(H5Pset_chunk(dcpl.get(), rank, chunk.data()), "H5Pset_chunk " + where);
+    check(H5Pset_shuffle(dcpl.get()), "H5Pset_shuffle " + where);
+    check(H5Pset_deflate(dcpl.get(), kDeflateLevel), "H5Pset_deflate " + where);
+    // A chunk cache of two chunks: a chunk is compressed and written out as soon as it is
+    // full, so the memory a stream holds does not grow with its rows (HDF5's default cache
+    // would keep up to 1 MiB per dataset).
+    Handle dapl = open(H5Pcreate(H5P_DATASET_ACCESS), H5Pclose, "H5Pcreate " + where);
+    const std::size_t chunk_bytes = static_cast<std::size_t>(chunk[0] * per_row) * H5Tget_size(file_type);
+    check(H5Pset_chunk_cache(dapl.get(), 11, 2 * chunk_bytes, 1.0), "H5Pset_chunk_cache " + where);
+    return open(H5Dcreate2(loc, name, file_type, space.get(), H5P_DEFAULT, dcpl.get(), dapl.get()),
+                H5Dclose, "H5Dcreate2 " + where);
+  }
+
+  // Append `count` rows (row-major) to a dataset of create_rows() that holds `at` rows.
+  template <class T>
+  void append_rows(hid_t dset, hsize_t at, hsize_t count, const std::vector<hsize_t>& row_dims,
+                   const T* data, const std::string& where) {
+    if (count == 0) return;
+    std::vector<hsize_t> dims{at + count}, start{at}, block{count};
+    for (hsize_t d : row_dims) {
+      dims.push_back(d);
+      start.push_back(0);
+      block.push_back(d);
+    }
+    check(H5Dset_extent(dset, dims.data()), "H5Dset_extent " + where);
+    Handle fspace = open(H5Dget_space(dset), H5Sclose, "H5Dget_space " + where);
+    check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr, block.data(), nullptr),
+          "H5Sselect_hyperslab " + where);
+    Handle mspace = open(H5Screate_simple(static_cast<int>(block.size()), block.data(), nullptr), H5Sclose,
+                         "H5Screate_simple " + where);
+    check(H5Dwrite(dset, H5Types<T>::mem(), mspace.get(), fspace.get(), H5P_DEFAULT, data), "H5Dwrite " + where);
+  }
+
   // A 1-D dataset; `unit` and `description` attributes when description is given.
   template <class T>
   void write_vector(hid_t loc, const char* name, const std::vector<T>& v,
@@ -246,6 +296,9 @@ class WriterBase : public Checked<std::runtime_error> {
     check(H5Pset_attr_phase_change(plist, kMaxCompact, kMaxCompact), "H5Pset_attr_phase_change " + where);
   }
 };
+
+// The temporary name a file for `path` is built under (beside it, this process's own).
+std::string temporary_name(const std::string& path);
 
 // Build a file at a temporary name beside `path` with build(tmp) and publish it onto `path`
 // (fsync + rename); the temporary is removed when build or publishing throws.

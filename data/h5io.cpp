@@ -58,22 +58,46 @@ class Writer : public WriterBase {
     validate(run);
     Handle file = create_file(tmp);
     hid_t f = file.get();
-
-    write_root_attributes(f, run);
-
     const Trajectory& tr = run.trajectory;
     const hsize_t n = tr.size();
-    write_vector(f, "time", tr.t, "/time", true, "s", "output times, non-decreasing");
-    write_vector(f, "row_kind", tr.kind, "/row_kind", true, "",
-                 "0 output, 1 event left limit, 2 event right limit, 3 start, 4 end");
+    write_vector(f, "time", tr.t, "/time", true, kTimeUnit, kTimeDescription);
+    write_vector(f, "row_kind", tr.kind, "/row_kind", true, "", kKindDescription);
     write_channels(f, "states", tr.states, n);
     write_channels(f, "signals", tr.signals, n);
+    write_rest(f, run);
+    finish_file(file);
+  }
+
+ protected:
+  static constexpr const char* kTimeUnit = "s";
+  static constexpr const char* kTimeDescription = "output times, non-decreasing";
+  static constexpr const char* kKindDescription = "0 output, 1 event left limit, 2 event right limit, 3 start, 4 end";
+
+  // Everything but the trajectory's rows.
+  void write_rest(hid_t f, const RunResult& run) {
+    write_root_attributes(f, run);
     write_events(f, run.events);
     write_metrics(f, run.metrics);
     write_solver(f, run.summary.stats);
     write_quadratures(f, run);
+  }
 
-    finish_file(file);
+  // A channel's name must make a dataset name, and its shape a row.
+  void check_channel(const char* gname, const Channel& c) const {
+    if (c.name.empty() || c.name == "." || c.name.find('/') != std::string::npos)
+      fail(fmt::format("{} channel has an invalid name '{}'", gname, c.name));
+    if (c.rows < 1 || c.cols < 1)
+      fail(fmt::format("{} channel '{}' has shape {}x{}", gname, c.name, c.rows, c.cols));
+  }
+
+  static std::vector<hsize_t> row_dims(const Channel& c) {
+    std::vector<hsize_t> d{static_cast<hsize_t>(c.rows)};
+    if (c.cols > 1) d.push_back(static_cast<hsize_t>(c.cols));
+    return d;
+  }
+  void describe(hid_t d, const std::string& unit, const std::string& description, const std::string& where) {
+    attr_string(d, "unit", unit, where);
+    attr_string(d, "description", description, where);
   }
 
  private:
@@ -86,10 +110,7 @@ class Writer : public WriterBase {
     for (const auto* group : {&tr.states, &tr.signals}) {
       const char* gname = group == &tr.states ? "states" : "signals";
       for (const Channel& c : *group) {
-        if (c.name.empty() || c.name == "." || c.name.find('/') != std::string::npos)
-          fail(fmt::format("{} channel has an invalid name '{}'", gname, c.name));
-        if (c.rows < 1 || c.cols < 1)
-          fail(fmt::format("{} channel '{}' has shape {}x{}", gname, c.name, c.rows, c.cols));
+        check_channel(gname, c);
         const std::size_t expect = n * static_cast<std::size_t>(c.width());
         if (c.data.size() != expect)
           fail(fmt::format("{} channel '{}' has {} values, expected {} ({} rows x {}x{})",
@@ -112,7 +133,7 @@ class Writer : public WriterBase {
         {"scenario_toml", sc.resolved_toml},
         {"scenario_path", sc.source_path},
         {"mode", solver::to_string(o.mode)},
-        {"method", solver::to_string(o.method)},
+        {"method", solver::to_string(o.integrator())},
         {"status", solver::to_string(s.status)},
         {"status_message", s.message},
         // "true" when the run reached t_final (or its terminal root); a failed or interrupted
@@ -141,12 +162,11 @@ class Writer : public WriterBase {
     Handle g = create_group(f, group, gwhere);
     for (const Channel& c : channels) {
       const std::string where = gwhere + "/" + c.name;
-      std::vector<hsize_t> dims{n, static_cast<hsize_t>(c.rows)};
-      if (c.cols > 1) dims.push_back(static_cast<hsize_t>(c.cols));
+      std::vector<hsize_t> dims{n};
+      for (hsize_t r : row_dims(c)) dims.push_back(r);
       Handle d = write_dataset(g.get(), c.name.c_str(), dims, c.data.data(), H5T_IEEE_F64LE,
                                H5T_NATIVE_DOUBLE, true, where);
-      attr_string(d.get(), "unit", c.unit, where);
-      attr_string(d.get(), "description", c.description, where);
+      describe(d.get(), c.unit, c.description, where);
       close(d, "H5Dclose " + where);
     }
     close(g, "H5Gclose " + gwhere);
@@ -245,6 +265,99 @@ class Writer : public WriterBase {
     close(g, "H5Gclose /quadratures");
   }
 
+};
+
+// ---- streaming writer ----------------------------------------------------------------------
+
+// The same file as Writer::write, its rows appended a buffer at a time.
+class StreamWriter final : public Writer {
+ public:
+  StreamWriter(const std::string& path, const std::string& tmp) : Writer(path), tmp_(tmp) {
+    file_ = create_file(tmp);
+  }
+
+  void begin(const std::vector<Channel>& states, const std::vector<Channel>& signals) {
+    const hid_t f = file_.get();
+    time_ = column(f, "time", "/time", {}, H5T_IEEE_F64LE, kTimeUnit, kTimeDescription);
+    kind_ = column(f, "row_kind", "/row_kind", {}, H5T_STD_I8LE, "", kKindDescription);
+    for (const auto* group : {&states, &signals}) {
+      const char* name = group == &states ? "states" : "signals";
+      const std::string gwhere = std::string("/") + name;
+      Handle g = create_group(f, name, gwhere);
+      for (const Channel& c : *group) {
+        check_channel(name, c);
+        channels_.push_back(column(g.get(), c.name.c_str(), gwhere + "/" + c.name, row_dims(c), H5T_IEEE_F64LE,
+                                   c.unit, c.description));
+        channels_.back().width = static_cast<std::size_t>(c.width());
+      }
+      close(g, "H5Gclose " + gwhere);
+    }
+  }
+
+  void row(double t, std::int8_t kind, const double* states, const double* signals, std::size_t n_states) {
+    time_.values.push_back(t);
+    kinds_.push_back(kind);
+    std::size_t k = 0;
+    for (const double* v : {states, signals}) {
+      const std::size_t end = v == states ? n_states : channels_.size();
+      for (; k < end; ++k) {
+        Column& c = channels_[k];
+        c.values.insert(c.values.end(), v, v + c.width);
+        v += c.width;
+      }
+    }
+    if (kinds_.size() >= kMaxChunkRows) flush();
+  }
+
+  void finish(const RunResult& run) {
+    flush();
+    write_rest(file_.get(), run);
+    for (Column* c : all()) close(c->dset, "H5Dclose " + c->where);
+    finish_file(file_);
+  }
+
+ private:
+  struct Column {
+    Handle dset;
+    std::string where;
+    std::vector<hsize_t> dims;
+    std::size_t width = 1;
+    std::vector<double> values;
+  };
+  Column column(hid_t loc, const char* name, const std::string& where, std::vector<hsize_t> dims, hid_t type,
+                const std::string& unit, const std::string& description) {
+    Column c;
+    c.dset = create_rows(loc, name, dims, type, where);
+    describe(c.dset.get(), unit, description, where);
+    c.where = where;
+    c.dims = std::move(dims);
+    return c;
+  }
+  std::vector<Column*> all() {
+    std::vector<Column*> out{&time_, &kind_};
+    for (Column& c : channels_) out.push_back(&c);
+    return out;
+  }
+  void flush() {
+    const hsize_t n = kinds_.size();
+    if (n == 0) return;
+    append_rows(time_.dset.get(), rows_, n, time_.dims, time_.values.data(), time_.where);
+    append_rows(kind_.dset.get(), rows_, n, kind_.dims, kinds_.data(), kind_.where);
+    for (Column& c : channels_) {
+      append_rows(c.dset.get(), rows_, n, c.dims, c.values.data(), c.where);
+      c.values.clear();
+    }
+    time_.values.clear();
+    kinds_.clear();
+    rows_ += n;
+  }
+
+  std::string tmp_;
+  Handle file_;
+  Column time_, kind_;
+  std::vector<std::int8_t> kinds_;
+  std::vector<Column> channels_;  // states, then signals
+  hsize_t rows_ = 0;
 };
 
 // ---- reader -------------------------------------------------------------------------------
@@ -348,6 +461,47 @@ class Reader : public ReaderBase {
 
 void write_hdf5(const RunResult& run, const std::string& path) {
   write_published(path, [&](const std::string& tmp) { Writer(path).write(run, tmp); });
+}
+
+struct RunFileStream::Impl {
+  std::string path, tmp;
+  std::unique_ptr<StreamWriter> writer;
+  std::size_t n_states = 0;
+  bool published = false;
+};
+
+RunFileStream::RunFileStream(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  silence_hdf5();
+  impl_->path = path;
+  impl_->tmp = temporary_name(path);
+  try {
+    impl_->writer = std::make_unique<StreamWriter>(path, impl_->tmp);
+  } catch (...) {
+    std::remove(impl_->tmp.c_str());
+    throw;
+  }
+}
+
+RunFileStream::~RunFileStream() {
+  if (impl_->published) return;
+  impl_->writer.reset();  // closes every handle
+  std::remove(impl_->tmp.c_str());
+}
+
+void RunFileStream::begin(const std::vector<Channel>& states, const std::vector<Channel>& signals) {
+  impl_->n_states = states.size();
+  impl_->writer->begin(states, signals);
+}
+
+void RunFileStream::row(double t, std::int8_t kind, const double* states, const double* signals) {
+  impl_->writer->row(t, kind, states, signals, impl_->n_states);
+}
+
+void RunFileStream::finish(const RunResult& run) {
+  impl_->writer->finish(run);
+  impl_->writer.reset();
+  publish_file(impl_->tmp, impl_->path);  // removes the temporary when it throws
+  impl_->published = true;
 }
 
 LoadedRun read_hdf5(const std::string& path) { return Reader(path).read(); }

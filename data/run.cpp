@@ -1,5 +1,7 @@
 // settle/data: simulate a validated scenario and collect its trajectory, events and metrics.
+#include <algorithm>
 #include <chrono>
+#include <memory>
 #include <cmath>
 #include <stdexcept>
 
@@ -17,23 +19,68 @@ const Channel* Trajectory::find(const std::string& name) const {
 
 namespace {
 
-// Records every output row: the states as integrated and every declared signal.
+// Keeps the rows in a Trajectory (simulate() without a sink).
+class MemorySink final : public RowSink {
+ public:
+  explicit MemorySink(Trajectory& tr) : tr_(tr) {}
+  void begin(const std::vector<Channel>& states, const std::vector<Channel>& signals) override {
+    tr_.states = states;
+    tr_.signals = signals;
+  }
+  void row(double t, std::int8_t kind, const double* x, const double* sig) override {
+    tr_.t.push_back(t);
+    tr_.kind.push_back(kind);
+    for (auto* group : {&tr_.states, &tr_.signals}) {
+      const double* v = group == &tr_.states ? x : sig;
+      for (auto& c : *group) {
+        c.data.insert(c.data.end(), v, v + c.width());
+        v += c.width();
+      }
+    }
+  }
+
+ private:
+  Trajectory& tr_;
+};
+
+// Passes the rows on to another sink and keeps the channels (without data) in a Trajectory.
+class ChannelsOnly final : public RowSink {
+ public:
+  ChannelsOnly(RowSink& to, Trajectory& tr) : to_(to), tr_(tr) {}
+  void begin(const std::vector<Channel>& states, const std::vector<Channel>& signals) override {
+    tr_.states = states;
+    tr_.signals = signals;
+    to_.begin(states, signals);
+  }
+  void row(double t, std::int8_t kind, const double* x, const double* sig) override { to_.row(t, kind, x, sig); }
+
+ private:
+  RowSink& to_;
+  Trajectory& tr_;
+};
+
+std::vector<Channel> channels_of(const models::Layout& layout) {
+  std::vector<Channel> out;
+  for (const auto& b : layout.blocks()) out.push_back({b.name, b.rows, b.cols, b.unit, b.description, {}});
+  return out;
+}
+
+// Records every output row: the states as integrated and every declared signal, and the
+// peak |tau_c| over the rows.
 class TrajectoryRecorder final : public solver::Observer {
  public:
-  TrajectoryRecorder(models::ClosedLoop& loop, Trajectory& tr) : loop_(loop), tr_(tr) {
-    for (const auto& b : loop.state_layout().blocks())
-      tr_.states.push_back({b.name, b.rows, b.cols, b.unit, b.description, {}});
-    for (const auto& b : loop.signal_layout().blocks())
-      tr_.signals.push_back({b.name, b.rows, b.cols, b.unit, b.description, {}});
+  TrajectoryRecorder(models::ClosedLoop& loop, RowSink& sink, std::vector<double>& peak_tau_c)
+      : loop_(loop), sink_(sink), peak_(peak_tau_c) {
+    sink_.begin(channels_of(loop.state_layout()), channels_of(loop.signal_layout()));
     sig_.resize(loop.signal_layout().size());
     vsig_.resize(sig_.size());
+    x_.resize(loop.state_layout().size());
+    if (const models::Block* b = loop.signal_layout().find("tau_c")) {
+      tau_c_ = b->offset;
+      peak_.assign(b->size(), 0.0);
+    }
   }
   void on_row(double t, const double* x, const double*, const solver::ModeView& mode, int kind) override {
-    tr_.t.push_back(t);
-    tr_.kind.push_back(static_cast<std::int8_t>(kind));
-    const auto& sb = loop_.state_layout().blocks();
-    for (std::size_t k = 0; k < sb.size(); ++k)
-      tr_.states[k].data.insert(tr_.states[k].data.end(), x + sb[k].offset, x + sb[k].offset + sb[k].size());
     // While switches slide, every signal is its mean over the vertex modes (the torque a
     // sampled loop applies on average as h -> 0, sign(s) as its weight lambda).
     std::fill(sig_.begin(), sig_.end(), 0.0);
@@ -42,35 +89,38 @@ class TrajectoryRecorder final : public solver::Observer {
       const double w = mode.weight(v);
       for (std::size_t i = 0; i < sig_.size(); ++i) sig_[i] += w * vsig_[i];
     }
-    const auto& gb = loop_.signal_layout().blocks();
-    for (std::size_t k = 0; k < gb.size(); ++k)
-      tr_.signals[k].data.insert(tr_.signals[k].data.end(), sig_.begin() + gb[k].offset,
-                                 sig_.begin() + gb[k].offset + gb[k].size());
+    // The layout's blocks are contiguous in x and in the signal vector, in declaration order.
+    std::copy(x, x + x_.size(), x_.begin());
+    sink_.row(t, static_cast<std::int8_t>(kind), x_.data(), sig_.data());
+    if (tau_c_ >= 0)
+      for (std::size_t i = 0; i < peak_.size(); ++i) peak_[i] = std::max(peak_[i], std::abs(sig_[tau_c_ + i]));
   }
 
  private:
   models::ClosedLoop& loop_;
-  Trajectory& tr_;
-  std::vector<double> sig_, vsig_;
+  RowSink& sink_;
+  std::vector<double>& peak_;
+  int tau_c_ = -1;
+  std::vector<double> sig_, vsig_, x_;
 };
 
 // The scalar approach-law system: the state s and the applied law s' at every row.
 class ApproachRecorder final : public solver::Observer {
  public:
-  ApproachRecorder(models::ApproachLawSystem& sys, Trajectory& tr) : sys_(sys), tr_(tr) {
-    tr_.states.push_back({"s", 1, 1, "", "sliding variable s of s' = sat(u(s)) + Delta(t) (MODEL.md §12)", {}});
+  ApproachRecorder(models::ApproachLawSystem& sys, RowSink& sink) : sys_(sys), sink_(sink) {
+    std::vector<Channel> states = {{"s", 1, 1, "", "sliding variable s of s' = sat(u(s)) + Delta(t) (MODEL.md §12)", {}}};
     if (sys_.twisting())
-      tr_.states.push_back({"v", 1, 1, "1/s", "super-twisting integral state v, v' = -k2 sign(s)", {}});
-    tr_.signals.push_back({"s_dot", 1, 1, "1/s", "s' = sat(u) + Delta (eq 44, after the output limit)", {}});
-    tr_.signals.push_back({"u", 1, 1, "1/s", "applied law sat(u(s)) (the output limit on the branch of the mode; its mean over the sliding modes)", {}});
-    tr_.signals.push_back({"delta", 1, 1, "1/s", "disturbance Delta(t)", {}});
-    tr_.signals.push_back({"u_sq", 1, 1, "1/s^2", "u^2, the ISV integrand (its mean over the sliding modes: the chattering law's mean square)", {}});
-    tr_.signals.push_back({"sign_s", 1, 1, "", "value of sign(s): the side, or its mean over the sliding modes (the weight lambda) while s slides", {}});
+      states.push_back({"v", 1, 1, "1/s", "super-twisting integral state v, v' = -k2 sign(s)", {}});
+    nx_ = states.size();
+    sink_.begin(states, {
+        {"s_dot", 1, 1, "1/s", "s' = sat(u) + Delta (eq 44, after the output limit)", {}},
+        {"u", 1, 1, "1/s", "applied law sat(u(s)) (the output limit on the branch of the mode; its mean over the sliding modes)", {}},
+        {"delta", 1, 1, "1/s", "disturbance Delta(t)", {}},
+        {"u_sq", 1, 1, "1/s^2", "u^2, the ISV integrand (its mean over the sliding modes: the chattering law's mean square)", {}},
+        {"sign_s", 1, 1, "", "value of sign(s): the side, or its mean over the sliding modes (the weight lambda) while s slides", {}},
+    });
   }
   void on_row(double t, const double* x, const double*, const solver::ModeView& mode, int kind) override {
-    tr_.t.push_back(t);
-    tr_.kind.push_back(static_cast<std::int8_t>(kind));
-    for (std::size_t i = 0; i < tr_.states.size(); ++i) tr_.states[i].data.push_back(x[i]);
     double sdot = 0.0, u = 0.0, u_sq = 0.0, sign = 0.0;
     for (int v = 0; v < mode.vertices; ++v) {
       const int* sides = mode.vertex(v);
@@ -84,16 +134,15 @@ class ApproachRecorder final : public solver::Observer {
       // While super-twisting holds its set, sign(s) is its equivalent value Delta'/k2.
       sign += w * (sys_.held(sides) ? sys_.delta_rate(t) / sys_.params().k2 : sys_.sign_value(sides));
     }
-    tr_.signals[0].data.push_back(sdot);
-    tr_.signals[1].data.push_back(u);
-    tr_.signals[2].data.push_back(sys_.delta(t));
-    tr_.signals[3].data.push_back(u_sq);
-    tr_.signals[4].data.push_back(sign);
+    const double xs[2] = {x[0], nx_ > 1 ? x[1] : 0.0};
+    const double sig[5] = {sdot, u, sys_.delta(t), u_sq, sign};
+    sink_.row(t, static_cast<std::int8_t>(kind), xs, sig);
   }
 
  private:
   models::ApproachLawSystem& sys_;
-  Trajectory& tr_;
+  RowSink& sink_;
+  std::size_t nx_ = 1;
 };
 
 void record_events(const solver::Summary& summary, const std::vector<solver::RootSpec>& specs,
@@ -103,13 +152,13 @@ void record_events(const solver::Summary& summary, const std::vector<solver::Roo
     out.push_back({e.t, solver::event_kind(specs[e.root], e), specs[e.root].component, e.direction, e.located});
 }
 
-RunResult simulate_approach(const Scenario& sc) {
+RunResult simulate_approach(const Scenario& sc, RowSink& sink) {
   RunResult run;
   run.scenario = sc;
   models::ApproachParams ap = sc.approach;
   if (ap.sta_hold == 0.0) ap.sta_hold = 1e3 * ap.k2 * sc.solver.atol;  // the resolvable level
   models::ApproachLawSystem sys(ap);
-  ApproachRecorder rec(sys, run.trajectory);
+  ApproachRecorder rec(sys, sink);
   run.summary = solver::integrate(sys, sc.solver, &rec);
   run.quadrature_names = {"IAE_s", "ISV_u"};
   record_events(run.summary, sys.roots(), run.events);
@@ -121,12 +170,19 @@ RunResult simulate_approach(const Scenario& sc) {
 
 }  // namespace
 
-RunResult simulate(const Scenario& sc, const std::vector<models::Threshold>& thresholds) {
+RunResult simulate(const Scenario& sc, const std::vector<models::Threshold>& thresholds, RowSink* rows) {
   const auto wall0 = std::chrono::steady_clock::now();
+  Trajectory kept;
+  MemorySink memory(kept);
+  std::unique_ptr<ChannelsOnly> forward;
+  if (rows) forward = std::make_unique<ChannelsOnly>(*rows, kept);
+  RowSink& sink = rows ? static_cast<RowSink&>(*forward) : memory;
+  auto keep = [&](RunResult& run) { run.trajectory = std::move(kept); };
   if (sc.model == Model::ApproachLaw) {
     if (!thresholds.empty())
       throw std::invalid_argument("thresholds are defined for the closed loop only");
-    RunResult run = simulate_approach(sc);
+    RunResult run = simulate_approach(sc, sink);
+    keep(run);
     run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     return run;
   }
@@ -138,7 +194,7 @@ RunResult simulate(const Scenario& sc, const std::vector<models::Threshold>& thr
   if (sc.arrival) lo.arrival_level = sc.arrival_level > 0 ? sc.arrival_level : 1e3 * sc.solver.atol;
   models::ClosedLoop loop(sc.plant, sc.reference, sc.disturbance,
                           models::make_controller(sc.controller, sc.plant.joints, lo), lo);
-  TrajectoryRecorder rec(loop, run.trajectory);
+  TrajectoryRecorder rec(loop, sink, run.metrics.peak_tau_c);
   run.summary = solver::integrate(loop, sc.solver, &rec);
   run.quadrature_names = loop.quadrature_names();
 
@@ -155,12 +211,7 @@ RunResult simulate(const Scenario& sc, const std::vector<models::Threshold>& thr
     m.isv_c.push_back(q[3 * n + i]);
     m.saturated_fraction.push_back(span > 0 ? q[4 * n + i] / span : 0.0);
   }
-  m.peak_tau_c.assign(n, 0.0);
-  if (const Channel* tc = run.trajectory.find("tau_c")) {
-    for (std::size_t k = 0; k < run.trajectory.size(); ++k)
-      for (int i = 0; i < n; ++i)
-        m.peak_tau_c[i] = std::max(m.peak_tau_c[i], std::abs(tc->data[k * n + i]));
-  }
+  keep(run);
   run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return run;
 }

@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -57,15 +58,52 @@ struct RunResult {
   double wall_seconds = 0.0;
 };
 
+// Where the trajectory's rows go while a run goes. simulate() keeps them in
+// RunResult::trajectory unless it is given a sink; RunFileStream writes them into the run file
+// in chunks, so that a run's memory does not grow with its horizon.
+class RowSink {
+ public:
+  virtual ~RowSink() = default;
+  // The channels (names, shapes, units; no data), once, before the first row.
+  virtual void begin(const std::vector<Channel>& states, const std::vector<Channel>& signals) = 0;
+  // One output row: the state and signal values in the channels' order, each channel's
+  // values contiguous (row-major within a channel).
+  virtual void row(double t, std::int8_t kind, const double* states, const double* signals) = 0;
+};
+
 // Simulate a validated scenario (mode, tolerances, etc. from scenario.solver). Thresholds add
 // located levels (|e1_i| = tol for settling times, ...) as events of kind "threshold_<signal>".
-RunResult simulate(const Scenario& scenario, const std::vector<models::Threshold>& thresholds = {});
+// With `rows`, the trajectory goes there and RunResult::trajectory holds the channels only.
+RunResult simulate(const Scenario& scenario, const std::vector<models::Threshold>& thresholds = {},
+                   RowSink* rows = nullptr);
 
 // --- HDF5 (data/h5io.cpp; layout in docs/hdf5_layout.md) ----------------------------------
 // Write the run to `path`: written to a temporary name in the same directory and renamed
 // when complete, so an existing file of that name is never left half-written. Throws
 // std::runtime_error with a one-line message on failure.
 void write_hdf5(const RunResult& run, const std::string& path);
+
+// A run file written while the run goes: the rows stream into chunked datasets of a
+// temporary file beside `path` (at most a few thousand rows are held in memory), and finish()
+// adds everything else and publishes the file onto `path`. Destroyed unfinished (a failure,
+// an exception), it removes the temporary and `path` is untouched. The file is the one
+// write_hdf5() writes for the same run.
+class RunFileStream final : public RowSink {
+ public:
+  explicit RunFileStream(const std::string& path);
+  ~RunFileStream() override;
+  RunFileStream(const RunFileStream&) = delete;
+  RunFileStream& operator=(const RunFileStream&) = delete;
+  void begin(const std::vector<Channel>& states, const std::vector<Channel>& signals) override;
+  void row(double t, std::int8_t kind, const double* states, const double* signals) override;
+  // Write the rest of `run` (its trajectory is the rows streamed) and publish. Throws
+  // std::runtime_error with a one-line message.
+  void finish(const RunResult& run);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // Publish a finished temporary file: fsync it and rename it over `path` (removed and thrown,
 // naming `path`, on failure). Every writer of settle goes through this.

@@ -286,7 +286,7 @@ TEST_F(H5IoTest, RoundTripIsExact) {
       {"scenario_toml", run.scenario.resolved_toml},
       {"scenario_path", run.scenario.source_path},
       {"mode", settle::solver::to_string(run.scenario.solver.mode)},
-      {"method", settle::solver::to_string(run.scenario.solver.method)},
+      {"method", settle::solver::to_string(run.scenario.solver.integrator())},
       {"status", settle::solver::to_string(run.summary.status)},
       {"status_message", run.summary.message},
       {"complete", run.summary.ok() ? "true" : "false"},
@@ -434,6 +434,84 @@ TEST_F(H5IoTest, LongRunSpansSeveralChunks) {
   settle::data::write_hdf5(run, path);
   expect_equal(run, settle::data::read_hdf5(path));
   EXPECT_EQ(run_h5py(path), 0);
+}
+
+// Feed a run's rows to a stream as simulate() would.
+void stream_rows(const RunResult& run, settle::data::RowSink& sink) {
+  const auto& tr = run.trajectory;
+  auto strip = [](std::vector<Channel> v) {
+    for (auto& c : v) c.data.clear();
+    return v;
+  };
+  sink.begin(strip(tr.states), strip(tr.signals));
+  std::vector<double> x, g;
+  for (std::size_t k = 0; k < tr.size(); ++k) {
+    x.clear();
+    g.clear();
+    for (const auto& c : tr.states) x.insert(x.end(), c.data.begin() + static_cast<long>(k * c.width()), c.data.begin() + static_cast<long>((k + 1) * c.width()));
+    for (const auto& c : tr.signals) g.insert(g.end(), c.data.begin() + static_cast<long>(k * c.width()), c.data.begin() + static_cast<long>((k + 1) * c.width()));
+    sink.row(tr.t[k], tr.kind[k], x.data(), g.data());
+  }
+}
+
+TEST_F(H5IoTest, StreamedFileEqualsTheWrittenOne) {
+  // Rows streamed a chunk at a time (10007 rows: three chunks, the last partial) give the
+  // file write_hdf5 gives, read back exactly, by settle's reader and by h5py.
+  RunResult run = synthetic_run();
+  const std::size_t n = 10007;
+  auto& tr = run.trajectory;
+  tr.t.resize(n);
+  tr.kind.assign(n, 0);
+  for (std::size_t k = 0; k < n; ++k) tr.t[k] = 1e-3 * static_cast<double>(k);
+  tr.kind.back() = 4;
+  for (auto* group : {&tr.states, &tr.signals})
+    for (Channel& c : *group)
+      c = make_channel(c.name, c.rows, c.cols, n, c.unit, c.description, 0.25);
+  const std::string path = file("streamed.h5");
+  {
+    settle::data::RunFileStream stream(path);
+    stream_rows(run, stream);
+    EXPECT_EQ(dir_entries(dir_).count("streamed.h5"), 0u) << "nothing is published before finish()";
+    stream.finish(run);
+  }
+  EXPECT_EQ(dir_entries(dir_), std::set<std::string>{"streamed.h5"});
+  EXPECT_EQ(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL), 0);
+  expect_equal(run, settle::data::read_hdf5(path));
+  EXPECT_EQ(run_h5py(path), 0);
+}
+
+TEST_F(H5IoTest, SimulateStreamsTheSameRunItKeepsInMemory) {
+  // Case 1 to 0.3 s: streamed into the run file (the trajectory then holds the channels
+  // only), it is the run simulate() keeps in memory, row for row, with the same peak |tau_c|.
+  const auto sc = settle::data::load_scenario(std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/paper_case1.toml",
+                                              {"solver.t_final=0.3"});
+  const RunResult kept = settle::data::simulate(sc);
+  const std::string path = file("case1.h5");
+  settle::data::RunFileStream stream(path);
+  const RunResult streamed = settle::data::simulate(sc, {}, &stream);
+  stream.finish(streamed);
+  EXPECT_EQ(streamed.trajectory.size(), 0u);
+  ASSERT_EQ(streamed.trajectory.signals.size(), kept.trajectory.signals.size());
+  EXPECT_TRUE(streamed.trajectory.signals.front().data.empty());
+  EXPECT_GT(kept.trajectory.size(), 300u);
+  EXPECT_EQ(streamed.metrics.peak_tau_c, kept.metrics.peak_tau_c);
+  expect_equal(kept, settle::data::read_hdf5(path));
+}
+
+TEST_F(H5IoTest, UnfinishedStreamLeavesTheExistingFile) {
+  // A stream given up half way (an exception during the run) removes its temporary and
+  // leaves an earlier file of the same name as it was.
+  const std::string path = file("run.h5");
+  const RunResult good = synthetic_run();
+  settle::data::write_hdf5(good, path);
+  {
+    settle::data::RunFileStream stream(path);
+    stream_rows(good, stream);
+  }
+  EXPECT_EQ(dir_entries(dir_), std::set<std::string>{"run.h5"});
+  EXPECT_EQ(H5Fget_obj_count(H5F_OBJ_ALL, H5F_OBJ_ALL), 0);
+  expect_equal(good, settle::data::read_hdf5(path));
+  EXPECT_THROW(settle::data::RunFileStream(file("missing/run.h5")), std::runtime_error);
 }
 
 TEST_F(H5IoTest, DamagedSettleFileIsReported) {
