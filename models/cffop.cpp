@@ -194,7 +194,10 @@ class CffopFnitsmc final : public Controller {
         const double b2 = bh[j] * bh[j];
         // Guarded: a collapsed width (b-hat -> 0) gives Phi = 0 (or 1 exactly at the centre),
         // never NaN.
-        Phi_[j] = b2 > 0.0 ? std::exp(-d2 / (2.0 * b2)) : (d2 == 0.0 ? 1.0 : 0.0);
+        // (exp(-a) is exactly 0 beyond a = 745.2; taken directly, it skips libm's slow
+        // underflow path, which the collapsed widths of Case 2 hit at every evaluation.)
+        const double a = d2 / (2.0 * b2);
+        Phi_[j] = b2 > 0.0 ? (a > 745.2 ? 0.0 : std::exp(-a)) : (d2 == 0.0 ? 1.0 : 0.0);
       }
       const Eigen::Map<const Eigen::MatrixXd> W(x + off_W_, l_, n);
       Fhat_.noalias() = W.transpose() * Phi_;              // eq 20
