@@ -10,6 +10,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <deque>
+#include <future>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -668,6 +670,18 @@ int run_reproduce(const ReproduceArgs& a) {
   const auto exps = experiments(a.quick);
   std::vector<Outcome> all;
   bool write_failed = false;
+  // Each experiment's figures and report files are made while the next ones simulate, two
+  // Python processes at most (each mostly imports and draws; the approach-law runs simulate in
+  // milliseconds, so their figures are the critical path).
+  std::deque<std::pair<std::size_t, std::future<int>>> pending;
+  auto join_oldest = [&]() {
+    const int rc = pending.front().second.get();
+    if (rc != 0) {
+      write_failed = write_failed || rc == 1;
+      all[pending.front().first].error = fmt::format("settle verify's reports failed ({})", rc);
+    }
+    pending.pop_front();
+  };
   const bool tty = isatty(STDERR_FILENO);
   for (std::size_t k = 0; k < exps.size(); ++k) {
     const auto& e = exps[k];
@@ -685,6 +699,10 @@ int run_reproduce(const ReproduceArgs& a) {
     va.table = false;
     // Reruns are bounded so that a crawling rerun cannot hold the whole reproduction.
     va.tolerances = {"numerics.rerun_wall=60"};
+    va.finish_later = [&, k](std::function<int()> task) {
+      while (pending.size() >= 2) join_oldest();
+      pending.emplace_back(k, std::async(std::launch::async, std::move(task)));
+    };
     Outcome o;
     o.e = e;
     verify::Report report;
@@ -692,6 +710,7 @@ int run_reproduce(const ReproduceArgs& a) {
     if (o.rc == 1) write_failed = true;
     if (solver::stop_requested()) {
       const int sig = solver::stop_requested();
+      while (!pending.empty()) pending.front().second.wait(), pending.pop_front();
       fmt::print(stderr, "\nsettle: interrupted by signal {}; nothing written to {}\n", sig, out.string());
       return abandon(128 + sig);
     }
@@ -707,6 +726,7 @@ int run_reproduce(const ReproduceArgs& a) {
     }
     all.push_back(std::move(o));
   }
+  while (!pending.empty()) join_oldest();
 
   // Tables.
   std::vector<Table> tables = {approach_table(all),

@@ -120,27 +120,41 @@ int run_verify(const VerifyArgs& a, verify::Report* keep) {
   };
   if (const int rc = interrupted()) return rc;
   std::string run_file = a.input;
-  std::vector<std::pair<std::string, std::string>> figures;
-  std::string note;
   try {
     if (input.kind == verify::Input::Kind::Scenario) {
       run_file = (fs::path(dir) / "run.h5").string();
       data::write_hdf5(report.located, run_file);
     }
-    if (a.figures) figures = render_figures(run_file, dir, report.plot, &note);
-    else note = "Figures were not requested (--no-figures).";
-    if (const int rc = interrupted()) return rc;
-    if (!note.empty() && a.figures) fmt::print(stderr, "settle: warning: {}\n", note);
-    verify::write_reports(report, dir, figures, note);
   } catch (const std::exception& e) {
     fmt::print(stderr, "settle: {}\n", e.what());
     return 1;
   }
-  if (a.table) {
-    fmt::print("{}", verify::terminal_table(report));
-    fmt::print("wrote {}/report.json, report.md, report.html{}{}\n", dir,
-               input.kind == verify::Input::Kind::Scenario ? ", run.h5" : "",
-               figures.empty() ? "" : fmt::format(" and {} figures", figures.size()));
+  // The figures (rendered by Python from the run file) and the report files.
+  auto finish = [a, dir, run_file, scenario = input.kind == verify::Input::Kind::Scenario,
+                 interrupted](const verify::Report& report) -> int {
+    std::vector<std::pair<std::string, std::string>> figures;
+    std::string note;
+    try {
+      if (a.figures) figures = render_figures(run_file, dir, report.plot, &note);
+      else note = "Figures were not requested (--no-figures).";
+      if (const int rc = interrupted()) return rc;
+      if (!note.empty() && a.figures) fmt::print(stderr, "settle: warning: {}\n", note);
+      verify::write_reports(report, dir, figures, note);
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "settle: {}\n", e.what());
+      return 1;
+    }
+    if (a.table) {
+      fmt::print("{}", verify::terminal_table(report));
+      fmt::print("wrote {}/report.json, report.md, report.html{}{}\n", dir, scenario ? ", run.h5" : "",
+                 figures.empty() ? "" : fmt::format(" and {} figures", figures.size()));
+    }
+    return 0;
+  };
+  if (a.finish_later) {
+    a.finish_later([finish, report]() { return finish(report); });
+  } else if (const int rc = finish(report)) {
+    return rc;
   }
   const bool failed = report.count(verify::Status::Fail) > 0;
   if (keep) *keep = std::move(report);
