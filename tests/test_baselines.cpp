@@ -74,9 +74,15 @@ TEST(Baselines, AnftsmcNominalIdentity) {
   const auto& C = r.scenario.controller;
   const double *sdot = col(r, "s_dot"), *sgn = col(r, "sign_s"), *rho = col(r, "rho"), *e1d = col(r, "e1_dot");
   ASSERT_TRUE(sdot && sgn && rho && e1d);
+  // Once a joint's finite-time arrival holds, its switch holds e1' = 0 and its powers are
+  // evaluated on the equilibrium (issue 12): the identity is the free joint's.
+  double held_from[2] = {INFINITY, INFINITY};
+  for (const auto& e : r.events)
+    if (e.kind == "arrival" && e.component >= 0 && e.component < 2) held_from[e.component] = std::min(held_from[e.component], e.t);
   double worst = 0.0;
   for (std::size_t i = 0; i < r.trajectory.size(); ++i) {
     for (int j = 0; j < 2; ++j) {
+      if (r.trajectory.t[i] >= held_from[j]) continue;
       const double ed = -e1d[2 * i + j];  // e' = q' - q_r'
       const double target = -C.an_k2 * C.an_lambda2 * std::pow(std::abs(ed), C.an_lambda2 - 1.0) * rho[i] * sgn[2 * i + j];
       worst = std::max(worst, std::abs(sdot[2 * i + j] - target) / std::max(1.0, std::abs(target)));

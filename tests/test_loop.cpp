@@ -49,8 +49,10 @@ TEST(Loop, AsoStartingOnTheBallIsFrozen) {
   ASSERT_TRUE(r.summary.ok()) << r.summary.message;
   const auto* z = r.trajectory.find("zeta");
   const auto* act = r.trajectory.find("aso_active");
+  // (Output rows are interpolated: ARKODE's Hermite interpolant of a constant is constant to
+  // round-off.)
   for (std::size_t k = 0; k < r.trajectory.size(); ++k) {
-    EXPECT_EQ(z->data[2 * k], 0.005);
+    EXPECT_NEAR(z->data[2 * k], 0.005, 1e-16);
     EXPECT_EQ(z->data[2 * k + 1], 0.0);
     EXPECT_EQ(act->data[k], 0.0);
   }
@@ -112,7 +114,8 @@ TEST(Loop, SampledModeHoldsTheTorqueBetweenSamples) {
   for (std::size_t k = 1; k < r.trajectory.size(); ++k) {
     if (r.trajectory.kind[k] != 0 || r.trajectory.kind[k - 1] != 0) continue;
     if (std::floor((t[k] - 1e-9) / 0.01) == std::floor((t[k - 1] - 1e-9) / 0.01)) {
-      EXPECT_EQ(I->data[2 * k], I->data[2 * k - 2]) << "t = " << t[k];
+      // (rows between steps are interpolated: a held state is constant to round-off, ~5 ulp)
+      EXPECT_NEAR(I->data[2 * k], I->data[2 * k - 2], 1e-14 * std::abs(I->data[2 * k])) << "t = " << t[k];
     }
   }
 }

@@ -207,7 +207,9 @@ TEST(ShippedScenarios, Case1) {
   EXPECT_EQ(s.solver.t_final, 10.0);
   EXPECT_EQ(s.solver.output_dt, 1e-3);
   EXPECT_EQ(s.solver.mode, settle::solver::Mode::Continuous);
-  EXPECT_EQ(s.solver.method, settle::solver::Method::BDF);
+  EXPECT_EQ(s.solver.method, settle::solver::Method::BS23);  // issue 13: the work-precision diagram
+  EXPECT_EQ(s.solver.hold_method, settle::solver::Method::DP45);
+  EXPECT_EQ(s.solver.rtol, 1e-7);
   EXPECT_FALSE(s.power_zero_events);
 }
 
