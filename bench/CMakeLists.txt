@@ -5,3 +5,8 @@ target_compile_definitions(settle_bench PRIVATE SETTLE_SOURCE_DIR="${CMAKE_SOURC
 add_executable(settle_bench_tune bench_tune.cpp)
 target_link_libraries(settle_bench_tune PRIVATE settle_tuning benchmark::benchmark)
 target_compile_definitions(settle_bench_tune PRIVATE SETTLE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# settle beside a hand-written Boost.Odeint loop over the same model code (issue 13).
+find_package(Boost 1.74 REQUIRED)
+add_executable(settle_bench_peer bench_peer.cpp)
+target_link_libraries(settle_bench_peer PRIVATE settle_data benchmark::benchmark Boost::headers)
+target_compile_definitions(settle_bench_peer PRIVATE SETTLE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

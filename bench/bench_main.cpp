@@ -1,6 +1,7 @@
 // settle benchmarks (Google Benchmark). Speed targets live here, never in unit tests.
 //   BM_Rhs/Case2           one right-hand-side evaluation of Case 2 (21 nodes, 92 states)
-//   BM_Run/<case>/<mode>   a whole 10 s run (continuous at rtol 1e-8, sampled 1 ms, rk4 1 ms);
+//   BM_Run/<case>/<mode>   a whole 10 s run at the shipped settings (continuous, sampled 1 ms,
+//                          rk4 1 ms);
 //                          Case 2 also at atol 1e-8 and with BDF + difference-quotient Jacobian
 //   BM_PeakRss/<T>         peak resident memory of `settle simulate -o` on Case 2 over T = 10,
 //                          100, 1000 s at 1 kHz output (rows stream into the file: the peak must
