@@ -48,7 +48,9 @@ class ArkodeDriver final : public Driver {
     return self->rec_.quadrature(t, x, xd + self->nx_);
   }
   static int g_cb(realtype t, N_Vector y, realtype* g, void* ud) {
-    static_cast<ArkodeDriver*>(ud)->rec_.cv_roots(t, NV_DATA_S(y), g);
+    auto* self = static_cast<ArkodeDriver*>(ud);
+    ++self->g_calls_;  // counted here: ARKODE's own count does not survive ARKStepReset
+    self->rec_.cv_roots(t, NV_DATA_S(y), g);
     return 0;
   }
   static void err_cb(int code, const char*, const char* function, char* msg, void* ud) {
@@ -159,7 +161,7 @@ class ArkodeDriver final : public Driver {
     ARKStepGetNumSteps(mem_, &c.steps);
     ARKStepGetNumRhsEvals(mem_, &c.nfe, &c.nfi);
     ARKStepGetNumErrTestFails(mem_, &c.etf);
-    ARKStepGetNumGEvals(mem_, &c.ng);
+    c.ng = g_calls_;
     if (implicit()) {
       ARKStepGetNumNonlinSolvIters(mem_, &c.nni);
       ARKStepGetNumNonlinSolvConvFails(mem_, &c.ncf);
@@ -200,6 +202,7 @@ class ArkodeDriver final : public Driver {
   SUNMatrix A_ = nullptr;
   SUNLinearSolver ls_ = nullptr;
   Counters taken_;
+  long g_calls_ = 0;
 };
 
 }  // namespace

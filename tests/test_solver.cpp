@@ -211,6 +211,7 @@ TEST(Solver, SimultaneousRootsAreHandledTogether) {
     EXPECT_EQ(s.events[0].root + s.events[1].root, 1);  // a and b, one restart
     EXPECT_NEAR(s.events[2].t, 2.5, 1e-12);
     EXPECT_EQ(s.stats.reinits, 2);
+    EXPECT_GE(s.stats.root_evals, s.stats.steps);  // the roots are checked after every step
     EXPECT_NEAR(s.quad_end[0], 4.5, 1e-9);  // integral of t from 0 to 3
     EXPECT_EQ(s.sides_end, (std::vector<int>{1, 1, 1}));
   }
