@@ -176,7 +176,7 @@ const std::vector<KeyInfo>& schema() {
       {"solver.t_final", "double", "10 (assumed)", ">= 1e-9", "simulation horizon t_f [s]", "MODEL.md §2"},
       {"solver.output_rate", "double", "1000", ">= 0, at most 1e8 rows over t_final", "uniform output rate [Hz]; 0 = event and end points only", "SOLVER.md item 7"},
       {"solver.step", "double", "1e-3", "> 0, at most 1e9 steps over t_final (sampled, rk4, euler)", "sample period (sampled) or fixed step (euler, rk4) [s]", "SOLVER.md"},
-      {"solver.max_step", "double", "0", ">= 0", "CVODES maximum step [s]; 0 = unlimited", "SOLVER.md"},
+      {"solver.max_step", "double", "0", ">= 0", "maximum step of the integrator [s]; 0 = unlimited", "SOLVER.md"},
       {"solver.max_steps", "int", "50000000", "> 0", "total internal steps over the run", "SOLVER.md"},
       {"solver.max_events", "int", "200000", "> 0", "total located events over the run", "SOLVER.md item 3"},
       {"solver.zeno_events", "int", "100", ">= 2", "this many events within zeno_window is a Zeno burst: stop", "SOLVER.md item 3"},
