@@ -1,6 +1,7 @@
 #include "app/process.hpp"
 
 #include <sys/wait.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -10,8 +11,16 @@
 namespace settle::app {
 
 int run_capture(const std::vector<std::string>& argv, std::string* out) {
+  // The argument vector is built before fork(): the child of a multithreaded process (the
+  // reproduction renders figures from a background thread) calls only async-signal-safe
+  // functions before exec.
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  // Close-on-exec, so that a child forked by another thread does not hold this pipe's write
+  // end open (dup2 onto stdout and stderr clears the flag for this child's own copies).
   int pipefd[2];
-  if (pipe(pipefd) != 0) return -1;
+  if (pipe2(pipefd, O_CLOEXEC) != 0) return -1;
   const pid_t pid = fork();
   if (pid < 0) {
     close(pipefd[0]);
@@ -23,9 +32,6 @@ int run_capture(const std::vector<std::string>& argv, std::string* out) {
     dup2(pipefd[1], STDERR_FILENO);
     close(pipefd[0]);
     close(pipefd[1]);
-    std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
     execvp(args[0], args.data());
     _exit(127);
   }
