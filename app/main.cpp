@@ -119,7 +119,9 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"continuous", "sampled", "rk4", "euler"}));
   std::vector<std::string> method_names;
   for (const auto& m : settle::solver::methods()) method_names.push_back(m.name);
-  sim->add_option("--method", method, fmt::format("{} (overrides solver.method)", fmt::join(method_names, " | ")))
+  sim->add_option("--method", method,
+                  fmt::format("{}: the integrator (overrides solver.method, or solver.hold_method in sampled-data mode)",
+                              fmt::join(method_names, " | ")))
       ->check(CLI::IsMember(method_names));
   sim->add_option("--rtol", rtol, "relative tolerance (overrides solver.rtol)")->check(CLI::PositiveNumber);
   sim->add_option("--atol", atol, "absolute tolerance (overrides solver.atol)")->check(CLI::PositiveNumber);
@@ -194,7 +196,6 @@ int main(int argc, char** argv) {
     // --set values, so a flag wins over a --set of the same key.
     std::vector<std::string> ov = sets;
     if (!mode.empty()) ov.push_back("solver.mode=\"" + mode + "\"");
-    if (!method.empty()) ov.push_back("solver.method=\"" + method + "\"");
     if (sim->count("--rtol")) ov.push_back(fmt::format("solver.rtol={:.17g}", rtol));
     if (sim->count("--atol")) ov.push_back(fmt::format("solver.atol={:.17g}", atol));
     if (sim->count("--step")) ov.push_back(fmt::format("solver.step={:.17g}", step));
@@ -203,6 +204,12 @@ int main(int argc, char** argv) {
     settle::data::Scenario sc;
     try {
       sc = settle::data::load_scenario(scenario_path, ov);
+      if (!method.empty()) {
+        // --method names the integrator the run uses: in sampled-data mode the holds'.
+        const bool sampled = sc.solver.mode == settle::solver::Mode::Sampled;
+        ov.push_back(fmt::format("solver.{}=\"{}\"", sampled ? "hold_method" : "method", method));
+        sc = settle::data::load_scenario(scenario_path, ov);
+      }
     } catch (const settle::data::InputError& e) {
       fmt::print(stderr, "settle: {}\n", e.what());
       return 2;

@@ -100,6 +100,22 @@ TEST(Cli, OutputPathIsCheckedBeforeTheRun) {
   fs::remove_all(d);
 }
 
+TEST(Cli, MethodNamesTheIntegratorOfTheMode) {
+  // --method sets solver.method, and in sampled-data mode solver.hold_method: the integrator
+  // the run uses, which the summary and the run file name.
+  const auto d = tmpdir();
+  const auto h5 = (d / "s.h5").string();
+  auto r = sh(bin() + " simulate " + scen("paper_case1") + " --t-final 0.05 --mode sampled --method verner56 -o " + h5);
+  ASSERT_EQ(r.code, 0) << r.text;
+  EXPECT_NE(r.text.find("mode sampled   method verner56"), std::string::npos) << r.text;
+  const auto py = sh(std::string(SETTLE_PYTHON3) + " -c \"import h5py; print(h5py.File('" + h5 + "').attrs['method'].decode())\"");
+  EXPECT_EQ(py.text, "verner56\n");
+  r = sh(bin() + " simulate " + scen("paper_case1") + " --t-final 0.05 --method dp45");
+  ASSERT_EQ(r.code, 0) << r.text;
+  EXPECT_NE(r.text.find("mode continuous   method dp45"), std::string::npos) << r.text;
+  fs::remove_all(d);
+}
+
 TEST(Cli, PrintedMetricsAreTheFilesMetrics) {
   const auto d = tmpdir();
   const auto h5 = (d / "m.h5").string();
