@@ -96,10 +96,10 @@ Outcome run_peer(const data::Scenario& sc) {
   const int n = sc.plant.joints;
   std::vector<double> times = {0.0};
   times.insert(times.end(), kCheckTimes.begin(), kCheckTimes.end());
+  const models::Reference ref(sc.reference, n);
   auto observe = [&](const std::vector<double>& s, double t) {
     if (t <= 0.0) return;
     models::VecN r, rd, rdd;
-    models::Reference ref(sc.reference, n);
     ref.eval(t, r, rd, rdd, false);
     for (int i = 0; i < n; ++i) o.e1.push_back(r[i] - s[static_cast<std::size_t>(i)]);
   };

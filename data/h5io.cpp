@@ -272,11 +272,10 @@ class Writer : public WriterBase {
 // The same file as Writer::write, its rows appended a buffer at a time.
 class StreamWriter final : public Writer {
  public:
-  StreamWriter(const std::string& path, const std::string& tmp) : Writer(path), tmp_(tmp) {
-    file_ = create_file(tmp);
-  }
+  StreamWriter(const std::string& path, const std::string& tmp) : Writer(path) { file_ = create_file(tmp); }
 
   void begin(const std::vector<Channel>& states, const std::vector<Channel>& signals) {
+    n_states_ = states.size();
     const hid_t f = file_.get();
     time_ = column(f, "time", "/time", {}, H5T_IEEE_F64LE, kTimeUnit, kTimeDescription);
     kind_ = column(f, "row_kind", "/row_kind", {}, H5T_STD_I8LE, "", kKindDescription);
@@ -294,12 +293,12 @@ class StreamWriter final : public Writer {
     }
   }
 
-  void row(double t, std::int8_t kind, const double* states, const double* signals, std::size_t n_states) {
+  void row(double t, std::int8_t kind, const double* states, const double* signals) {
     time_.values.push_back(t);
     kinds_.push_back(kind);
     std::size_t k = 0;
     for (const double* v : {states, signals}) {
-      const std::size_t end = v == states ? n_states : channels_.size();
+      const std::size_t end = v == states ? n_states_ : channels_.size();
       for (; k < end; ++k) {
         Column& c = channels_[k];
         c.values.insert(c.values.end(), v, v + c.width);
@@ -352,11 +351,11 @@ class StreamWriter final : public Writer {
     rows_ += n;
   }
 
-  std::string tmp_;
   Handle file_;
   Column time_, kind_;
   std::vector<std::int8_t> kinds_;
   std::vector<Column> channels_;  // states, then signals
+  std::size_t n_states_ = 0;      // of channels_
   hsize_t rows_ = 0;
 };
 
@@ -466,7 +465,6 @@ void write_hdf5(const RunResult& run, const std::string& path) {
 struct RunFileStream::Impl {
   std::string path, tmp;
   std::unique_ptr<StreamWriter> writer;
-  std::size_t n_states = 0;
   bool published = false;
 };
 
@@ -489,12 +487,11 @@ RunFileStream::~RunFileStream() {
 }
 
 void RunFileStream::begin(const std::vector<Channel>& states, const std::vector<Channel>& signals) {
-  impl_->n_states = states.size();
   impl_->writer->begin(states, signals);
 }
 
 void RunFileStream::row(double t, std::int8_t kind, const double* states, const double* signals) {
-  impl_->writer->row(t, kind, states, signals, impl_->n_states);
+  impl_->writer->row(t, kind, states, signals);
 }
 
 void RunFileStream::finish(const RunResult& run) {

@@ -74,7 +74,6 @@ class TrajectoryRecorder final : public solver::Observer {
     sink_.begin(channels_of(loop.state_layout()), channels_of(loop.signal_layout()));
     sig_.resize(loop.signal_layout().size());
     vsig_.resize(sig_.size());
-    x_.resize(loop.state_layout().size());
     if (const models::Block* b = loop.signal_layout().find("tau_c")) {
       tau_c_ = b->offset;
       peak_.assign(b->size(), 0.0);
@@ -90,8 +89,7 @@ class TrajectoryRecorder final : public solver::Observer {
       for (std::size_t i = 0; i < sig_.size(); ++i) sig_[i] += w * vsig_[i];
     }
     // The layout's blocks are contiguous in x and in the signal vector, in declaration order.
-    std::copy(x, x + x_.size(), x_.begin());
-    sink_.row(t, static_cast<std::int8_t>(kind), x_.data(), sig_.data());
+    sink_.row(t, static_cast<std::int8_t>(kind), x, sig_.data());
     if (tau_c_ >= 0)
       for (std::size_t i = 0; i < peak_.size(); ++i) peak_[i] = std::max(peak_[i], std::abs(sig_[tau_c_ + i]));
   }
@@ -101,7 +99,7 @@ class TrajectoryRecorder final : public solver::Observer {
   RowSink& sink_;
   std::vector<double>& peak_;
   int tau_c_ = -1;
-  std::vector<double> sig_, vsig_, x_;
+  std::vector<double> sig_, vsig_;
 };
 
 // The scalar approach-law system: the state s and the applied law s' at every row.
@@ -111,7 +109,6 @@ class ApproachRecorder final : public solver::Observer {
     std::vector<Channel> states = {{"s", 1, 1, "", "sliding variable s of s' = sat(u(s)) + Delta(t) (MODEL.md §12)", {}}};
     if (sys_.twisting())
       states.push_back({"v", 1, 1, "1/s", "super-twisting integral state v, v' = -k2 sign(s)", {}});
-    nx_ = states.size();
     sink_.begin(states, {
         {"s_dot", 1, 1, "1/s", "s' = sat(u) + Delta (eq 44, after the output limit)", {}},
         {"u", 1, 1, "1/s", "applied law sat(u(s)) (the output limit on the branch of the mode; its mean over the sliding modes)", {}},
@@ -134,15 +131,13 @@ class ApproachRecorder final : public solver::Observer {
       // While super-twisting holds its set, sign(s) is its equivalent value Delta'/k2.
       sign += w * (sys_.held(sides) ? sys_.delta_rate(t) / sys_.params().k2 : sys_.sign_value(sides));
     }
-    const double xs[2] = {x[0], nx_ > 1 ? x[1] : 0.0};
     const double sig[5] = {sdot, u, sys_.delta(t), u_sq, sign};
-    sink_.row(t, static_cast<std::int8_t>(kind), xs, sig);
+    sink_.row(t, static_cast<std::int8_t>(kind), x, sig);  // x: s (and super-twisting's v)
   }
 
  private:
   models::ApproachLawSystem& sys_;
   RowSink& sink_;
-  std::size_t nx_ = 1;
 };
 
 void record_events(const solver::Summary& summary, const std::vector<solver::RootSpec>& specs,
