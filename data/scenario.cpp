@@ -945,8 +945,9 @@ std::string apply_override(toml::table& root, const std::string& ov, const Loade
 
 }  // namespace
 
-Scenario parse_scenario(const std::string& text, const std::string& path,
-                        const std::vector<std::string>& overrides) {
+namespace {
+Scenario parse_text(const std::string& text, const std::string& path,
+                    const std::vector<std::string>& overrides, bool from_file) {
   toml::table root;
   try {
     root = toml::parse(std::string_view(text), std::string_view(path));
@@ -954,6 +955,12 @@ Scenario parse_scenario(const std::string& text, const std::string& path,
     const auto& b = e.source().begin;
     throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", path, b.line, b.column, one_line(e.description())));
   }
+  // A file without a single key is a failed write or the wrong path far more often than a
+  // request for every default; an empty text (parse_scenario) does mean the defaults.
+  if (from_file && root.empty())
+    throw InputError(fmt::format("{}: expected a scenario with at least one key, e.g. [scenario] name = \"...\" "
+                                 "(got {})", one_line(path), text.find_first_not_of(" \t\r\n") == std::string::npos
+                                                                  ? "an empty file" : "only comments"));
   std::set<std::string> tags;
   for (const auto& ov : overrides) {
     const Loader where(root, path, tags);
@@ -961,6 +968,12 @@ Scenario parse_scenario(const std::string& text, const std::string& path,
   }
   Loader loader(root, path, tags);
   return loader.run();
+}
+}  // namespace
+
+Scenario parse_scenario(const std::string& text, const std::string& path,
+                        const std::vector<std::string>& overrides) {
+  return parse_text(text, path, overrides, false);
 }
 
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
@@ -980,7 +993,7 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
   std::ostringstream ss;
   ss << in.rdbuf();
   if (in.bad()) throw InputError(fmt::format("{}: cannot read scenario file ({})", shown, std::strerror(errno)));
-  return parse_scenario(ss.str(), path, overrides);
+  return parse_text(ss.str(), path, overrides, true);
 }
 
 std::string suggest_key(std::string_view unknown, const std::vector<std::string>& candidates) {
