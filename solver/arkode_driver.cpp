@@ -43,15 +43,19 @@ class ArkodeDriver final : public Driver {
     auto* self = static_cast<ArkodeDriver*>(ud);
     const double* x = NV_DATA_S(y);
     double* xd = NV_DATA_S(yd);
-    const int r = self->field(t, x, xd);
-    if (r != 0 || self->nq_ == 0) return r;
-    return self->rec_.quadrature(t, x, xd + self->nx_);
+    return self->guarded(t, [&] {
+      const int r = self->field(t, x, xd);
+      if (r != 0 || self->nq_ == 0) return r;
+      return self->rec_.quadrature(t, x, xd + self->nx_);
+    });
   }
   static int g_cb(realtype t, N_Vector y, realtype* g, void* ud) {
     auto* self = static_cast<ArkodeDriver*>(ud);
     ++self->g_calls_;  // counted here: ARKODE's own count does not survive ARKStepReset
-    self->rec_.cv_roots(t, NV_DATA_S(y), g);
-    return 0;
+    return self->guarded(t, [&] {
+      self->rec_.cv_roots(t, NV_DATA_S(y), g);
+      return 0;
+    });
   }
   static void err_cb(int code, const char*, const char* function, char* msg, void* ud) {
     static_cast<ArkodeDriver*>(ud)->error_message(code == ARK_WARNING, function, msg);

@@ -35,14 +35,19 @@ class CvodesDriver final : public Driver {
 
  private:
   static int f_cb(realtype t, N_Vector y, N_Vector yd, void* ud) {
-    return static_cast<CvodesDriver*>(ud)->field(t, NV_DATA_S(y), NV_DATA_S(yd));
+    auto* self = static_cast<CvodesDriver*>(ud);
+    return self->guarded(t, [&] { return self->field(t, NV_DATA_S(y), NV_DATA_S(yd)); });
   }
   static int fq_cb(realtype t, N_Vector y, N_Vector qd, void* ud) {
-    return static_cast<CvodesDriver*>(ud)->rec_.quadrature(t, NV_DATA_S(y), NV_DATA_S(qd));
+    auto* self = static_cast<CvodesDriver*>(ud);
+    return self->guarded(t, [&] { return self->rec_.quadrature(t, NV_DATA_S(y), NV_DATA_S(qd)); });
   }
   static int g_cb(realtype t, N_Vector y, realtype* g, void* ud) {
-    static_cast<CvodesDriver*>(ud)->rec_.cv_roots(t, NV_DATA_S(y), g);
-    return 0;
+    auto* self = static_cast<CvodesDriver*>(ud);
+    return self->guarded(t, [&] {
+      self->rec_.cv_roots(t, NV_DATA_S(y), g);
+      return 0;
+    });
   }
   static void err_cb(int code, const char*, const char* function, char* msg, void* ud) {
     static_cast<CvodesDriver*>(ud)->error_message(code == CV_WARNING, function, msg);

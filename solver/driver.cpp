@@ -70,7 +70,9 @@ void Driver::reinit(double t) {
 std::string Driver::failure_message(int flag, double t) {
   std::ostringstream o;
   o << integrator_name() << " failed at t = " << t << " s: " << flag_name(flag);
-  if (sliding_fail_time_ >= 0.0) {
+  if (!model_error_.empty()) {
+    o << "; " << model_error_;
+  } else if (sliding_fail_time_ >= 0.0) {
     o << "; the Filippov equivalent values of the sliding roots could not be solved at t = "
       << sliding_fail_time_ << " (the sign switches no longer act on their surfaces)";
   } else if (bad_component_ >= 0) {

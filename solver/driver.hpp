@@ -4,6 +4,7 @@
 // and the limits; a backend owns one integrator and answers a handful of calls.
 #pragma once
 
+#include <exception>
 #include <memory>
 #include <string>
 #include <vector>
@@ -50,6 +51,19 @@ class Driver {
   // The field (Recorder::rhs) with the sliding-failure and non-finite checks: 0, 1 (retry a
   // smaller step) or < 0.
   int field(double t, const double* x, double* xdot);
+  // A callback of the model run so that an exception never crosses the integrator's C frames:
+  // it becomes an unrecoverable failure (-1) whose message is the exception's.
+  template <typename F>
+  int guarded(double t, F&& f) {
+    try {
+      return f();
+    } catch (const std::exception& e) {
+      if (model_error_.empty()) model_error_ = "the model threw at t = " + std::to_string(t) + " s: " + e.what();
+    } catch (...) {
+      if (model_error_.empty()) model_error_ = "the model threw a non-standard exception at t = " + std::to_string(t) + " s";
+    }
+    return -1;
+  }
   void error_message(bool warning, const char* function, const char* msg);
   // The state component with the largest |e_i w_i| (local error estimates and weights).
   long largest_weighted(const double* e, const double* w) const;
@@ -69,6 +83,7 @@ class Driver {
   bool roots_set_ = false;
   long warnings_ = 0;
   std::string last_warning_, last_error_;
+  std::string model_error_;  // the first exception a model callback threw (guarded())
   long bad_component_ = -1;
   bool integrated_ = false;  // advance() has run since the last (re)start
   double bad_time_ = 0.0;
