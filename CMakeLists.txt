@@ -64,15 +64,17 @@ target_link_libraries(settle_solver PUBLIC
   SUNDIALS::sunnonlinsolfixedpoint_shared Eigen3::Eigen)
 
 # models/: plant, references, disturbances, controllers, closed loops.
+# Every controller is one file of models/controllers/ and one line of its list.hpp.
+file(GLOB SETTLE_CONTROLLERS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/models/controllers/*.cpp)
 add_library(settle_models STATIC
   models/arm.cpp
   models/signals.cpp
-  models/cffop.cpp
-  models/anftsmc.cpp
+  models/registry.cpp
   models/closed_loop.cpp
-  models/approach_law.cpp)
+  models/approach_law.cpp
+  ${SETTLE_CONTROLLERS})
 target_include_directories(settle_models PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(settle_models PUBLIC settle_solver Eigen3::Eigen)
+target_link_libraries(settle_models PUBLIC settle_solver Eigen3::Eigen fmt::fmt)
 
 # data/: scenario schema, loader and validator, HDF5 writer and reader.
 add_library(settle_data STATIC
@@ -80,11 +82,12 @@ add_library(settle_data STATIC
   data/h5io.cpp
   data/h5base.cpp
   data/files.cpp
+  data/plugins.cpp
   data/run.cpp
   ${SETTLE_REV_CPP})
 add_dependencies(settle_data settle_git_revision)
 target_include_directories(settle_data PUBLIC ${CMAKE_SOURCE_DIR} ${HDF5_C_INCLUDE_DIRS})
-target_link_libraries(settle_data PUBLIC settle_models tomlplusplus::tomlplusplus fmt::fmt ${HDF5_C_LIBRARIES})
+target_link_libraries(settle_data PUBLIC settle_models tomlplusplus::tomlplusplus fmt::fmt ${HDF5_C_LIBRARIES} ${CMAKE_DL_LIBS})
 
 # verify/: the design-claim checks and their reports (settle verify).
 add_library(settle_verify STATIC

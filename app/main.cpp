@@ -20,6 +20,7 @@
 #include "app/reproduce_cmd.hpp"
 #include "app/tune_cmd.hpp"
 #include "app/verify_cmd.hpp"
+#include "data/plugins.hpp"
 #include "data/run.hpp"
 #include "data/scenario.hpp"
 
@@ -34,7 +35,7 @@ void print_summary(const RunResult& r) {
   const bool approach = sc.model == settle::data::Model::ApproachLaw;
   fmt::print("{} {}   mode {}   method {}   rtol {:g}   atol {:g}\n",
              approach ? "model     " : "controller",
-             approach ? "approach_law (s' = -rho1 s - rho2 Xi(s), eq 44)" : settle::models::to_string(sc.controller.kind),
+             approach ? "approach_law (s' = -rho1 s - rho2 Xi(s), eq 44)" : sc.controller.name(),
              settle::solver::to_string(sc.solver.mode), settle::solver::to_string(sc.solver.integrator()),
              sc.solver.rtol, sc.solver.atol);
   fmt::print("status     {}  (t = {:.9g} of {:g} s)\n", settle::solver::to_string(r.summary.status),
@@ -131,6 +132,11 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   sim->add_option("--t-final", t_final, "final time [s] (overrides solver.t_final)")
       ->check(CLI::PositiveNumber);
+  std::vector<std::string> plugins;
+  const std::string plugin_help =
+      "allow this controller plugin library to be loaded (a scenario's controller.plugin); repeatable. "
+      "Plugins in a directory of SETTLE_PLUGIN_PATH are allowed too (docs/plugins.md)";
+  sim->add_option("--plugin", plugins, plugin_help)->check(CLI::ExistingFile);
   sim->add_option("--set", sets,
                   "override any scenario key, value in TOML syntax: --set controller.a3=[20,20] "
                   "(the flags above win over a --set of the same key)");
@@ -145,6 +151,7 @@ int main(int argc, char** argv) {
   ver->add_option("--set", va.overrides, "override a scenario key, as for simulate (scenarios only)");
   ver->add_flag("!--no-figures", va.figures, "do not render figures");
   ver->add_flag("-q,--quiet", va.quiet, "no progress lines");
+  ver->add_option("--plugin", plugins, plugin_help + " (for a run file, only --plugin counts)")->check(CLI::ExistingFile);
 
   auto* rep = app.add_subcommand(
       "reproduce", "Rerun the paper's experiments (Figures 3-16), verify every run, write figures, tables and index.html");
@@ -166,6 +173,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000));
   tun->add_flag("!--no-figures", ta.figures, "do not render the plot");
   tun->add_flag("-q,--quiet", ta.quiet, "no progress lines");
+  tun->add_option("--plugin", plugins, plugin_help)->check(CLI::ExistingFile);
 
   try {
     app.parse(argc, argv);
@@ -179,6 +187,8 @@ int main(int argc, char** argv) {
     return 2;
   }
 
+  // Loading a plugin runs its code: only the user's command line or environment allows it.
+  settle::data::set_plugin_consent(settle::data::plugin_consent(plugins, true));
   if (*ver) {
     install_signal_handlers();
     return settle::app::run_verify(va);

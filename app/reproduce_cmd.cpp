@@ -238,31 +238,10 @@ bool contains_assumed(const std::string& s) {
   return l.find("assumed") != std::string::npos;
 }
 
-// The gain keys each controller reads (and the approach laws' keys).
+// The gain keys each controller reads: its declaration's tunable keys.
 std::vector<std::string> gain_keys(const std::string& label) {
-  const std::vector<std::string> surface = {"controller.r1", "controller.r2", "controller.omega1", "controller.omega2",
-                                            "controller.sigma1", "controller.sigma2", "controller.eps1", "controller.eps2"};
-  std::vector<std::string> k;
-  if (label == "afnitsmc") {
-    k = surface;
-    k.insert(k.end(), {"controller.afnitsmc.gamma", "controller.afnitsmc.k0"});
-    return k;
-  }
-  if (label == "anftsmc")
-    return {"controller.anftsmc.k1", "controller.anftsmc.k2", "controller.anftsmc.lambda1", "controller.anftsmc.lambda2",
-            "controller.anftsmc.gamma", "controller.anftsmc.k0"};
-  k = {"controller.p1"};
-  k.insert(k.end(), surface.begin(), surface.end());
-  k.insert(k.end(), {"controller.a3", "controller.a4", "controller.eps4", "controller.alpha4", "controller.beta3",
-                     "controller.xi_form"});
-  if (label.find("_nn") != std::string::npos)
-    k.insert(k.end(), {"controller.nn.nodes", "controller.nn.gamma_W", "controller.nn.gamma_c", "controller.nn.gamma_b",
-                       "controller.nn.W0", "controller.nn.b0"});
-  if (label.find("_aso") != std::string::npos)
-    k.insert(k.end(), {"controller.aso.k1", "controller.aso.k2", "controller.aso.k3", "controller.aso.K1",
-                       "controller.aso.K2", "controller.aso.alpha1", "controller.aso.beta1", "controller.aso.zeta0",
-                       "controller.aso.zeta_init"});
-  return k;
+  const settle::models::ControllerInfo* c = settle::models::find_builtin_controller(label);
+  return c ? c->tunable_keys() : std::vector<std::string>{};
 }
 
 // ---------------------------------------------------------------------------------------

@@ -30,7 +30,7 @@ std::string path(const std::string& n) {
 void BM_Rhs(benchmark::State& st) {
   const auto sc = data::load_scenario(path("paper_case2_aso"));
   models::ClosedLoop loop(sc.plant, sc.reference, sc.disturbance,
-                          models::make_controller(sc.controller, 2, {}));
+                          sc.controller.make(2, {}));
   std::vector<double> x(loop.num_states()), xd(loop.num_states()), g(loop.roots().size());
   loop.initial_state(0, x.data());
   std::vector<int> sides;

@@ -80,7 +80,7 @@ Outcome run_peer(const data::Scenario& sc) {
   namespace odeint = boost::numeric::odeint;
   models::LoopOptions lo;  // no arrival holds: a plain loop has no modes to hold
   models::ClosedLoop loop(sc.plant, sc.reference, sc.disturbance,
-                          models::make_controller(sc.controller, sc.plant.joints, lo), lo);
+                          sc.controller.make(sc.plant.joints, lo), lo);
   const std::size_t nx = loop.num_states(), nq = loop.num_quadratures();
   std::vector<double> y(nx + nq, 0.0), g;
   loop.initial_state(0.0, y.data());

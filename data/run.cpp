@@ -188,7 +188,7 @@ RunResult simulate(const Scenario& sc, const std::vector<models::Threshold>& thr
   lo.thresholds = thresholds;
   if (sc.arrival) lo.arrival_level = sc.arrival_level > 0 ? sc.arrival_level : 1e3 * sc.solver.atol;
   models::ClosedLoop loop(sc.plant, sc.reference, sc.disturbance,
-                          models::make_controller(sc.controller, sc.plant.joints, lo), lo);
+                          sc.controller.make(sc.plant.joints, lo), lo);
   TrajectoryRecorder rec(loop, sink, run.metrics.peak_tau_c);
   run.summary = solver::integrate(loop, sc.solver, &rec);
   run.quadrature_names = loop.quadrature_names();

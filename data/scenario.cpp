@@ -13,6 +13,9 @@
 // is then not repeated when it is the overridden key itself).
 #include "data/scenario.hpp"
 
+#include "data/plugins.hpp"
+#include "models/registry.hpp"
+
 #include <fmt/core.h>
 
 #include <toml++/toml.h>
@@ -40,23 +43,32 @@ using models::VecN;
 // The schema. One row per dotted key; schema_keys() comes from it, docs/scenario_keys.md
 // follows it.
 // Keys "disturbance.terms.X" are the keys inside each [[disturbance.terms]] table.
-struct KeyInfo {
-  const char* key;
-  const char* type;
-  const char* def;
-  const char* range;
-  const char* meaning;
-  const char* section;
-};
+using KeyInfo = KeyDoc;
 
 // The solver's methods, as the schema's range text: "bdf", "adams", ...
-const char* method_choices() {
-  static const std::string text = [] {
-    std::string t;
-    for (const auto& m : solver::methods()) t += (t.empty() ? "\"" : ", \"") + std::string(m.name) + "\"";
-    return t;
-  }();
-  return text.c_str();
+std::string method_choices() {
+  std::string t;
+  for (const auto& m : solver::methods()) t += (t.empty() ? "\"" : ", \"") + std::string(m.name) + "\"";
+  return t;
+}
+
+// controller.kind's options: the registry's built-in controllers, then "plugin".
+std::vector<std::string> controller_kinds() {
+  std::vector<std::string> k;
+  for (const auto& c : models::builtin_controllers()) k.push_back(c.name);
+  k.push_back("plugin");
+  return k;
+}
+
+std::string quoted_list(const std::vector<std::string>& v) {
+  std::string t;
+  for (const auto& x : v) t += (t.empty() ? "\"" : ", \"") + x + "\"";
+  return t;
+}
+
+// A schema row from a declared parameter.
+KeyInfo row_of(const models::ParamSpec& p) {
+  return {p.key, p.type_name(), p.default_text(), p.range_doc(), p.doc, p.source};
 }
 
 const std::vector<KeyInfo>& schema() {
@@ -104,53 +116,10 @@ const std::vector<KeyInfo>& schema() {
       {"disturbance.terms.amplitude", "double", "none; required", "finite", "term amplitude [N m]", "-"},
       {"disturbance.terms.omega", "double", "none; required", "finite", "term angular frequency [rad/s]", "-"},
       {"disturbance.terms.phase", "double", "0", "finite", "term phase [rad]", "-"},
-      // controller
-      {"controller.kind", "string", "\"cffop_fnitsmc\"", "\"none\", \"cffop_fnitsmc\", \"cffop_fnitsmc_nn\", \"cffop_fnitsmc_nn_aso\", \"afnitsmc\", \"anftsmc\"", "controller variant (eq 48 / 50 / 49), or a Case 1 baseline: AFNITSMC (the FNITSM surface without p1, τ = M̂(q̈_r + r1Θ1 + r2Θ2 + k̂ sign(s)) + N̂) or ANFTSMC (BASELINES.md)", "MODEL.md §5, BASELINES.md"},
-      {"controller.p1", "array[n]", "[2, 2] (Case 2: [8, 6])", "each > 0", "error gain p1: e2 = ė1 + p1 e1", "MODEL.md §2, §9, eq 9"},
-      {"controller.r1", "array[n]", "[3, 3]", "each >= 0", "FNITSM integral gain r1", "MODEL.md §4, §9, eq 22"},
-      {"controller.r2", "array[n]", "[1.3, 1.3]", "each >= 0", "FNITSM integral gain r2", "MODEL.md §4, §9, eq 22"},
-      {"controller.omega1", "double", "1.2", ">= 1", "FNITSM outer power ω1 (Θ of e1)", "MODEL.md §4, §9, eq 22"},
-      {"controller.omega2", "double", "1.5", ">= 1", "FNITSM outer power ω2 (Θ of e2)", "MODEL.md §4, §9, eq 22"},
-      {"controller.sigma1", "double", "1/3", "in (0, 1); σ1 = σ2/(2 − σ2) is checked by the verifier, not here", "FNITSM inner power σ1 (Θ of e1)", "MODEL.md §4, §9, eq 22"},
-      {"controller.sigma2", "double", "1/2", "in (0, 1)", "FNITSM inner power σ2 (Θ of e2)", "MODEL.md §4, §9, eq 22"},
-      {"controller.eps1", "array[n]", "[0.2, 0.2]", "each > 0", "Θ branch threshold ε1 (of e1)", "MODEL.md §4, §9, eq 22"},
-      {"controller.eps2", "array[n]", "[0.1, 0.1]", "each > 0", "Θ branch threshold ε2 (of e2)", "MODEL.md §4, §9, eq 22"},
-      {"controller.approach", "string", "\"cffop\"", "\"cffop\", \"power\"", "approach law: CFFOP τ_ac1 (eq 44/48) or plain power law τ_a1 (eq 28)", "MODEL.md §5, §6"},
-      {"controller.a3", "array[n]", "[15, 15]", "each >= 0", "CFFOP linear gain a3", "MODEL.md §5, §9, eq 48"},
-      {"controller.a4", "array[n]", "[1, 1]", "each >= 0", "CFFOP power-term gain a4", "MODEL.md §5, §9, eq 48"},
-      {"controller.eps4", "array[n]", "[0.1, 0.1]", "each > 0", "Ξ branch threshold ε4", "MODEL.md §6, §9, eq 44"},
-      {"controller.alpha4", "double", "2.5", ">= 1", "Ξ outer power α4", "MODEL.md §6, §9, eq 44"},
-      {"controller.beta3", "double", "1/3", "in (0, 1)", "Ξ inner power β3", "MODEL.md §6, §9, eq 44"},
-      {"controller.xi_form", "string", "\"paper\"", "\"paper\", \"continuous\"", "Ξ as printed (inner branch sig^β(s)/ε^β, jumps at |s| = ε) or continuous (inner branch sig^β(s))", "MODEL.md §6"},
-      {"controller.a1", "array[n]", "[15, 15] (assumed, = a3)", "each >= 0", "power-law linear gain a1 (approach = \"power\")", "MODEL.md §5, eq 28"},
-      {"controller.a2", "array[n]", "[1, 1] (assumed, = a4)", "each >= 0", "power-law power-term gain a2 (approach = \"power\")", "MODEL.md §5, eq 28"},
-      {"controller.alpha2", "double", "0.5 (assumed)", "in (0, 1)", "power-law power α2 (approach = \"power\")", "MODEL.md §5, eq 28"},
-      {"controller.nn.nodes", "int", "21", "2..4096", "ARBFNN hidden nodes l", "MODEL.md §7, §9"},
-      {"controller.nn.gamma_W", "array[n]", "[100, 50]; required if n != 2", "each > 0", "weight adaptation gain Γ_W, per output column", "MODEL.md §7, §9, eq 20"},
-      {"controller.nn.gamma_c", "double", "10", "> 0", "centre adaptation gain Γ_c", "MODEL.md §7, §9, eq 37"},
-      {"controller.nn.gamma_b", "double", "20", "> 0", "width adaptation gain Γ_b", "MODEL.md §7, §9, eq 37"},
-      {"controller.nn.W0", "double", "0 (assumed)", "finite", "initial value of every weight Ŵ(0)", "MODEL.md §7"},
-      {"controller.nn.c_min", "double", "-2 (assumed)", "finite", "initial centres spread evenly over [c_min, c_max]: lower end", "MODEL.md §7"},
-      {"controller.nn.c_max", "double", "2 (assumed)", "> c_min", "initial centres spread evenly over [c_min, c_max]: upper end", "MODEL.md §7"},
-      {"controller.nn.b0", "double", "3 (assumed)", "> 0", "initial width of every node b̂(0)", "MODEL.md §7"},
-      {"controller.aso.k1", "array[n]", "[0.05, 0.05]", "each >= 0", "ASO gain k1 (sig^α1 term)", "MODEL.md §8, §9, eq 25"},
-      {"controller.aso.k2", "array[n]", "[1, 1]", "each >= 0", "ASO gain k2 (sig^β1 term)", "MODEL.md §8, §9, eq 25"},
-      {"controller.aso.k3", "array[n]", "[0.05, 0.05]", "each >= 0", "ASO gain k3 (Δτ term)", "MODEL.md §8, §9, eq 25"},
-      {"controller.aso.K1", "array[n]", "[0.1, 1.1]; required if n != 2", "each >= 0", "compensator gain K1 (K1 ζ term of τ_a2)", "MODEL.md §5, §9, eq 29"},
-      {"controller.aso.K2", "array[n]", "[0.11, 0.11]", "each >= 0", "compensator gain K2 (K2 sig^α1(s) term of τ_a2)", "MODEL.md §5, §9, eq 29"},
-      {"controller.aso.zeta_init", "array[n]", "zeta0 × ones (assumed)", "finite", "initial ASO state ζ(0)", "MODEL.md §8"},
-      {"controller.aso.alpha1", "double", "0.8", "in (0, 1)", "ASO power α1 (also the power of τ_a2)", "MODEL.md §8, §9, eq 25, 29"},
-      {"controller.aso.beta1", "double", "1.5", "> 1", "ASO power β1", "MODEL.md §8, §9, eq 25"},
-      {"controller.aso.zeta0", "double", "0.005", "> 0", "radius of the ASO ball ‖ζ‖ ≤ ζ0 where ζ freezes", "MODEL.md §8, §9, eq 25"},
-      // Case 1 baselines (BASELINES.md)
-      {"controller.afnitsmc.gamma", "array[n]", "[2, 2] (assumed)", "each >= 0", "AFNITSMC adaptation rate γ of k̂' = γ|s| (the surface reads r1, r2, ω, σ, ε of [controller]; p1 is not used)", "BASELINES.md"},
-      {"controller.afnitsmc.k0", "array[n]", "[0.5, 0.5] (assumed)", "each >= 0", "AFNITSMC initial switching gain k̂(0)", "BASELINES.md"},
-      {"controller.anftsmc.k1", "double", "1 (assumed)", "> 0", "ANFTSMC surface gain k1 of k1 sig^λ1(e)", "BASELINES.md"},
-      {"controller.anftsmc.k2", "double", "0.5 (assumed)", "> 0", "ANFTSMC surface gain k2 of k2 sig^λ2(ė)", "BASELINES.md"},
-      {"controller.anftsmc.lambda1", "double", "2 (assumed)", "> lambda2", "ANFTSMC power λ1", "BASELINES.md"},
-      {"controller.anftsmc.lambda2", "double", "1.5 (assumed)", "in (1, 2)", "ANFTSMC power λ2", "BASELINES.md"},
-      {"controller.anftsmc.gamma", "array[3]", "[2, 1, 1] (assumed)", "each >= 0", "ANFTSMC adaptation rates γ_j of k̂_j' = γ_j ‖s‖ ‖x‖^j", "BASELINES.md"},
-      {"controller.anftsmc.k0", "array[3]", "[1, 0, 0] (assumed)", "each >= 0", "ANFTSMC initial gains k̂_j(0) of ρ = k̂0 + k̂1‖x‖ + k̂2‖x‖²", "BASELINES.md"},
+      // controller: controller.kind and controller.plugin here; every controller's own keys
+      // come from its declaration (models/registry.hpp), inserted after these two rows.
+      {"controller.kind", "string", "\"cffop_fnitsmc\"", quoted_list(controller_kinds()), "controller variant (eq 48 / 50 / 49), or a Case 1 baseline: AFNITSMC (the FNITSM surface without p1, τ = M̂(q̈_r + r1Θ1 + r2Θ2 + k̂ sign(s)) + N̂) or ANFTSMC (BASELINES.md), or a plugin (controller.plugin)", "MODEL.md §5, BASELINES.md"},
+      {"controller.plugin", "string", "\"\"", "a shared library, relative to the scenario", "the plugin library of controller.kind = \"plugin\" (loaded only with the user's consent: settle --plugin LIB, or its directory in SETTLE_PLUGIN_PATH; docs/plugins.md)", "docs/plugins.md"},
       // approach-law system (plant.model = "approach_law")
       {"approach.law", "string", "\"cffop\"", "\"cffop\", \"exponential\", \"power_rate\", \"fast_power\", \"double_power\", \"super_twisting\"", "reaching law u(s): CFFOP −ρ1 s − ρ2 Ξ(s); exponential −ρ1 s − ρ2 sign(s); power-rate −ρ2 sig^β(s); fast power −ρ1 s − ρ2 sig^β(s); double power −ρ1 sig^α(s) − ρ2 sig^β(s); super-twisting −k1 sig^{1/2}(s) + v, v' = −k2 sign(s)", "MODEL.md §12, eq 44"},
       {"approach.disturbance", "string", "\"none\"", "\"none\", \"figure4\"", "Δ(t) added to s': none (Figure 3) or 5 sin t + 0.5 sin(200πt) (Figure 4)", "MODEL.md §12"},
@@ -186,7 +155,16 @@ const std::vector<KeyInfo>& schema() {
       {"solver.arrival", "bool", "true", "", "hold a finite-time arrival: once e1, e1' and the controller's s of a joint enter the arrival band, put the joint on e1 = e1' = 0 and evaluate its fractional powers there, if the field keeps it in the band to t_final (continuous mode; docs/sliding.md)", "issue 12, SOLVER.md item 2"},
       {"solver.arrival_level", "double", "0 (= 1e3 atol)", ">= 0", "half-width of the arrival band in e1 [rad], e1' [rad/s] and s; 0 = 1e3 solver.atol, the smallest level whose crossing the integrator resolves before it crawls", "issue 12"},
   };
-  return rows;
+  static const std::vector<KeyInfo> all = [] {
+    std::vector<KeyInfo> out;
+    for (const auto& r : rows) {
+      out.push_back(r);
+      if (r.key == "controller.plugin")
+        for (const models::ParamSpec* p : models::builtin_controller_params()) out.push_back(row_of(*p));
+    }
+    return out;
+  }();
+  return all;
 }
 
 constexpr std::string_view kTermsKey = "disturbance.terms";
@@ -334,19 +312,11 @@ std::string join_quoted(const std::vector<std::string>& options) {
 }
 
 // A closed / open interval for range checks; an empty text means "any finite number".
-struct Range {
-  double lo = -std::numeric_limits<double>::infinity();
-  double hi = std::numeric_limits<double>::infinity();
-  bool lo_open = false, hi_open = false;
-  std::string text;
-  bool ok(double v) const {
-    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
-  }
-};
-Range any() { return {}; }
-Range gt(double a) { return {a, std::numeric_limits<double>::infinity(), true, false, fmt::format("> {}", a)}; }
-Range ge(double a) { return {a, std::numeric_limits<double>::infinity(), false, false, fmt::format(">= {}", a)}; }
-Range open01() { return {0.0, 1.0, true, true, "in (0, 1)"}; }
+using Range = models::Bound;
+Range any() { return models::any_finite(); }
+Range gt(double a) { return models::greater(a); }
+Range ge(double a) { return models::at_least(a); }
+Range open01() { return models::open_interval(0, 1); }
 
 VecN rep(int n, double v) { return VecN::Constant(n, v); }
 VecN vec2(double a, double b) {
@@ -563,8 +533,8 @@ class Loader {
       if (k.str().find('.') != std::string_view::npos)
         fail(&v, path, fmt::format("an unquoted key such as {}", path),
              fmt::format("the quoted key {}", quote(k.str())));
-      if (is_leaf(path)) continue;
-      if (is_table(path)) {
+      if (known_leaf(path)) continue;
+      if (known_table(path)) {
         if (!v.is_table()) fail(&v, path, "a table", describe(v));
         check_structure(*v.as_table(), path, out);
         continue;
@@ -580,9 +550,57 @@ class Loader {
     const auto first = std::min_element(unknown.begin(), unknown.end(), [](const Unknown& a, const Unknown& b) {
       return a.src.begin.line < b.src.begin.line;
     });
-    const std::string s = suggestion(first->key, leaf_keys());
+    const std::string s = suggestion(first->key, leaves_);
     fail_at(where(first->src), first->key,
             s.empty() ? "unknown key (no similar key; see docs/scenario_keys.md)" : "unknown key (" + s + ")");
+  }
+
+  // Every declared parameter, in order, then the bounds between parameters.
+  void read_params(const std::vector<const models::ParamSpec*>& specs, const Why& no_default,
+                   models::ParamValues& out) {
+    using T = models::ParamSpec::Type;
+    using D = models::ParamSpec::Default;
+    for (const models::ParamSpec* p : specs) {
+      const std::string& key = p->key;
+      switch (p->type) {
+        case T::Number:
+          out.set_number(key, number(key, p->def_kind == D::Required ? std::nullopt : std::optional<double>(p->def.at(0)),
+                                     p->bound, no_default));
+          break;
+        case T::Integer:
+          out.set_integer(key, integer(key, p->def_kind == D::Required ? std::nullopt
+                                                                     : std::optional<long>(static_cast<long>(p->def.at(0))),
+                                       static_cast<long>(p->bound.lo), static_cast<long>(p->bound.hi), no_default));
+          break;
+        case T::Choice:
+          out.set_choice(key, p->choices[choice(key, p->def_choice, p->choices)]);
+          break;
+        case T::Vector: {
+          const int len = p->length > 0 ? p->length : n_;
+          std::optional<VecN> def;
+          switch (p->def_kind) {
+            case D::Value: def = Eigen::Map<const Eigen::VectorXd>(p->def.data(), static_cast<Eigen::Index>(p->def.size())); break;
+            case D::Repeat: def = rep(len, p->def.at(0)); break;
+            case D::TwoJoint: if (len == 2) def = vec2(p->def.at(0), p->def.at(1)); break;
+            case D::RepeatKey: def = rep(len, out.number(p->def_key)); break;
+            case D::Required: break;
+          }
+          out.set_vec(key, vec(key, def, p->bound, no_default, p->length));
+          break;
+        }
+      }
+    }
+    for (const models::ParamSpec* p : specs) {
+      const std::string& other = p->bound.above_key;
+      if (other.empty()) continue;
+      const double lo = out.number(other), v = out.number(p->key);
+      if (v > lo) continue;
+      const toml::node* at = find(p->key);
+      const toml::node* at_other = find(other);
+      // Name the key the file gave: the default of one against a given other is the other's fault.
+      if (at || !at_other) fail(at, p->key, fmt::format("a number > {} = {}", other, num_text(lo)), num_text(v));
+      fail(at_other, other, fmt::format("a number < {} = {}", p->key, num_text(v)), num_text(lo));
+    }
   }
 
   void read_terms(models::DisturbanceParams& d, const toml::node* kind_node, bool required) {
@@ -633,14 +651,40 @@ class Loader {
     put(key, std::move(out));
   }
 
+  // The plugin the scenario names (controller.kind = "plugin"), loaded before any key is
+  // checked: its declared keys join the schema for this scenario only.
+  void prepare_plugin() {
+    const toml::node* k = find("controller.kind");
+    if (!k || !k->is_string() || k->as_string()->get() != "plugin") return;
+    const toml::node* p = find("controller.plugin");
+    if (p && !p->is_string()) fail(p, "controller.plugin", "a string: the path of a plugin library", describe(*p));
+    std::error_code ec;
+    const std::string base = std::filesystem::is_regular_file(path_, ec) ? std::filesystem::path(path_).parent_path().string() : "";
+    try {
+      plugin_ = &load_plugin(p ? p->as_string()->get() : "", base);
+    } catch (const InputError& e) {
+      fail_at(where(p ? p : k), "controller.plugin", e.what());
+    }
+    for (const auto& s : plugin_->params) {
+      leaves_.push_back(s.key);
+      for (std::size_t d = s.key.find('.'); d != std::string::npos; d = s.key.find('.', d + 1)) tables_.insert(s.key.substr(0, d));
+    }
+  }
+  bool known_leaf(std::string_view key) const { return std::find(leaves_.begin(), leaves_.end(), key) != leaves_.end(); }
+  bool known_table(const std::string& key) const { return tables_.count(key) > 0; }
+
   toml::table& root_;
   std::string path_;
   std::set<std::string> override_sources_;
   toml::table resolved_;
   int n_ = 2;
+  const models::ControllerInfo* plugin_ = nullptr;
+  std::vector<std::string> leaves_ = leaf_keys();
+  std::set<std::string> tables_ = table_keys();
 };
 
 Scenario Loader::run() {
+  prepare_plugin();
   reject_unknown_keys();
 
   Scenario sc;
@@ -773,71 +817,21 @@ void Loader::read_arm(Scenario& sc) {
     read_terms(sc.disturbance, kind_node, k == 2);
   }
 
-  // --- controller (MODEL.md §4-9, Table 1) -----------------------------------------------
+  // --- controller (MODEL.md §4-9, Table 1): the registry's declarations ----------------
   {
-    auto& C = sc.controller;
-    const models::CffopParams d;
-    const std::size_t kind = choice("controller.kind", "cffop_fnitsmc",
-                                    {"none", "cffop_fnitsmc", "cffop_fnitsmc_nn", "cffop_fnitsmc_nn_aso", "afnitsmc", "anftsmc"});
-    C.kind = static_cast<models::ControllerKind>(kind);
-    C.p1 = vec("controller.p1", rep(n_, 2.0), gt(0));
-    C.r1 = vec("controller.r1", rep(n_, 3.0), ge(0));
-    C.r2 = vec("controller.r2", rep(n_, 1.3), ge(0));
-    C.omega1 = number("controller.omega1", d.omega1, ge(1));
-    C.omega2 = number("controller.omega2", d.omega2, ge(1));
-    // sigma1 = sigma2/(2 - sigma2) (eq 22) is a design claim the verifier reports on.
-    C.sigma1 = number("controller.sigma1", d.sigma1, open01());
-    C.sigma2 = number("controller.sigma2", d.sigma2, open01());
-    C.eps1 = vec("controller.eps1", rep(n_, 0.2), gt(0));
-    C.eps2 = vec("controller.eps2", rep(n_, 0.1), gt(0));
-    C.approach = static_cast<models::ApproachLaw>(choice("controller.approach", "cffop", {"cffop", "power"}));
-    C.a3 = vec("controller.a3", rep(n_, 15.0), ge(0));
-    C.a4 = vec("controller.a4", rep(n_, 1.0), ge(0));
-    C.eps4 = vec("controller.eps4", rep(n_, 0.1), gt(0));
-    C.alpha4 = number("controller.alpha4", d.alpha4, ge(1));
-    C.beta3 = number("controller.beta3", d.beta3, open01());
-    C.xi_form = static_cast<models::XiForm>(choice("controller.xi_form", "paper", {"paper", "continuous"}));
-    // Eq 28 gains: not in Table 1; assumed equal to the CFFOP gains a3, a4.
-    C.a1 = vec("controller.a1", rep(n_, 15.0), ge(0));
-    C.a2 = vec("controller.a2", rep(n_, 1.0), ge(0));
-    C.alpha2 = number("controller.alpha2", d.alpha2, open01());
-
-    C.nodes = static_cast<int>(integer("controller.nn.nodes", d.nodes, 2, 4096));
-    C.gamma_W = vec("controller.nn.gamma_W", two ? std::optional<VecN>(vec2(100.0, 50.0)) : std::nullopt, gt(0), no_default);
-    C.gamma_c = number("controller.nn.gamma_c", d.gamma_c, gt(0));
-    C.gamma_b = number("controller.nn.gamma_b", d.gamma_b, gt(0));
-    C.W0 = number("controller.nn.W0", d.W0, any());
-    C.c_min = number("controller.nn.c_min", d.c_min, any());
-    C.c_max = number("controller.nn.c_max", d.c_max, any());
-    if (!(C.c_max > C.c_min)) {
-      const toml::node* n = find("controller.nn.c_max");
-      if (n) fail(n, "controller.nn.c_max", fmt::format("a number > controller.nn.c_min = {}", num_text(C.c_min)), num_text(C.c_max));
-      fail(find("controller.nn.c_min"), "controller.nn.c_min",
-           fmt::format("a number < controller.nn.c_max = {}", num_text(C.c_max)), num_text(C.c_min));
+    const std::vector<std::string> kinds = controller_kinds();
+    const std::string kind = kinds[choice("controller.kind", "cffop_fnitsmc", kinds)];
+    // Kept in the resolved scenario only when it matters (a plugin) or was given.
+    const std::string plugin = kind == "plugin" || find("controller.plugin") ? str("controller.plugin", "") : "";
+    sc.controller.info = kind == "plugin" ? plugin_ : models::find_builtin_controller(kind);
+    std::vector<const models::ParamSpec*> specs = models::builtin_controller_params();
+    if (plugin_) {
+      // The resolved scenario records the library it ran, wherever it is read again.
+      put("controller.plugin", plugin_->plugin);
+      for (const auto& s : plugin_->params) specs.push_back(&s);
     }
-    C.b0 = number("controller.nn.b0", d.b0, gt(0));
-
-    C.k1 = vec("controller.aso.k1", rep(n_, 0.05), ge(0));
-    C.k2 = vec("controller.aso.k2", rep(n_, 1.0), ge(0));
-    C.k3 = vec("controller.aso.k3", rep(n_, 0.05), ge(0));
-    C.K1 = vec("controller.aso.K1", two ? std::optional<VecN>(vec2(0.1, 1.1)) : std::nullopt, ge(0), no_default);
-    C.K2 = vec("controller.aso.K2", rep(n_, 0.11), ge(0));
-    C.alpha1 = number("controller.aso.alpha1", d.alpha1, open01());
-    C.beta1 = number("controller.aso.beta1", d.beta1, gt(1));
-    C.zeta0 = number("controller.aso.zeta0", d.zeta0, gt(0));
-    C.zeta_init = vec("controller.aso.zeta_init", rep(n_, C.zeta0), any());
-
-    C.af_gamma = vec("controller.afnitsmc.gamma", rep(n_, 2.0), ge(0));
-    C.af_k0 = vec("controller.afnitsmc.k0", rep(n_, 0.5), ge(0));
-    C.an_k1 = number("controller.anftsmc.k1", d.an_k1, gt(0));
-    C.an_k2 = number("controller.anftsmc.k2", d.an_k2, gt(0));
-    C.an_lambda2 = number("controller.anftsmc.lambda2", d.an_lambda2, Range{1.0, 2.0, true, true, "in (1, 2)"});
-    C.an_lambda1 = number("controller.anftsmc.lambda1", d.an_lambda1,
-                          Range{C.an_lambda2, std::numeric_limits<double>::infinity(), true, false,
-                                fmt::format("> controller.anftsmc.lambda2 = {}", num_text(C.an_lambda2))});
-    const VecN g3 = vec("controller.anftsmc.gamma", VecN(Eigen::Vector3d(2.0, 1.0, 1.0)), ge(0), {}, 3);
-    const VecN k3 = vec("controller.anftsmc.k0", VecN(Eigen::Vector3d(1.0, 0.0, 0.0)), ge(0), {}, 3);
-    for (int j = 0; j < 3; ++j) { C.an_gamma[j] = g3[j]; C.an_khat0[j] = k3[j]; }
+    (void)plugin;
+    read_params(specs, no_default, sc.controller.params);
   }
 }
 
@@ -910,7 +904,10 @@ std::string apply_override(toml::table& root, const std::string& ov, const Loade
                                  *std::find_if(leaf_keys().begin(), leaf_keys().end(), [&](const std::string& k) {
                                    return k.rfind(key + ".", 0) == 0;
                                  })));
-  if (!is_leaf(key)) {
+  // controller.NAME.KEY may be a plugin's key: the loader checks it once the plugin is loaded.
+  const std::size_t d2 = key.find('.', 11);
+  const bool plugin_key = key.rfind("controller.", 0) == 0 && d2 != std::string::npos && !is_table(key.substr(0, d2));
+  if (!is_leaf(key) && !plugin_key) {
     const std::string s = suggestion(key, leaf_keys());
     throw InputError(fmt::format("--set {}: unknown key ({})", one_line(key),
                                  s.empty() ? "no similar key; see docs/scenario_keys.md" : s));
@@ -1000,11 +997,13 @@ std::string suggest_key(std::string_view unknown, const std::vector<std::string>
   return suggestion(unknown, candidates);
 }
 
+std::vector<KeyDoc> schema_rows() { return schema(); }
+
 std::vector<std::pair<std::string, std::string>> schema_keys() {
   std::vector<std::pair<std::string, std::string>> out;
   for (const auto& r : schema()) {
     std::string doc = fmt::format("{} ({}; default {}", r.meaning, r.type, r.def);
-    if (*r.range) doc += fmt::format("; {}", r.range);
+    if (!r.range.empty()) doc += fmt::format("; {}", r.range);
     doc += ")";
     if (std::string_view(r.section) != "-") doc += fmt::format(" [{}]", r.section);
     out.emplace_back(r.key, doc);

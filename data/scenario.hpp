@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "models/params.hpp"
+#include "models/registry.hpp"
 #include "solver/hybrid.hpp"
 
 namespace settle::data {
@@ -34,7 +35,7 @@ struct Scenario {
   models::PlantParams plant;         // the rest: plant.model = "two_link" only
   models::ReferenceParams reference;
   models::DisturbanceParams disturbance;
-  models::CffopParams controller;
+  models::ControllerConfig controller;   // controller.kind's declaration and the values read for it
   solver::Options solver;
   // Restart the integrator at zero crossings of fractional-power arguments (SOLVER.md 2).
   bool power_zero_events = false;
@@ -56,6 +57,14 @@ Scenario parse_scenario(const std::string& text, const std::string& path,
 // "did you mean X?" (or "X or Y"), naming the candidates nearest to an unknown dotted key
 // (same leaf in another table first, then edit distance); "" when none is close.
 std::string suggest_key(std::string_view unknown, const std::vector<std::string>& candidates);
+
+// One row of the schema, as docs/scenario_keys.md shows it: key, type, default, range (""
+// when any value of the type is accepted), meaning, and the spec section ("-" for none). The
+// controllers' rows come from their declarations (models/registry.hpp).
+struct KeyDoc {
+  std::string key, type, def, range, meaning, section;
+};
+std::vector<KeyDoc> schema_rows();
 
 // Every valid dotted key of the schema, with its one-line documentation.
 std::vector<std::pair<std::string, std::string>> schema_keys();

@@ -200,10 +200,4 @@ class ClosedLoop final : public solver::HybridSystem {
   std::vector<int> cache_sides_;
 };
 
-// The controllers of MODEL.md §5 ("none" gives tau_c = 0: open loop, for energy tests).
-std::unique_ptr<Controller> make_controller(const CffopParams& p, int joints,
-                                            const LoopOptions& opts);
-// The ANFTSMC baseline (models/anftsmc.cpp); make_controller() dispatches to it.
-std::unique_ptr<Controller> make_anftsmc(const CffopParams& p, int joints);
-
 }  // namespace settle::models

@@ -59,32 +59,17 @@ struct DisturbanceParams {
   std::vector<SinusoidTerm> terms;  // sinusoids: tau_d,j = sum of its terms
 };
 
-enum class ControllerKind { None, CffopFnitsmc, CffopFnitsmcNn, CffopFnitsmcNnAso, Afnitsmc, Anftsmc };
-// The controller's name as scenarios write it (controller.kind).
-inline const char* to_string(ControllerKind k) {
-  switch (k) {
-    case ControllerKind::None: return "none";
-    case ControllerKind::CffopFnitsmc: return "cffop_fnitsmc";
-    case ControllerKind::CffopFnitsmcNn: return "cffop_fnitsmc_nn";
-    case ControllerKind::CffopFnitsmcNnAso: return "cffop_fnitsmc_nn_aso";
-    case ControllerKind::Afnitsmc: return "afnitsmc";
-    case ControllerKind::Anftsmc: return "anftsmc";
-  }
-  return "?";
-}
+// The four controllers of the FNITSM family (models/controllers/cffop.cpp): CFFOP-FNITSMC
+// (eq 48), with the network (eq 50), with the network and the ASO (eq 49), and the AFNITSMC
+// baseline (the surface without p1 and an adaptive sign term; BASELINES.md).
+enum class FnitsmVariant { Cffop, CffopNn, CffopNnAso, Afnitsmc };
 enum class XiForm { Paper, Continuous };
 // The approach law of the FNITSM controllers: CFFOP (eq 44/48), the plain power law (eq 28),
 // or AFNITSMC's adaptive sign term k-hat sign(s) (BASELINES.md), set by controller.kind.
 enum class ApproachLaw { Cffop, Power, AdaptiveSign };
-// Whether a controller kind is one of the paper's three CFFOP variants.
-inline bool is_cffop(ControllerKind k) {
-  return k == ControllerKind::CffopFnitsmc || k == ControllerKind::CffopFnitsmcNn ||
-         k == ControllerKind::CffopFnitsmcNnAso;
-}
-
 // FNITSM surface, CFFOP approach law, ARBFNN and ASO (MODEL.md §4-9).
 struct CffopParams {
-  ControllerKind kind = ControllerKind::CffopFnitsmc;
+  FnitsmVariant variant = FnitsmVariant::Cffop;
   // FNITSM surface (eq 22)
   VecN p1, r1, r2;
   double omega1 = 1.2, omega2 = 1.5;
@@ -113,11 +98,14 @@ struct CffopParams {
   // AFNITSMC (BASELINES.md, after ref. [13]): the FNITSM surface without p1 and
   // tau = M-hat (q_r'' + r1 Theta1 + r2 Theta2 + k-hat sign(s)) + N-hat, k-hat' = gamma |s|.
   VecN af_gamma, af_k0;
-  // ANFTSMC (BASELINES.md, after ref. [34]): e = q - q_r,
-  // s = e + k1 sig^lambda1(e) + k2 sig^lambda2(e'), rho = k0 + k1 ||x|| + k2 ||x||^2 adaptive.
-  double an_k1 = 1.0, an_k2 = 0.5, an_lambda1 = 2.0, an_lambda2 = 1.5;
-  double an_gamma[3] = {2.0, 1.0, 1.0};
-  double an_khat0[3] = {1.0, 0.0, 0.0};
+};
+
+// ANFTSMC (BASELINES.md, after ref. [34]): e = q - q_r,
+// s = e + k1 sig^lambda1(e) + k2 sig^lambda2(e'), rho = k0 + k1 ||x|| + k2 ||x||^2 adaptive.
+struct AnftsmcParams {
+  double k1 = 1.0, k2 = 0.5, lambda1 = 2.0, lambda2 = 1.5;
+  double gamma[3] = {2.0, 1.0, 1.0};
+  double khat0[3] = {1.0, 0.0, 0.0};
 };
 
 // The reaching laws of the approach-law study (MODEL.md §12): CFFOP (eq 44) and the

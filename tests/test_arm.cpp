@@ -8,6 +8,7 @@
 
 #include "models/arm.hpp"
 #include "models/closed_loop.hpp"
+#include "models/registry.hpp"
 #include "solver/hybrid.hpp"
 
 using namespace settle::models;
@@ -89,9 +90,7 @@ TEST(Arm, EnergyConservedWithZeroTorqueAndNoFriction) {
   ReferenceParams rp;
   DisturbanceParams dp;
   dp.kind = DisturbanceKind::None;
-  CffopParams cp;
-  cp.kind = ControllerKind::None;
-  ClosedLoop loop(pp, rp, dp, make_controller(cp, 2, {}));
+  ClosedLoop loop(pp, rp, dp, find_builtin_controller("none")->make({}, 2, {}));
   settle::solver::Options o;
   o.t_final = 10.0;
   o.rtol = 1e-12;

@@ -71,7 +71,8 @@ TEST(Baselines, AnftsmcNominalIdentity) {
   // s' = -k2 lambda2 |e'|^(lambda2-1) rho sign(s) with e = q - q_r.
   const auto r = data::simulate(nominal_case1("anftsmc", 3.0));
   ASSERT_TRUE(r.summary.ok()) << r.summary.message;
-  const auto& C = r.scenario.controller;
+  const auto& P = r.scenario.controller.params;
+  const double an_k2 = P.number("controller.anftsmc.k2"), an_lambda2 = P.number("controller.anftsmc.lambda2");
   const double *sdot = col(r, "s_dot"), *sgn = col(r, "sign_s"), *rho = col(r, "rho"), *e1d = col(r, "e1_dot");
   ASSERT_TRUE(sdot && sgn && rho && e1d);
   // Once a joint's finite-time arrival holds, its switch holds e1' = 0 and its powers are
@@ -84,7 +85,7 @@ TEST(Baselines, AnftsmcNominalIdentity) {
     for (int j = 0; j < 2; ++j) {
       if (r.trajectory.t[i] >= held_from[j]) continue;
       const double ed = -e1d[2 * i + j];  // e' = q' - q_r'
-      const double target = -C.an_k2 * C.an_lambda2 * std::pow(std::abs(ed), C.an_lambda2 - 1.0) * rho[i] * sgn[2 * i + j];
+      const double target = -an_k2 * an_lambda2 * std::pow(std::abs(ed), an_lambda2 - 1.0) * rho[i] * sgn[2 * i + j];
       worst = std::max(worst, std::abs(sdot[2 * i + j] - target) / std::max(1.0, std::abs(target)));
     }
   }

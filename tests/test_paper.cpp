@@ -128,7 +128,7 @@ TEST(Paper, XiJumpInPaperFormAndNoneInContinuousForm) {
         q << r.trajectory.find("q")->data[2 * k], r.trajectory.find("q")->data[2 * k + 1];
         models::MatN M;
         nominal.mass(q, M);
-        const double a4 = r.scenario.controller.a4[i];
+        const double a4 = r.scenario.controller.params.vec("controller.a4")[i];
         for (int j = 0; j < 2; ++j) {
           const double jump_tau = at(r, "tau_c", k + 1, j) - at(r, "tau_c", k, j);
           EXPECT_NEAR(jump_tau, M(j, i) * a4 * jump_xi, 1e-9 * (1 + std::abs(jump_tau)));

@@ -13,12 +13,20 @@
 #include <vector>
 
 #include "data/scenario.hpp"
+#include "models/controllers/fnitsm.hpp"
 
 #ifndef SETTLE_SOURCE_DIR
 #error "SETTLE_SOURCE_DIR (the repository root) must be defined"
 #endif
 
 namespace {
+
+// The FNITSM family's typed parameters of a loaded scenario.
+settle::models::CffopParams fn(const settle::data::Scenario& s) {
+  settle::models::CffopParams c = settle::models::fnitsm_params(s.controller.params);
+  settle::models::fnitsm_variant(s.controller.name(), &c.variant);
+  return c;
+}
 
 using settle::data::InputError;
 using settle::data::Scenario;
@@ -101,8 +109,8 @@ void ExpectSameScenario(const Scenario& a, const Scenario& b) {
     EXPECT_EQ(a.disturbance.terms[i].phase, b.disturbance.terms[i].phase);
   }
   // controller
-  const auto &ca = a.controller, &cb = b.controller;
-  EXPECT_EQ(ca.kind, cb.kind);
+  EXPECT_EQ(a.controller.name(), b.controller.name());
+  const models::CffopParams ca = fn(a), cb = fn(b);
   ExpectVecEq(ca.p1, cb.p1, "p1");
   ExpectVecEq(ca.r1, cb.r1, "r1");
   ExpectVecEq(ca.r2, cb.r2, "r2");
@@ -180,12 +188,12 @@ TEST(ShippedScenarios, Case1) {
   const Scenario s = load_scenario(shipped("paper_case1"));
   EXPECT_EQ(s.name, "paper_case1");
   EXPECT_EQ(s.source_path, shipped("paper_case1"));
-  EXPECT_EQ(s.controller.kind, models::ControllerKind::CffopFnitsmc);
+  EXPECT_EQ(s.controller.name(), "cffop_fnitsmc");
   EXPECT_EQ(s.reference.kind, models::ReferenceKind::PaperEq46);
   EXPECT_EQ(s.disturbance.kind, models::DisturbanceKind::PaperEq47);
   EXPECT_TRUE(s.disturbance.terms.empty());
   EXPECT_EQ(s.plant.joints, 2);
-  EXPECT_VEC(s.controller.p1, 2.0, 2.0);
+  EXPECT_VEC(fn(s).p1, 2.0, 2.0);
   EXPECT_VEC(s.plant.q0, 0.5, 1.5);
   EXPECT_VEC(s.plant.qd0, 0.0, 0.0);
   EXPECT_VEC(s.plant.tau_max, 30.0, 30.0);
@@ -199,11 +207,11 @@ TEST(ShippedScenarios, Case1) {
   EXPECT_EQ(s.plant.truth.l2, 0.8);
   EXPECT_EQ(s.plant.truth.g, 9.8);
   EXPECT_EQ(s.plant.nominal.g, 9.8);
-  EXPECT_EQ(s.controller.sigma1, 1.0 / 3.0);
-  EXPECT_EQ(s.controller.beta3, 1.0 / 3.0);
-  EXPECT_VEC(s.controller.a3, 15.0, 15.0);
-  EXPECT_EQ(s.controller.xi_form, models::XiForm::Paper);
-  EXPECT_EQ(s.controller.approach, models::ApproachLaw::Cffop);
+  EXPECT_EQ(fn(s).sigma1, 1.0 / 3.0);
+  EXPECT_EQ(fn(s).beta3, 1.0 / 3.0);
+  EXPECT_VEC(fn(s).a3, 15.0, 15.0);
+  EXPECT_EQ(fn(s).xi_form, models::XiForm::Paper);
+  EXPECT_EQ(fn(s).approach, models::ApproachLaw::Cffop);
   EXPECT_EQ(s.solver.t_final, 10.0);
   EXPECT_EQ(s.solver.output_dt, 1e-3);
   EXPECT_EQ(s.solver.mode, settle::solver::Mode::Continuous);
@@ -216,27 +224,27 @@ TEST(ShippedScenarios, Case1) {
 TEST(ShippedScenarios, Case2WithAso) {
   const Scenario s = load_scenario(shipped("paper_case2_aso"));
   EXPECT_EQ(s.name, "paper_case2_aso");
-  EXPECT_EQ(s.controller.kind, models::ControllerKind::CffopFnitsmcNnAso);
-  EXPECT_VEC(s.controller.p1, 8.0, 6.0);
+  EXPECT_EQ(s.controller.name(), "cffop_fnitsmc_nn_aso");
+  EXPECT_VEC(fn(s).p1, 8.0, 6.0);
   EXPECT_EQ(s.plant.truth.m1, 0.6);
   EXPECT_EQ(s.plant.truth.J1, 6.0);
   EXPECT_EQ(s.plant.truth.m2, 2.0);
   EXPECT_EQ(s.plant.truth.J2, 6.5);
   EXPECT_EQ(s.plant.nominal.m2, 1.5);
   EXPECT_VEC(s.plant.q0, 0.2, 2.0);
-  EXPECT_EQ(s.controller.nodes, 21);
-  EXPECT_VEC(s.controller.gamma_W, 100.0, 50.0);
-  EXPECT_EQ(s.controller.gamma_c, 10.0);
-  EXPECT_EQ(s.controller.gamma_b, 20.0);
-  EXPECT_VEC(s.controller.K1, 0.1, 1.1);
-  EXPECT_VEC(s.controller.K2, 0.11, 0.11);
-  EXPECT_VEC(s.controller.k1, 0.05, 0.05);
-  EXPECT_VEC(s.controller.k2, 1.0, 1.0);
-  EXPECT_VEC(s.controller.k3, 0.05, 0.05);
-  EXPECT_EQ(s.controller.zeta0, 0.005);
-  EXPECT_VEC(s.controller.zeta_init, 0.005, 0.005);
-  EXPECT_EQ(s.controller.alpha1, 0.8);
-  EXPECT_EQ(s.controller.beta1, 1.5);
+  EXPECT_EQ(fn(s).nodes, 21);
+  EXPECT_VEC(fn(s).gamma_W, 100.0, 50.0);
+  EXPECT_EQ(fn(s).gamma_c, 10.0);
+  EXPECT_EQ(fn(s).gamma_b, 20.0);
+  EXPECT_VEC(fn(s).K1, 0.1, 1.1);
+  EXPECT_VEC(fn(s).K2, 0.11, 0.11);
+  EXPECT_VEC(fn(s).k1, 0.05, 0.05);
+  EXPECT_VEC(fn(s).k2, 1.0, 1.0);
+  EXPECT_VEC(fn(s).k3, 0.05, 0.05);
+  EXPECT_EQ(fn(s).zeta0, 0.005);
+  EXPECT_VEC(fn(s).zeta_init, 0.005, 0.005);
+  EXPECT_EQ(fn(s).alpha1, 0.8);
+  EXPECT_EQ(fn(s).beta1, 1.5);
   EXPECT_EQ(s.disturbance.kind, models::DisturbanceKind::PaperEq47);
 }
 
@@ -244,11 +252,11 @@ TEST(ShippedScenarios, Case2WithoutAsoDiffersOnlyInController) {
   const Scenario a = load_scenario(shipped("paper_case2_aso"));
   Scenario b = load_scenario(shipped("paper_case2_no_aso"));
   EXPECT_EQ(b.name, "paper_case2_no_aso");
-  EXPECT_EQ(b.controller.kind, models::ControllerKind::CffopFnitsmcNn);
-  EXPECT_VEC(b.controller.p1, 8.0, 6.0);
+  EXPECT_EQ(b.controller.name(), "cffop_fnitsmc_nn");
+  EXPECT_VEC(fn(b).p1, 8.0, 6.0);
   EXPECT_EQ(b.plant.truth.m2, 2.0);
-  EXPECT_EQ(b.controller.nodes, 21);
-  b.controller.kind = a.controller.kind;
+  EXPECT_EQ(fn(b).nodes, 21);
+  b.controller.info = a.controller.info;
   b.name = a.name;
   b.description = a.description;
   ExpectSameScenario(a, b);
@@ -296,23 +304,23 @@ TEST(Defaults, EmptyFileGivesTable1) {
   EXPECT_VEC(s.plant.friction.coulomb, 0.0, 0.0);
   EXPECT_EQ(s.reference.kind, models::ReferenceKind::PaperEq46);
   EXPECT_EQ(s.disturbance.kind, models::DisturbanceKind::PaperEq47);
-  EXPECT_EQ(s.controller.kind, models::ControllerKind::CffopFnitsmc);
-  EXPECT_VEC(s.controller.p1, 2.0, 2.0);
-  EXPECT_VEC(s.controller.r1, 3.0, 3.0);
-  EXPECT_VEC(s.controller.r2, 1.3, 1.3);
-  EXPECT_VEC(s.controller.eps1, 0.2, 0.2);
-  EXPECT_VEC(s.controller.eps2, 0.1, 0.1);
-  EXPECT_VEC(s.controller.eps4, 0.1, 0.1);
-  EXPECT_VEC(s.controller.a4, 1.0, 1.0);
-  EXPECT_EQ(s.controller.alpha4, 2.5);
-  EXPECT_EQ(s.controller.omega1, 1.2);
-  EXPECT_EQ(s.controller.omega2, 1.5);
-  EXPECT_EQ(s.controller.sigma2, 0.5);
-  EXPECT_VEC(s.controller.K1, 0.1, 1.1);
-  EXPECT_VEC(s.controller.K2, 0.11, 0.11);
-  EXPECT_VEC(s.controller.gamma_W, 100.0, 50.0);
-  EXPECT_EQ(s.controller.nodes, 21);
-  EXPECT_VEC(s.controller.zeta_init, 0.005, 0.005);
+  EXPECT_EQ(s.controller.name(), "cffop_fnitsmc");
+  EXPECT_VEC(fn(s).p1, 2.0, 2.0);
+  EXPECT_VEC(fn(s).r1, 3.0, 3.0);
+  EXPECT_VEC(fn(s).r2, 1.3, 1.3);
+  EXPECT_VEC(fn(s).eps1, 0.2, 0.2);
+  EXPECT_VEC(fn(s).eps2, 0.1, 0.1);
+  EXPECT_VEC(fn(s).eps4, 0.1, 0.1);
+  EXPECT_VEC(fn(s).a4, 1.0, 1.0);
+  EXPECT_EQ(fn(s).alpha4, 2.5);
+  EXPECT_EQ(fn(s).omega1, 1.2);
+  EXPECT_EQ(fn(s).omega2, 1.5);
+  EXPECT_EQ(fn(s).sigma2, 0.5);
+  EXPECT_VEC(fn(s).K1, 0.1, 1.1);
+  EXPECT_VEC(fn(s).K2, 0.11, 0.11);
+  EXPECT_VEC(fn(s).gamma_W, 100.0, 50.0);
+  EXPECT_EQ(fn(s).nodes, 21);
+  EXPECT_VEC(fn(s).zeta_init, 0.005, 0.005);
   const settle::solver::Options d;
   EXPECT_EQ(s.solver.rtol, d.rtol);
   EXPECT_EQ(s.solver.atol, d.atol);
@@ -332,7 +340,7 @@ TEST(Defaults, DerivedFromOtherKeys) {
   EXPECT_EQ(s.plant.truth.m2, 3.0);
   EXPECT_EQ(s.plant.truth.J1, 4.8);
   EXPECT_EQ(s.plant.truth.l2, 0.5);
-  EXPECT_VEC(s.controller.zeta_init, 0.01, 0.01);
+  EXPECT_VEC(fn(s).zeta_init, 0.01, 0.01);
   EXPECT_EQ(s.solver.output_dt, 0.0);
 }
 
@@ -368,7 +376,7 @@ TEST(Errors, WrongType) {
             "x.toml:2: controller.p1: expected an array of 2 numbers (got string \"2\" at element 2)");
   EXPECT_EQ(parse_error("[controller]\nkind = 3\n"),
             "x.toml:2: controller.kind: expected one of \"none\", \"cffop_fnitsmc\", \"cffop_fnitsmc_nn\", "
-            "\"cffop_fnitsmc_nn_aso\", \"afnitsmc\", \"anftsmc\" (got integer 3)");
+            "\"cffop_fnitsmc_nn_aso\", \"afnitsmc\", \"anftsmc\", \"plugin\" (got integer 3)");
   EXPECT_EQ(parse_error("[solver]\npower_zero_events = 1\n"),
             "x.toml:2: solver.power_zero_events: expected true or false (got integer 1)");
   EXPECT_EQ(parse_error("controller = 5\n"), "x.toml:1: controller: expected a table (got integer 5)");
@@ -414,7 +422,7 @@ TEST(Errors, Ranges) {
   EXPECT_EQ(parse_error("[solver]\nzeno_events = 1\n"),
             "x.toml:2: solver.zeno_events: expected an integer >= 2 (got 1)");
   // sigma1 = sigma2/(2 - sigma2) is a claim to verify, not a load error.
-  EXPECT_EQ(parse_scenario("[controller]\nsigma1 = 0.4\n", "x.toml").controller.sigma1, 0.4);
+  EXPECT_EQ(fn(parse_scenario("[controller]\nsigma1 = 0.4\n", "x.toml")).sigma1, 0.4);
 }
 
 TEST(Errors, RequiredByKind) {
@@ -471,13 +479,13 @@ TEST(Errors, MissingFileAndDirectory) {
 TEST(Overrides, AppliedBeforeValidation) {
   const Scenario s = load_scenario(shipped("paper_case1"), {"controller.a3=[20,20]", "solver.t_final = 2.5",
                                                             "controller.xi_form=\"continuous\""});
-  EXPECT_VEC(s.controller.a3, 20.0, 20.0);
+  EXPECT_VEC(fn(s).a3, 20.0, 20.0);
   EXPECT_EQ(s.solver.t_final, 2.5);
-  EXPECT_EQ(s.controller.xi_form, models::XiForm::Continuous);
+  EXPECT_EQ(fn(s).xi_form, models::XiForm::Continuous);
   EXPECT_NE(s.resolved_toml.find("a3 = [ 20.0, 20.0 ]"), std::string::npos) << s.resolved_toml;
   // Inserting a key absent from the file, into a table absent from the file.
   const Scenario e = parse_scenario("", "x.toml", {"controller.nn.nodes=5", "controller.nn.nodes=7"});
-  EXPECT_EQ(e.controller.nodes, 7);  // the last override wins
+  EXPECT_EQ(fn(e).nodes, 7);  // the last override wins
   // A whole array of terms.
   const Scenario d = parse_scenario("", "x.toml", {"disturbance.kind=\"sinusoids\"",
                                                    "disturbance.terms=[{joint=2, amplitude=1, omega=4}]"});

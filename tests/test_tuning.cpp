@@ -597,7 +597,7 @@ TEST(ShippedTuningFiles, LoadAndTheFairRecipeIsFair) {
   ASSERT_EQ(fair.size(), 5u);
   std::set<std::string> kinds;
   for (const Spec& s : fair) {
-    kinds.insert(settle::models::to_string(s.base.controller.kind));
+    kinds.insert(s.base.controller.name());
     EXPECT_EQ(s.base_path, fair[0].base_path);
     auto same_cases = [](const std::vector<Case>& a, const std::vector<Case>& b) {
       if (a.size() != b.size()) return false;

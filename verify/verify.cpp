@@ -13,7 +13,9 @@
 #include <fmt/format.h>
 #include <unsupported/Eigen/FFT>
 
+#include "data/plugins.hpp"
 #include "models/approach_law.hpp"
+#include "models/controllers/fnitsm.hpp"
 #include "models/functions.hpp"
 #include "verify/view.hpp"
 
@@ -132,7 +134,19 @@ Input load_input(const std::string& path, const std::vector<std::string>& overri
   const auto it = in.loaded->attributes.find("scenario_toml");
   if (it == in.loaded->attributes.end())
     throw data::InputError(fmt::format("{}: not a settle run file (no scenario_toml attribute)", path));
-  in.scenario = data::parse_scenario(it->second, path + " (attribute scenario_toml)");
+  {
+    // A run file travels between people: the plugin it names loads only when the user named
+    // that library on the command line (--plugin), never from SETTLE_PLUGIN_PATH alone.
+    const data::PluginConsent all = data::current_plugin_consent();
+    data::set_plugin_consent({all.libraries, {}});
+    try {
+      in.scenario = data::parse_scenario(it->second, path + " (attribute scenario_toml)");
+    } catch (...) {
+      data::set_plugin_consent(all);
+      throw;
+    }
+    data::set_plugin_consent(all);
+  }
   in.scenario.source_path = path;
   return in;
 }
@@ -204,25 +218,33 @@ struct Setup {
   const Tolerances& tol;
   bool arm = true;
   int n = 0;
-  models::ControllerKind kind = models::ControllerKind::None;
-  bool has_s = false, has_xi = false, has_nn = false, has_aso = false;
+  // What the controller has (its declaration's capabilities), and the FNITSM family's
+  // parameters when it is one of the family (fnitsm).
+  bool has_s = false, fnitsm = false, has_xi = false, power = false, has_nn = false, has_aso = false;
+  models::FnitsmVariant variant = models::FnitsmVariant::Cffop;
+  models::CffopParams C;
   double kappa = 0, lambda = 0;  // Theorem 1 (ASO only)
   Setup(const data::Scenario& s, const Tolerances& t) : sc(s), tol(t) {
     arm = sc.model == data::Model::TwoLink;
     if (!arm) return;
     n = sc.plant.joints;
-    kind = sc.controller.kind;
-    has_s = kind != models::ControllerKind::None;
-    has_xi = models::is_cffop(kind) && sc.controller.approach == models::ApproachLaw::Cffop;
-    has_nn = kind == models::ControllerKind::CffopFnitsmcNn || kind == models::ControllerKind::CffopFnitsmcNnAso;
-    has_aso = kind == models::ControllerKind::CffopFnitsmcNnAso;
+    const models::Capabilities& caps = sc.controller.caps();
+    has_s = caps.surface;
+    fnitsm = caps.fnitsm && sc.controller.info && models::fnitsm_variant(sc.controller.info->name, &variant);
+    if (fnitsm) {
+      C = models::fnitsm_params(sc.controller.params);
+      C.variant = variant;
+    }
+    has_xi = fnitsm && caps.cffop && C.approach == models::ApproachLaw::Cffop;
+    power = fnitsm && caps.cffop && C.approach == models::ApproachLaw::Power;
+    has_nn = caps.network;
+    has_aso = fnitsm && caps.compensator;
     if (has_aso) {
-      const auto& C = sc.controller;
       lambda = 0.5 * (C.alpha1 + 1.0);
       kappa = std::pow(2.0, lambda) * std::min(C.K2.minCoeff(), C.k1.minCoeff());
     }
   }
-  std::string controller() const { return arm ? models::to_string(kind) : "approach_law"; }
+  std::string controller() const { return arm ? sc.controller.name() : "approach_law"; }
 };
 
 // ---------------------------------------------------------------------------------------
@@ -250,15 +272,18 @@ CheckResult check_params(const Setup& S) {
     cs.push_back({"α ≥ 1", A.alpha >= 1, "α = " + g6(A.alpha)});
     cs.push_back({"ε > 0", A.eps > 0, "ε = " + g6(A.eps)});
   } else {
-    if (!S.has_s) return na(id, title, "controller.kind = \"none\" has no design parameters to check");
-    const auto& C = S.sc.controller;
+    if (!S.has_s) return na(id, title, fmt::format("controller.kind = \"{}\" has no design parameters to check", S.controller()));
+    if (!S.fnitsm)
+      return na(id, title, fmt::format("{} has no FNITSM surface (eq 22): the paper states its conditions for the FNITSM controllers only",
+                                       S.controller()));
+    const auto& C = S.C;
     const double ident = C.sigma2 / (2.0 - C.sigma2);
     const double rel = std::abs(C.sigma1 - ident) / std::abs(ident);
     cs.push_back({"σ1 = σ2/(2 − σ2) (eq 22)", rel <= S.tol["params.identity_rel"],
                   fmt::format("σ1 = {:.10g}, σ2/(2 − σ2) = {:.10g} (relative difference {:.3g})", C.sigma1, ident, rel)});
     cs.push_back({"0 < σ2 < 1", C.sigma2 > 0 && C.sigma2 < 1, "σ2 = " + g6(C.sigma2)});
     cs.push_back({"ω1 ≥ 1, ω2 ≥ 1", C.omega1 >= 1 && C.omega2 >= 1, fmt::format("ω1 = {}, ω2 = {}", g6(C.omega1), g6(C.omega2))});
-    all_of("p1 > 0", C.p1, pos, "p1");
+    if (S.variant != models::FnitsmVariant::Afnitsmc) all_of("p1 > 0", C.p1, pos, "p1");  // AFNITSMC has no p1
     all_of("r1 ≥ 0", C.r1, nonneg, "r1");
     all_of("r2 ≥ 0", C.r2, nonneg, "r2");
     all_of("ε1 > 0", C.eps1, pos, "ε1");
@@ -269,7 +294,7 @@ CheckResult check_params(const Setup& S) {
       all_of("ε4 > 0", C.eps4, pos, "ε4");
       all_of("a3 > 0", C.a3, pos, "a3");
       all_of("a4 > 0", C.a4, pos, "a4");
-    } else {
+    } else if (S.power) {
       cs.push_back({"0 < α2 < 1", C.alpha2 > 0 && C.alpha2 < 1, "α2 = " + g6(C.alpha2)});
       all_of("a1 > 0", C.a1, pos, "a1");
       all_of("a2 > 0", C.a2, pos, "a2");
@@ -326,7 +351,10 @@ CheckResult check_params(const Setup& S) {
 // switching.continuity
 CheckResult check_switching(const Setup& S, const View& v) {
   const std::string id = "switching.continuity", title = "continuity of Θ and Ξ at |·| = ε";
-  if (S.arm && !S.has_s) return na(id, title, "controller.kind = \"none\" has no switching functions");
+  if (S.arm && !S.has_s) return na(id, title, fmt::format("controller.kind = \"{}\" has no switching functions", S.controller()));
+  if (S.arm && !S.fnitsm)
+    return na(id, title, fmt::format("{} has no Θ or Ξ branch (its sign(s), where it has one, is a Filippov switch by design)",
+                                     S.controller()));
   if (!S.arm && S.sc.approach.law != models::ReachingLaw::Cffop)
     return na(id, title, fmt::format("the {} law has no Ξ branch (its sign(s), where it has one, is a Filippov switch by design)",
                                      models::to_string(S.sc.approach.law)));
@@ -352,7 +380,7 @@ CheckResult check_switching(const Setup& S, const View& v) {
     c.inputs = {{"eps", A.eps}, {"alpha", A.alpha}, {"beta", A.beta}, {"xi_form", A.xi_form == models::XiForm::Paper ? "paper" : "continuous"}};
     channel = "s_dot";
   } else {
-    const auto& C = S.sc.controller;
+    const auto& C = S.C;
     for (int i = 0; i < S.n; ++i) {
       note("Θ(e1)", i, models::theta(C.eps1[i], C.omega1, C.sigma1, C.eps1[i], false), models::theta(C.eps1[i], C.omega1, C.sigma1, C.eps1[i], true));
       note("Θ(e2)", i, models::theta(C.eps2[i], C.omega2, C.sigma2, C.eps2[i], false), models::theta(C.eps2[i], C.omega2, C.sigma2, C.eps2[i], true));
@@ -494,7 +522,7 @@ CheckResult check_theorem1(const Setup& S, const View& located, const Eta& e, co
   const auto t_band = settled_after(located, "threshold_V1", 0, V0 <= band);
   c.inputs = {{"V1_0", V0}, {"kappa", kap}, {"lambda", lam}, {"band", band}, {"theta", theta}, {"eta", e.eta}};
   c.details = {{"bound_eq36", T36}, {"t_band", t_band ? json(*t_band) : json(nullptr)}, {"practical_band", num(band_p)},
-               {"bound_practical", Tp}, {"floor_half_zeta0_sq", 0.5 * S.sc.controller.zeta0 * S.sc.controller.zeta0}};
+               {"bound_practical", Tp}, {"floor_half_zeta0_sq", 0.5 * S.C.zeta0 * S.C.zeta0}};
   plot["theorem1"] = {{"t0", located.t0}, {"V1_0", V0}, {"kappa", kap}, {"lambda", lam}, {"eta", num(e.eta)},
                       {"theta", theta}, {"band", band}, {"practical_band", num(band_p)}};
   const double span_end = located.t_end;
@@ -672,7 +700,7 @@ CheckResult check_aso(const Setup& S, const View& v, json& plot) {
   CheckResult c;
   c.id = id;
   c.title = title;
-  const auto& C = S.sc.controller;
+  const auto& C = S.C;
   double z0 = 0;
   for (int i = 0; i < S.n; ++i) z0 += View::at(*z, 0, i) * View::at(*z, 0, i);
   z0 = std::sqrt(z0);

@@ -12,21 +12,22 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "models/closed_loop.hpp"
+#include "models/controllers/fnitsm.hpp"
 #include "models/functions.hpp"
+#include "models/registry.hpp"
 
 namespace settle::models {
 namespace {
 
 class Anftsmc final : public Controller {
  public:
-  Anftsmc(const CffopParams& p, int n) : p_(p), n_(n) {
-    if (!(p.an_lambda2 > 1 && p.an_lambda2 < 2 && p.an_lambda1 > p.an_lambda2))
+  Anftsmc(const AnftsmcParams& p, int n) : p_(p), n_(n) {
+    if (!(p.lambda2 > 1 && p.lambda2 < 2 && p.lambda1 > p.lambda2))
       throw std::invalid_argument("controller.anftsmc needs 1 < lambda2 < 2 and lambda1 > lambda2");
-    if (!(p.an_k1 > 0 && p.an_k2 > 0)) throw std::invalid_argument("controller.anftsmc needs k1, k2 > 0");
+    if (!(p.k1 > 0 && p.k2 > 0)) throw std::invalid_argument("controller.anftsmc needs k1, k2 > 0");
   }
 
-  std::string name() const override { return to_string(ControllerKind::Anftsmc); }
+  std::string name() const override { return "anftsmc"; }
 
   void declare(Layout& st, Layout& sg, RootTable& roots) override {
     off_k_ = st.add("rho_hat", 3, 1, "", "ANFTSMC adaptive gains k0-hat, k1-hat, k2-hat of rho");
@@ -45,11 +46,11 @@ class Anftsmc final : public Controller {
   }
 
   void initial_state(double* x) const override {
-    for (int j = 0; j < 3; ++j) x[off_k_ + j] = p_.an_khat0[j];
+    for (int j = 0; j < 3; ++j) x[off_k_ + j] = p_.khat0[j];
   }
 
   void command(const LoopContext& c, const double* x, const int* sides, VecN& tau_c) override {
-    const double k1 = p_.an_k1, k2 = p_.an_k2, l1 = p_.an_lambda1, l2 = p_.an_lambda2;
+    const double k1 = p_.k1, k2 = p_.k2, l1 = p_.lambda1, l2 = p_.lambda2;
     e_ = c.q - c.qr;
     ed_ = c.qd - c.qr_d;
     xn_ = std::sqrt(e_.squaredNorm() + ed_.squaredNorm());
@@ -70,7 +71,7 @@ class Anftsmc final : public Controller {
   void derivatives(const LoopContext& c, const double*, const int*, const VecN&, const VecN&,
                    double* xdot) override {
     const double ns = s_.norm();
-    for (int j = 0; j < 3; ++j) xdot[off_k_ + j] = p_.an_gamma[j] * ns * std::pow(xn_, j);
+    for (int j = 0; j < 3; ++j) xdot[off_k_ + j] = p_.gamma[j] * ns * std::pow(xn_, j);
     sdot_.resize(n_);
     edd_.resize(n_);
     arrived_ = c.arrived;
@@ -117,11 +118,11 @@ class Anftsmc final : public Controller {
   // s_i' = e' (1 + k1 lambda1 |e|^(lambda1-1)) + k2 lambda2 |e'|^(lambda2-1) e'', at the e_ of
   // the last command().
   double s_rate(int i, double ed, double edd) const {
-    const double k1 = p_.an_k1, k2 = p_.an_k2, l1 = p_.an_lambda1, l2 = p_.an_lambda2;
+    const double k1 = p_.k1, k2 = p_.k2, l1 = p_.lambda1, l2 = p_.lambda2;
     return ed * (1.0 + k1 * l1 * std::pow(std::abs(e_[i]), l1 - 1.0)) + k2 * l2 * std::pow(std::abs(ed), l2 - 1.0) * edd;
   }
 
-  CffopParams p_;
+  AnftsmcParams p_;
   int n_;
   int off_k_ = 0, sg_e_ = 0, sg_s_ = 0, sg_rho_ = 0, sg_sign_ = 0, sg_sw_ = 0, sg_sdot_ = 0, r_sign_ = 0;
   double xn_ = 0.0, rho_ = 0.0;
@@ -131,8 +132,43 @@ class Anftsmc final : public Controller {
 
 }  // namespace
 
-std::unique_ptr<Controller> make_anftsmc(const CffopParams& p, int joints) {
+std::unique_ptr<Controller> make_anftsmc(const AnftsmcParams& p, int joints) {
   return std::make_unique<Anftsmc>(p, joints);
+}
+
+ControllerInfo anftsmc_controller() {
+  ControllerInfo c;
+  c.name = "anftsmc";
+  c.doc = "ANFTSMC (Case 1 baseline): adaptive nonsingular fast terminal sliding mode, after ref. [34]";
+  c.source = "BASELINES.md";
+  c.caps.surface = true;
+  c.params = {
+      number("controller.anftsmc.k1", 1.0, greater(0), "ANFTSMC surface gain k1 of k1 sig^λ1(e)", "BASELINES.md")
+          .defaults("1 (assumed)").tune(),
+      number("controller.anftsmc.k2", 0.5, greater(0), "ANFTSMC surface gain k2 of k2 sig^λ2(ė)", "BASELINES.md")
+          .defaults("0.5 (assumed)").tune(),
+      number("controller.anftsmc.lambda1", 2.0, greater_than_key("controller.anftsmc.lambda2"), "ANFTSMC power λ1", "BASELINES.md")
+          .defaults("2 (assumed)").range("> lambda2").tune(),
+      number("controller.anftsmc.lambda2", 1.5, open_interval(1, 2), "ANFTSMC power λ2", "BASELINES.md")
+          .defaults("1.5 (assumed)").tune(),
+      fixed("controller.anftsmc.gamma", {2.0, 1.0, 1.0}, at_least(0),
+            "ANFTSMC adaptation rates γ_j of k̂_j' = γ_j ‖s‖ ‖x‖^j", "BASELINES.md").defaults("[2, 1, 1] (assumed)").tune(),
+      fixed("controller.anftsmc.k0", {1.0, 0.0, 0.0}, at_least(0),
+            "ANFTSMC initial gains k̂_j(0) of ρ = k̂0 + k̂1‖x‖ + k̂2‖x‖²", "BASELINES.md").defaults("[1, 0, 0] (assumed)").tune(),
+  };
+  c.make = [](const ParamValues& v, int joints, const LoopOptions&) -> std::unique_ptr<Controller> {
+    AnftsmcParams p;
+    p.k1 = v.number("controller.anftsmc.k1");
+    p.k2 = v.number("controller.anftsmc.k2");
+    p.lambda1 = v.number("controller.anftsmc.lambda1");
+    p.lambda2 = v.number("controller.anftsmc.lambda2");
+    for (int j = 0; j < 3; ++j) {
+      p.gamma[j] = v.vec("controller.anftsmc.gamma")[j];
+      p.khat0[j] = v.vec("controller.anftsmc.k0")[j];
+    }
+    return make_anftsmc(p, joints);
+  };
+  return c;
 }
 
 }  // namespace settle::models

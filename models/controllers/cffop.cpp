@@ -1,34 +1,31 @@
-// settle/models: the CFFOP-FNITSM controllers of MODEL.md §4-9 (eq 22, 26-29, 44, 48-50)
-// and the zero controller.
+// settle/models: the FNITSM family of MODEL.md §4-9 (eq 22, 26-29, 44, 48-50): CFFOP-FNITSMC
+// with and without the network and the ASO, and the AFNITSMC baseline (BASELINES.md); their
+// declarations for the registry are at the end.
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <stdexcept>
 
-#include "models/closed_loop.hpp"
+#include "models/controllers/fnitsm.hpp"
 #include "models/functions.hpp"
+#include "models/registry.hpp"
 
 namespace settle::models {
 namespace {
 
-// tau_c = 0: the open-loop arm (energy tests, free response).
-class NoController final : public Controller {
- public:
-  std::string name() const override { return to_string(ControllerKind::None); }
-  void declare(Layout&, Layout&, RootTable&) override {}
-  void initial_state(double*) const override {}
-  void command(const LoopContext& c, const double*, const int*, VecN& tau_c) override {
-    tau_c.setZero(c.n);
+const char* variant_name(FnitsmVariant v) {
+  switch (v) {
+    case FnitsmVariant::Cffop: return "cffop_fnitsmc";
+    case FnitsmVariant::CffopNn: return "cffop_fnitsmc_nn";
+    case FnitsmVariant::CffopNnAso: return "cffop_fnitsmc_nn_aso";
+    case FnitsmVariant::Afnitsmc: return "afnitsmc";
   }
-  void derivatives(const LoopContext&, const double*, const int*, const VecN&, const VecN&,
-                   double*) override {}
-  void root_values(const LoopContext&, const double*, const int*, double*) override {}
-  void signals(double*) const override {}
-};
+  return "?";
+}
 
 class CffopFnitsmc final : public Controller {
  public:
   CffopFnitsmc(const CffopParams& p, int n, const LoopOptions& o) : p_(p), n_(n), opts_(o) {
-    if (p.kind == ControllerKind::Afnitsmc) {
+    if (p.variant == FnitsmVariant::Afnitsmc) {
       // AFNITSMC: the same surface without the p1 term (Remark 1 of the paper) and the
       // adaptive sign approach law (BASELINES.md).
       p_.p1.setZero(n);
@@ -36,8 +33,8 @@ class CffopFnitsmc final : public Controller {
     } else if (p_.approach == ApproachLaw::AdaptiveSign) {
       throw std::invalid_argument("the adaptive sign approach law belongs to controller.kind = \"afnitsmc\"");
     }
-    use_nn_ = p.kind == ControllerKind::CffopFnitsmcNn || p.kind == ControllerKind::CffopFnitsmcNnAso;
-    use_aso_ = p.kind == ControllerKind::CffopFnitsmcNnAso;
+    use_nn_ = p.variant == FnitsmVariant::CffopNn || p.variant == FnitsmVariant::CffopNnAso;
+    use_aso_ = p.variant == FnitsmVariant::CffopNnAso;
     l_ = use_nn_ ? p.nodes : 0;
     auto need = [&](const VecN& v, const char* what) {
       if (v.size() != n) throw std::invalid_argument(std::string("controller.") + what + " must have one entry per joint");
@@ -63,7 +60,7 @@ class CffopFnitsmc final : public Controller {
     }
   }
 
-  std::string name() const override { return to_string(p_.kind); }
+  std::string name() const override { return variant_name(p_.variant); }
 
   void declare(Layout& st, Layout& sg, RootTable& roots) override {
     off_I_ = st.add("I", n_, 1, "rad/s", "FNITSM integral term I (eq 22)");
@@ -382,9 +379,185 @@ class CffopFnitsmc final : public Controller {
 
 std::unique_ptr<Controller> make_controller(const CffopParams& p, int joints,
                                             const LoopOptions& opts) {
-  if (p.kind == ControllerKind::None) return std::make_unique<NoController>();
-  if (p.kind == ControllerKind::Anftsmc) return make_anftsmc(p, joints);
   return std::make_unique<CffopFnitsmc>(p, joints, opts);
+}
+
+// ---------------------------------------------------------------------------------------
+// Declarations. Every key of the family is declared once, in a group; each controller lists
+// the groups it reads (the loader accepts every group's keys whatever the kind, as before).
+namespace {
+
+using S = ParamSpec;
+
+std::vector<S> p1_group() {
+  return {per_joint("controller.p1", 2.0, greater(0), "error gain p1: e2 = ė1 + p1 e1", "MODEL.md §2, §9, eq 9")
+              .defaults("[2, 2] (Case 2: [8, 6])").in("1/s").tune()};
+}
+
+std::vector<S> surface_group() {
+  return {
+      per_joint("controller.r1", 3.0, at_least(0), "FNITSM integral gain r1", "MODEL.md §4, §9, eq 22").tune(),
+      per_joint("controller.r2", 1.3, at_least(0), "FNITSM integral gain r2", "MODEL.md §4, §9, eq 22").tune(),
+      number("controller.omega1", 1.2, at_least(1), "FNITSM outer power ω1 (Θ of e1)", "MODEL.md §4, §9, eq 22").tune(),
+      number("controller.omega2", 1.5, at_least(1), "FNITSM outer power ω2 (Θ of e2)", "MODEL.md §4, §9, eq 22").tune(),
+      number("controller.sigma1", 1.0 / 3.0, open_interval(0, 1), "FNITSM inner power σ1 (Θ of e1)", "MODEL.md §4, §9, eq 22")
+          .defaults("1/3").range("in (0, 1); σ1 = σ2/(2 − σ2) is checked by the verifier, not here").tune(),
+      number("controller.sigma2", 0.5, open_interval(0, 1), "FNITSM inner power σ2 (Θ of e2)", "MODEL.md §4, §9, eq 22")
+          .defaults("1/2").tune(),
+      per_joint("controller.eps1", 0.2, greater(0), "Θ branch threshold ε1 (of e1)", "MODEL.md §4, §9, eq 22").in("rad").tune(),
+      per_joint("controller.eps2", 0.1, greater(0), "Θ branch threshold ε2 (of e2)", "MODEL.md §4, §9, eq 22").in("rad/s").tune(),
+  };
+}
+
+std::vector<S> approach_group() {
+  return {
+      choice("controller.approach", "cffop", {"cffop", "power"},
+             "approach law: CFFOP τ_ac1 (eq 44/48) or plain power law τ_a1 (eq 28)", "MODEL.md §5, §6"),
+      per_joint("controller.a3", 15.0, at_least(0), "CFFOP linear gain a3", "MODEL.md §5, §9, eq 48").tune(),
+      per_joint("controller.a4", 1.0, at_least(0), "CFFOP power-term gain a4", "MODEL.md §5, §9, eq 48").tune(),
+      per_joint("controller.eps4", 0.1, greater(0), "Ξ branch threshold ε4", "MODEL.md §6, §9, eq 44").in("rad/s").tune(),
+      number("controller.alpha4", 2.5, at_least(1), "Ξ outer power α4", "MODEL.md §6, §9, eq 44").tune(),
+      number("controller.beta3", 1.0 / 3.0, open_interval(0, 1), "Ξ inner power β3", "MODEL.md §6, §9, eq 44").defaults("1/3").tune(),
+      choice("controller.xi_form", "paper", {"paper", "continuous"},
+             "Ξ as printed (inner branch sig^β(s)/ε^β, jumps at |s| = ε) or continuous (inner branch sig^β(s))", "MODEL.md §6")
+          .tune(),
+      // Eq 28 gains: not in Table 1; assumed equal to the CFFOP gains a3, a4.
+      per_joint("controller.a1", 15.0, at_least(0), "power-law linear gain a1 (approach = \"power\")", "MODEL.md §5, eq 28")
+          .defaults("[15, 15] (assumed, = a3)"),
+      per_joint("controller.a2", 1.0, at_least(0), "power-law power-term gain a2 (approach = \"power\")", "MODEL.md §5, eq 28")
+          .defaults("[1, 1] (assumed, = a4)"),
+      number("controller.alpha2", 0.5, open_interval(0, 1), "power-law power α2 (approach = \"power\")", "MODEL.md §5, eq 28")
+          .defaults("0.5 (assumed)"),
+  };
+}
+
+std::vector<S> network_group() {
+  return {
+      integer("controller.nn.nodes", 21, 2, 4096, "ARBFNN hidden nodes l", "MODEL.md §7, §9").tune(),
+      two_joint("controller.nn.gamma_W", 100.0, 50.0, greater(0), "weight adaptation gain Γ_W, per output column",
+                "MODEL.md §7, §9, eq 20").tune(),
+      number("controller.nn.gamma_c", 10.0, greater(0), "centre adaptation gain Γ_c", "MODEL.md §7, §9, eq 37").tune(),
+      number("controller.nn.gamma_b", 20.0, greater(0), "width adaptation gain Γ_b", "MODEL.md §7, §9, eq 37").tune(),
+      number("controller.nn.W0", 0.0, any_finite(), "initial value of every weight Ŵ(0)", "MODEL.md §7").defaults("0 (assumed)").tune(),
+      number("controller.nn.c_min", -2.0, any_finite(), "initial centres spread evenly over [c_min, c_max]: lower end", "MODEL.md §7")
+          .defaults("-2 (assumed)"),
+      number("controller.nn.c_max", 2.0, greater_than_key("controller.nn.c_min"),
+             "initial centres spread evenly over [c_min, c_max]: upper end", "MODEL.md §7")
+          .defaults("2 (assumed)").range("> c_min"),
+      number("controller.nn.b0", 3.0, greater(0), "initial width of every node b̂(0)", "MODEL.md §7").defaults("3 (assumed)").tune(),
+  };
+}
+
+std::vector<S> compensator_group() {
+  return {
+      per_joint("controller.aso.k1", 0.05, at_least(0), "ASO gain k1 (sig^α1 term)", "MODEL.md §8, §9, eq 25").tune(),
+      per_joint("controller.aso.k2", 1.0, at_least(0), "ASO gain k2 (sig^β1 term)", "MODEL.md §8, §9, eq 25").tune(),
+      per_joint("controller.aso.k3", 0.05, at_least(0), "ASO gain k3 (Δτ term)", "MODEL.md §8, §9, eq 25").tune(),
+      two_joint("controller.aso.K1", 0.1, 1.1, at_least(0), "compensator gain K1 (K1 ζ term of τ_a2)", "MODEL.md §5, §9, eq 29").tune(),
+      per_joint("controller.aso.K2", 0.11, at_least(0), "compensator gain K2 (K2 sig^α1(s) term of τ_a2)", "MODEL.md §5, §9, eq 29").tune(),
+      number("controller.aso.alpha1", 0.8, open_interval(0, 1), "ASO power α1 (also the power of τ_a2)", "MODEL.md §8, §9, eq 25, 29").tune(),
+      number("controller.aso.beta1", 1.5, greater(1), "ASO power β1", "MODEL.md §8, §9, eq 25").tune(),
+      number("controller.aso.zeta0", 0.005, greater(0), "radius of the ASO ball ‖ζ‖ ≤ ζ0 where ζ freezes", "MODEL.md §8, §9, eq 25").tune(),
+      per_joint("controller.aso.zeta_init", 0.0, any_finite(), "initial ASO state ζ(0)", "MODEL.md §8")
+          .repeat_of("controller.aso.zeta0").defaults("zeta0 × ones (assumed)").tune(),
+  };
+}
+
+std::vector<S> afnitsmc_group() {
+  return {
+      per_joint("controller.afnitsmc.gamma", 2.0, at_least(0),
+                "AFNITSMC adaptation rate γ of k̂' = γ|s| (the surface reads r1, r2, ω, σ, ε of [controller]; p1 is not used)",
+                "BASELINES.md").defaults("[2, 2] (assumed)").tune(),
+      per_joint("controller.afnitsmc.k0", 0.5, at_least(0), "AFNITSMC initial switching gain k̂(0)", "BASELINES.md")
+          .defaults("[0.5, 0.5] (assumed)").tune(),
+  };
+}
+
+std::vector<S> join(std::initializer_list<std::vector<S>> groups) {
+  std::vector<S> out;
+  for (const auto& g : groups) out.insert(out.end(), g.begin(), g.end());
+  return out;
+}
+
+ControllerInfo family(FnitsmVariant v, std::string doc, std::string source, std::vector<S> params) {
+  ControllerInfo c;
+  c.name = variant_name(v);
+  c.doc = std::move(doc);
+  c.source = std::move(source);
+  c.caps.surface = c.caps.fnitsm = true;
+  c.caps.cffop = v != FnitsmVariant::Afnitsmc;
+  c.caps.network = v == FnitsmVariant::CffopNn || v == FnitsmVariant::CffopNnAso;
+  c.caps.compensator = v == FnitsmVariant::CffopNnAso;
+  c.params = std::move(params);
+  c.make = [v](const ParamValues& p, int joints, const LoopOptions& opts) -> std::unique_ptr<Controller> {
+    CffopParams cp = fnitsm_params(p);
+    cp.variant = v;
+    return make_controller(cp, joints, opts);
+  };
+  return c;
+}
+
+// Every parameter of the family, read from values that may hold only some groups: a group
+// the controller does not read keeps CffopParams' defaults.
+template <typename F>
+void read_if(const ParamValues& p, std::string_view key, F&& f) {
+  if (p.has(key)) f(key);
+}
+
+}  // namespace
+
+CffopParams fnitsm_params(const ParamValues& p) {
+  CffopParams c;
+  auto vec = [&](std::string_view key, VecN& out) { read_if(p, key, [&](std::string_view k) { out = p.vec(k); }); };
+  auto num = [&](std::string_view key, double& out) { read_if(p, key, [&](std::string_view k) { out = p.number(k); }); };
+  vec("controller.p1", c.p1);
+  vec("controller.r1", c.r1); vec("controller.r2", c.r2);
+  num("controller.omega1", c.omega1); num("controller.omega2", c.omega2);
+  num("controller.sigma1", c.sigma1); num("controller.sigma2", c.sigma2);
+  vec("controller.eps1", c.eps1); vec("controller.eps2", c.eps2);
+  if (p.has("controller.approach")) c.approach = p.choice("controller.approach") == "power" ? ApproachLaw::Power : ApproachLaw::Cffop;
+  vec("controller.a3", c.a3); vec("controller.a4", c.a4); vec("controller.eps4", c.eps4);
+  num("controller.alpha4", c.alpha4); num("controller.beta3", c.beta3);
+  if (p.has("controller.xi_form")) c.xi_form = p.choice("controller.xi_form") == "continuous" ? XiForm::Continuous : XiForm::Paper;
+  vec("controller.a1", c.a1); vec("controller.a2", c.a2); num("controller.alpha2", c.alpha2);
+  if (p.has("controller.nn.nodes")) c.nodes = static_cast<int>(p.integer("controller.nn.nodes"));
+  vec("controller.nn.gamma_W", c.gamma_W);
+  num("controller.nn.gamma_c", c.gamma_c); num("controller.nn.gamma_b", c.gamma_b); num("controller.nn.W0", c.W0);
+  num("controller.nn.c_min", c.c_min); num("controller.nn.c_max", c.c_max); num("controller.nn.b0", c.b0);
+  vec("controller.aso.k1", c.k1); vec("controller.aso.k2", c.k2); vec("controller.aso.k3", c.k3);
+  vec("controller.aso.K1", c.K1); vec("controller.aso.K2", c.K2);
+  num("controller.aso.alpha1", c.alpha1); num("controller.aso.beta1", c.beta1); num("controller.aso.zeta0", c.zeta0);
+  vec("controller.aso.zeta_init", c.zeta_init);
+  vec("controller.afnitsmc.gamma", c.af_gamma); vec("controller.afnitsmc.k0", c.af_k0);
+  return c;
+}
+
+bool fnitsm_variant(std::string_view name, FnitsmVariant* v) {
+  for (FnitsmVariant x : {FnitsmVariant::Cffop, FnitsmVariant::CffopNn, FnitsmVariant::CffopNnAso, FnitsmVariant::Afnitsmc})
+    if (name == variant_name(x)) {
+      *v = x;
+      return true;
+    }
+  return false;
+}
+
+ControllerInfo cffop_fnitsmc_controller() {
+  return family(FnitsmVariant::Cffop, "CFFOP-FNITSMC: the FNITSM surface with the CFFOP approach law (eq 48)",
+                "MODEL.md §5, eq 48", join({p1_group(), surface_group(), approach_group()}));
+}
+ControllerInfo cffop_fnitsmc_nn_controller() {
+  return family(FnitsmVariant::CffopNn, "CFFOP-FNITSMC with the ARBFNN compensating F_d (eq 50)", "MODEL.md §5, §7, eq 50",
+                join({p1_group(), surface_group(), approach_group(), network_group()}));
+}
+ControllerInfo cffop_fnitsmc_nn_aso_controller() {
+  return family(FnitsmVariant::CffopNnAso, "CFFOP-FNITSMC with the ARBFNN and the saturation compensator ASO (eq 49)",
+                "MODEL.md §5, §7, §8, eq 49",
+                join({p1_group(), surface_group(), approach_group(), network_group(), compensator_group()}));
+}
+ControllerInfo afnitsmc_controller() {
+  return family(FnitsmVariant::Afnitsmc,
+                "AFNITSMC (Case 1 baseline): the FNITSM surface without p1, τ = M̂(q̈_r + r1Θ1 + r2Θ2 + k̂ sign(s)) + N̂",
+                "BASELINES.md", join({surface_group(), afnitsmc_group()}));
 }
 
 }  // namespace settle::models

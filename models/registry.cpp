@@ -1,0 +1,253 @@
+// settle/models: the component registry (registry.hpp).
+#include "models/registry.hpp"
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace settle::models {
+
+#define SETTLE_CONTROLLER(id) ControllerInfo id##_controller();
+#include "models/controllers/list.hpp"
+#undef SETTLE_CONTROLLER
+
+namespace {
+
+std::string num(double v) {
+  if (v == static_cast<double>(static_cast<long long>(v)) && std::abs(v) < 1e15) return fmt::format("{}", static_cast<long long>(v));
+  return fmt::format("{}", v);
+}
+
+std::string list(const std::vector<double>& v) {
+  std::string out;
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + num(v[i]);
+  return "[" + out + "]";
+}
+
+const char* type_word(ParamSpec::Type t) {
+  switch (t) {
+    case ParamSpec::Type::Number: return "a number";
+    case ParamSpec::Type::Integer: return "an integer";
+    case ParamSpec::Type::Vector: return "a vector";
+    case ParamSpec::Type::Choice: return "a choice";
+  }
+  return "?";
+}
+
+ParamSpec base(std::string key, ParamSpec::Type t, Bound b, std::string doc, std::string source) {
+  ParamSpec s;
+  s.key = std::move(key);
+  s.type = t;
+  s.bound = std::move(b);
+  s.doc = std::move(doc);
+  s.source = std::move(source);
+  return s;
+}
+
+}  // namespace
+
+Bound any_finite() { return {}; }
+Bound greater(double a) {
+  Bound b;
+  b.lo = a;
+  b.lo_open = true;
+  b.text = fmt::format("> {}", a);
+  return b;
+}
+Bound at_least(double a) {
+  Bound b;
+  b.lo = a;
+  b.text = fmt::format(">= {}", a);
+  return b;
+}
+Bound open_interval(double a, double c) {
+  Bound b;
+  b.lo = a;
+  b.hi = c;
+  b.lo_open = b.hi_open = true;
+  b.text = fmt::format("in ({}, {})", a, c);
+  return b;
+}
+Bound greater_than_key(std::string key) {
+  Bound b;
+  b.above_key = std::move(key);
+  return b;
+}
+
+std::string ParamSpec::type_name() const {
+  switch (type) {
+    case Type::Number: return "double";
+    case Type::Integer: return "int";
+    case Type::Choice: return "string";
+    case Type::Vector: return length > 0 ? fmt::format("array[{}]", length) : "array[n]";
+  }
+  return "?";
+}
+
+std::string ParamSpec::default_text() const {
+  if (!def_text.empty()) return def_text;
+  switch (def_kind) {
+    case Default::Required: return "none; required";
+    case Default::RepeatKey: return def_key + " × ones";
+    case Default::Repeat: return list({def.at(0), def.at(0)});
+    case Default::TwoJoint: return list(def) + "; required if n != 2";
+    case Default::Value:
+      if (type == Type::Choice) return "\"" + def_choice + "\"";
+      if (type == Type::Vector) return list(def);
+      return num(def.at(0));
+  }
+  return "?";
+}
+
+std::string ParamSpec::range_doc() const {
+  if (!range_text.empty()) return range_text;
+  if (type == Type::Choice) {
+    std::string out;
+    for (std::size_t i = 0; i < choices.size(); ++i) out += (i ? ", \"" : "\"") + choices[i] + "\"";
+    return out;
+  }
+  if (type == Type::Integer) return fmt::format("{}..{}", num(bound.lo), num(bound.hi));
+  std::string t = bound.text;
+  if (!bound.above_key.empty()) t += (t.empty() ? "> " : ", > ") + bound.above_key;
+  if (type == Type::Vector && !t.empty()) return "each " + t;
+  return t.empty() ? "finite" : t;
+}
+
+ParamSpec number(std::string key, double def, Bound b, std::string doc, std::string source) {
+  ParamSpec s = base(std::move(key), ParamSpec::Type::Number, std::move(b), std::move(doc), std::move(source));
+  s.def = {def};
+  return s;
+}
+ParamSpec integer(std::string key, long def, long lo, long hi, std::string doc, std::string source) {
+  Bound b;
+  b.lo = static_cast<double>(lo);
+  b.hi = static_cast<double>(hi);
+  ParamSpec s = base(std::move(key), ParamSpec::Type::Integer, b, std::move(doc), std::move(source));
+  s.def = {static_cast<double>(def)};
+  return s;
+}
+ParamSpec per_joint(std::string key, double def, Bound b, std::string doc, std::string source) {
+  ParamSpec s = base(std::move(key), ParamSpec::Type::Vector, std::move(b), std::move(doc), std::move(source));
+  s.def_kind = ParamSpec::Default::Repeat;
+  s.def = {def};
+  return s;
+}
+ParamSpec two_joint(std::string key, double a, double c, Bound bound, std::string doc, std::string source) {
+  ParamSpec s = base(std::move(key), ParamSpec::Type::Vector, std::move(bound), std::move(doc), std::move(source));
+  s.def_kind = ParamSpec::Default::TwoJoint;
+  s.def = {a, c};
+  return s;
+}
+ParamSpec fixed(std::string key, std::vector<double> def, Bound b, std::string doc, std::string source) {
+  ParamSpec s = base(std::move(key), ParamSpec::Type::Vector, std::move(b), std::move(doc), std::move(source));
+  s.length = static_cast<int>(def.size());
+  s.def = std::move(def);
+  return s;
+}
+ParamSpec choice(std::string key, std::string def, std::vector<std::string> options, std::string doc,
+                 std::string source) {
+  ParamSpec s = base(std::move(key), ParamSpec::Type::Choice, {}, std::move(doc), std::move(source));
+  s.def_choice = std::move(def);
+  s.choices = std::move(options);
+  return s;
+}
+
+// --- ParamValues -------------------------------------------------------------------------
+const ParamValues::Value& ParamValues::get(std::string_view key, ParamSpec::Type t) const {
+  const auto it = values_.find(key);
+  if (it == values_.end()) throw std::logic_error(fmt::format("parameter {} was not declared", key));
+  if (it->second.type != t)
+    throw std::logic_error(fmt::format("parameter {} is {}, read as {}", key, type_word(it->second.type), type_word(t)));
+  return it->second;
+}
+double ParamValues::number(std::string_view key) const { return get(key, ParamSpec::Type::Number).x; }
+long ParamValues::integer(std::string_view key) const { return get(key, ParamSpec::Type::Integer).i; }
+const VecN& ParamValues::vec(std::string_view key) const { return get(key, ParamSpec::Type::Vector).v; }
+const std::string& ParamValues::choice(std::string_view key) const { return get(key, ParamSpec::Type::Choice).s; }
+void ParamValues::set_number(std::string key, double v) {
+  Value& x = values_[std::move(key)];
+  x.type = ParamSpec::Type::Number;
+  x.x = v;
+}
+void ParamValues::set_integer(std::string key, long v) {
+  Value& x = values_[std::move(key)];
+  x.type = ParamSpec::Type::Integer;
+  x.i = v;
+}
+void ParamValues::set_vec(std::string key, VecN v) {
+  Value& x = values_[std::move(key)];
+  x.type = ParamSpec::Type::Vector;
+  x.v = std::move(v);
+}
+void ParamValues::set_choice(std::string key, std::string v) {
+  Value& x = values_[std::move(key)];
+  x.type = ParamSpec::Type::Choice;
+  x.s = std::move(v);
+}
+
+// --- the registry ------------------------------------------------------------------------
+std::vector<std::string> ControllerInfo::tunable_keys() const {
+  std::vector<std::string> k;
+  for (const auto& p : params)
+    if (p.tunable) k.push_back(p.key);
+  return k;
+}
+
+const std::vector<ControllerInfo>& builtin_controllers() {
+  static const std::vector<ControllerInfo> all = {
+#define SETTLE_CONTROLLER(id) id##_controller(),
+#include "models/controllers/list.hpp"
+#undef SETTLE_CONTROLLER
+  };
+  return all;
+}
+
+const ControllerInfo* find_builtin_controller(std::string_view name) {
+  for (const auto& c : builtin_controllers())
+    if (c.name == name) return &c;
+  return nullptr;
+}
+
+std::vector<const ParamSpec*> builtin_controller_params() {
+  std::vector<const ParamSpec*> out;
+  for (const auto& c : builtin_controllers())
+    for (const auto& p : c.params)
+      if (std::none_of(out.begin(), out.end(), [&](const ParamSpec* q) { return q->key == p.key; })) out.push_back(&p);
+  return out;
+}
+
+void check_plugin_declaration(const ControllerInfo& info) {
+  const bool name_ok = !info.name.empty() && info.name.size() <= 64 &&
+                       std::all_of(info.name.begin(), info.name.end(), [](char c) {
+                         return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_';
+                       });
+  if (!name_ok) throw std::invalid_argument(fmt::format("its name \"{}\" is not 1 to 64 of a-z, 0-9 and _", info.name));
+  if (find_builtin_controller(info.name) || info.name == "plugin")
+    throw std::invalid_argument(fmt::format("its name \"{}\" is a built-in controller.kind", info.name));
+  if (!info.make) throw std::invalid_argument("it declares no factory (ControllerInfo::make)");
+  const std::string prefix = "controller." + info.name + ".";
+  for (const auto& p : info.params) {
+    if (p.key.rfind(prefix, 0) != 0 || p.key.size() == prefix.size() || p.key.find_first_of(" \t\"'") != std::string::npos)
+      throw std::invalid_argument(fmt::format("its parameter \"{}\" is not a key under {}", p.key, prefix));
+    if (p.doc.empty()) throw std::invalid_argument(fmt::format("its parameter {} has no doc line", p.key));
+    if (p.type == ParamSpec::Type::Choice &&
+        std::find(p.choices.begin(), p.choices.end(), p.def_choice) == p.choices.end())
+      throw std::invalid_argument(fmt::format("its parameter {} defaults to \"{}\", not one of its choices", p.key, p.def_choice));
+    if (p.def_kind == ParamSpec::Default::RepeatKey &&
+        std::none_of(info.params.begin(), info.params.end(), [&](const ParamSpec& q) { return q.key == p.def_key; }))
+      throw std::invalid_argument(fmt::format("its parameter {} repeats undeclared {}", p.key, p.def_key));
+  }
+}
+
+std::unique_ptr<Controller> ControllerConfig::make(int joints, const LoopOptions& opts) const {
+  if (!info) throw std::logic_error("no controller chosen");
+  return info->make(params, joints, opts);
+}
+
+const Capabilities& ControllerConfig::caps() const {
+  static const Capabilities none;
+  return info ? info->caps : none;
+}
+
+}  // namespace settle::models

@@ -1,0 +1,176 @@
+// settle/models: the component registry. Every controller is declared once, here or in a
+// plugin: its name, its parameters (type, default, range, unit, doc line, source), what it
+// has (a surface, a network, a compensator) and its factory. The scenario loader, the
+// schema and docs/scenario_keys.md, verify's setup, tune and the reproduction read these
+// declarations; nothing else lists controllers or their keys.
+//
+// A new built-in controller is one file in models/controllers/ (its class and a function
+// `ControllerInfo NAME_controller()`) and one line SETTLE_CONTROLLER(NAME) in
+// models/controllers/list.hpp. A plugin declares the same ControllerInfo from a shared
+// library (SETTLE_PLUGIN, below).
+#pragma once
+
+#include <functional>
+#include <limits>
+#include <map>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "models/closed_loop.hpp"
+#include "models/params.hpp"
+
+namespace settle::models {
+
+// The interval a number (or every element of a vector) must lie in. `text` is how messages
+// and the docs say it ("> 0", "in (0, 1)"; "" = any finite number). `above_key` adds a bound
+// by another parameter of the same component: the value must exceed that key's value
+// (checked once both are read, in declaration order).
+struct Bound {
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_open = false, hi_open = false;
+  std::string text;
+  std::string above_key;
+  bool ok(double v) const { return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi); }
+};
+Bound any_finite();
+Bound greater(double a);             // > a
+Bound at_least(double a);            // >= a
+Bound open_interval(double a, double b);  // in (a, b)
+Bound greater_than_key(std::string key);  // > the value of key
+
+// One parameter as a scenario writes it.
+struct ParamSpec {
+  enum class Type { Number, Integer, Vector, Choice };
+  // How the default is formed. Value: `def` (a vector of fixed length, or a number); Repeat:
+  // def[0] for every joint; TwoJoint: `def` for two joints, required otherwise; RepeatKey:
+  // the value of `def_key` (a number read before) for every joint; Required: none.
+  enum class Default { Value, Repeat, TwoJoint, RepeatKey, Required };
+
+  std::string key;                  // full dotted key, e.g. "controller.a3"
+  Type type = Type::Number;
+  int length = 0;                   // Vector: fixed length; 0 = one entry per joint
+  Default def_kind = Default::Value;
+  std::vector<double> def;
+  std::string def_key;
+  std::string def_choice;           // Choice: the default option
+  std::vector<std::string> choices; // Choice: the options
+  Bound bound;                      // Number, Vector; Integer: lo..hi
+  std::string unit;                 // SI unit of the value ("" = dimensionless or mixed)
+  std::string doc;                  // one line
+  std::string source;               // where it comes from: "MODEL.md §5, eq 48"
+  std::string def_text;             // the default as the docs say it ("" = derived)
+  std::string range_text;           // the range as the docs say it ("" = bound.text)
+  bool tunable = false;             // a gain `settle tune` and the reproduction's gain tables list
+
+  // Chained setters for declarations that read as one line each.
+  ParamSpec& defaults(std::string text) { def_text = std::move(text); return *this; }
+  ParamSpec& range(std::string text) { range_text = std::move(text); return *this; }
+  ParamSpec& in(std::string u) { unit = std::move(u); return *this; }
+  ParamSpec& tune() { tunable = true; return *this; }
+  ParamSpec& repeat_of(std::string key) { def_kind = Default::RepeatKey; def_key = std::move(key); return *this; }
+
+  // The docs' words: "double", "int", "string", "array[n]", "array[3]".
+  std::string type_name() const;
+  // The default and range as the docs and the schema say them.
+  std::string default_text() const;
+  std::string range_doc() const;
+};
+
+ParamSpec number(std::string key, double def, Bound b, std::string doc, std::string source);
+ParamSpec integer(std::string key, long def, long lo, long hi, std::string doc, std::string source);
+ParamSpec per_joint(std::string key, double def, Bound b, std::string doc, std::string source);
+// A per-joint vector whose default is given for two joints only (required for other n).
+ParamSpec two_joint(std::string key, double a, double b, Bound bound, std::string doc, std::string source);
+ParamSpec fixed(std::string key, std::vector<double> def, Bound b, std::string doc, std::string source);
+ParamSpec choice(std::string key, std::string def, std::vector<std::string> options, std::string doc,
+                 std::string source);
+
+// The values of a component's parameters as the loader read them (defaults filled in).
+// Reading a key the component did not declare is a programming error (std::logic_error).
+class ParamValues {
+ public:
+  double number(std::string_view key) const;
+  long integer(std::string_view key) const;
+  const VecN& vec(std::string_view key) const;
+  const std::string& choice(std::string_view key) const;
+  bool has(std::string_view key) const { return values_.find(key) != values_.end(); }
+
+  void set_number(std::string key, double v);
+  void set_integer(std::string key, long v);
+  void set_vec(std::string key, VecN v);
+  void set_choice(std::string key, std::string v);
+
+ private:
+  struct Value {
+    ParamSpec::Type type = ParamSpec::Type::Number;
+    double x = 0.0;
+    long i = 0;
+    VecN v;
+    std::string s;
+  };
+  const Value& get(std::string_view key, ParamSpec::Type t) const;
+  std::map<std::string, Value, std::less<>> values_;
+};
+
+// What a controller has, for the checks that apply to it (verify) and the reports.
+struct Capabilities {
+  bool surface = false;      // a sliding variable s per joint (signal "s", tracked("s")): |s| levels, switching checks
+  bool fnitsm = false;       // the paper's FNITSM surface (eq 22): the paper's parameter conditions apply
+  bool cffop = false;        // the CFFOP approach law (eq 44) unless controller.approach = "power"
+  bool network = false;      // the ARBFNN (eq 14, 20, 37): the network checks
+  bool compensator = false;  // the ASO (eq 25, 29): Theorem 1, the Lyapunov checks
+};
+
+using ControllerFactory =
+    std::function<std::unique_ptr<Controller>(const ParamValues& p, int joints, const LoopOptions& opts)>;
+
+struct ControllerInfo {
+  std::string name;                // controller.kind; a plugin's is reported as "plugin:NAME"
+  std::string doc;                 // one line
+  std::string source;              // "MODEL.md §5, eq 48"
+  Capabilities caps;
+  std::vector<ParamSpec> params;   // the keys it reads, in reading order
+  ControllerFactory make;
+  std::string plugin;              // "" built in; else the library it came from
+  // The name reports and HDF5 files record: NAME, or plugin:NAME.
+  std::string report_name() const { return plugin.empty() ? name : "plugin:" + name; }
+  // Its tunable keys, in declaration order.
+  std::vector<std::string> tunable_keys() const;
+};
+
+// The built-in controllers, in the order of controller.kind's choices.
+const std::vector<ControllerInfo>& builtin_controllers();
+// A built-in controller by name, or nullptr.
+const ControllerInfo* find_builtin_controller(std::string_view name);
+// Every parameter of the built-in controllers, each key once (the first declaration), in
+// order. Two declarations of one key must agree (tests/test_registry.cpp checks it).
+std::vector<const ParamSpec*> builtin_controller_params();
+
+// Checks a plugin's declaration (its name, its keys under controller.NAME., its factory);
+// throws std::invalid_argument with the reason.
+void check_plugin_declaration(const ControllerInfo& info);
+
+// What a controller of the scenario is: its declaration and the values read for it.
+struct ControllerConfig {
+  const ControllerInfo* info = nullptr;  // owned by the registry or a loaded plugin: lives to exit
+  ParamValues params;
+  std::unique_ptr<Controller> make(int joints, const LoopOptions& opts) const;
+  const Capabilities& caps() const;
+  std::string name() const { return info ? info->report_name() : "none"; }
+};
+
+// --- plugins -----------------------------------------------------------------------------
+// A plugin is a shared library built against the installed settle package (examples/) with
+// exactly one SETTLE_PLUGIN(function) line, `function` returning its ControllerInfo. The ABI
+// version changes whenever ControllerInfo, ParamSpec, ParamValues, Controller or LoopContext
+// change; a library built for another version is refused when it is loaded.
+constexpr int kPluginAbi = 1;
+
+}  // namespace settle::models
+
+#define SETTLE_PLUGIN(declare_fn)                                                              \
+  extern "C" int settle_plugin_abi() { return ::settle::models::kPluginAbi; }                 \
+  extern "C" void settle_plugin_declare(::settle::models::ControllerInfo* out) { *out = declare_fn(); }

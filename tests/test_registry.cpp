@@ -1,0 +1,184 @@
+// The component registry (models/registry.hpp) against everything that reads it: the
+// scenario schema, docs/scenario_keys.md, verify/report.schema.json, the loader and tune.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "data/scenario.hpp"
+#include "models/controllers/fnitsm.hpp"
+#include "models/registry.hpp"
+
+namespace {
+
+using namespace settle;
+
+std::string source(const std::string& rel) { return std::string(SETTLE_SOURCE_DIR) + "/" + rel; }
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The cells of every table row of docs/scenario_keys.md, by key.
+std::map<std::string, std::vector<std::string>> doc_rows() {
+  std::map<std::string, std::vector<std::string>> rows;
+  std::istringstream in(slurp(source("docs/scenario_keys.md")));
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("| `", 0) != 0) continue;
+    std::vector<std::string> cells;
+    std::string cell;
+    for (std::size_t i = 1; i < line.size(); ++i) {
+      if (line[i] == '\\' && i + 1 < line.size() && line[i + 1] == '|') { cell += '|'; ++i; continue; }
+      if (line[i] == '|') {
+        const auto b = cell.find_first_not_of(' '), e = cell.find_last_not_of(' ');
+        cells.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
+        cell.clear();
+        continue;
+      }
+      cell += line[i];
+    }
+    const std::string key = cells.at(0).substr(1, cells.at(0).size() - 2);
+    rows[key] = cells;
+  }
+  return rows;
+}
+
+TEST(Registry, EverySchemaRowAgreesWithTheDocsAndBack) {
+  const auto docs = doc_rows();
+  std::set<std::string> schema;
+  for (const auto& r : data::schema_rows()) {
+    schema.insert(r.key);
+    const auto it = docs.find(r.key);
+    if (it == docs.end() || it->second.size() < 6) {
+      ADD_FAILURE() << r.key << " is not documented in docs/scenario_keys.md (a row | `key` | type | default | range | meaning | spec |)";
+      continue;
+    }
+    const auto& c = it->second;
+    EXPECT_EQ(c[1], r.type) << r.key << ": type";
+    EXPECT_EQ(c[2], r.def) << r.key << ": default";
+    EXPECT_EQ(c[3], r.range.empty() ? "-" : r.range) << r.key << ": range";
+    EXPECT_EQ(c[5], r.section) << r.key << ": spec";
+  }
+  for (const auto& [key, cells] : docs) EXPECT_TRUE(schema.count(key)) << key << " is documented but not in the schema";
+}
+
+TEST(Registry, ControllerKindsAreTheRegistryAndTheReportSchemaAgrees) {
+  std::vector<std::string> names;
+  for (const auto& c : models::builtin_controllers()) names.push_back(c.name);
+  ASSERT_FALSE(names.empty());
+  // The loader's choices: every built-in name, then "plugin".
+  const data::KeyDoc* kind = nullptr;
+  const auto rows = data::schema_rows();
+  for (const auto& r : rows)
+    if (r.key == "controller.kind") kind = &r;
+  ASSERT_NE(kind, nullptr);
+  std::string want;
+  for (const auto& n : names) want += (want.empty() ? "\"" : ", \"") + n + "\"";
+  EXPECT_EQ(kind->range, want + ", \"plugin\"");
+  // Every name parses, and the report schema's enum is the registry plus approach_law.
+  for (const auto& n : names)
+    EXPECT_EQ(data::parse_scenario("[controller]\nkind = \"" + n + "\"\n", "x.toml").controller.name(), n);
+  const auto schema = nlohmann::json::parse(slurp(source("verify/report.schema.json")));
+  const auto& ctl = schema["properties"]["input"]["properties"]["controller"];
+  std::vector<std::string> listed = ctl["anyOf"][0]["enum"].get<std::vector<std::string>>();
+  std::vector<std::string> expect = names;
+  expect.push_back("approach_law");
+  EXPECT_EQ(listed, expect);
+  EXPECT_TRUE(std::regex_match("plugin:pd_gravity", std::regex(ctl["anyOf"][1]["pattern"].get<std::string>())));
+}
+
+TEST(Registry, SharedKeysAreDeclaredAlikeEverywhere) {
+  // A key several controllers read (the FNITSM surface) is one declaration: every copy agrees.
+  std::map<std::string, const models::ParamSpec*> first;
+  for (const auto& c : models::builtin_controllers())
+    for (const auto& p : c.params) {
+      auto [it, inserted] = first.emplace(p.key, &p);
+      if (inserted) continue;
+      const models::ParamSpec& q = *it->second;
+      EXPECT_EQ(p.doc, q.doc) << c.name << " " << p.key;
+      EXPECT_EQ(p.default_text(), q.default_text()) << c.name << " " << p.key;
+      EXPECT_EQ(p.range_doc(), q.range_doc()) << c.name << " " << p.key;
+      EXPECT_EQ(p.def, q.def) << c.name << " " << p.key;
+      EXPECT_EQ(p.tunable, q.tunable) << c.name << " " << p.key;
+    }
+}
+
+TEST(Registry, CapabilitiesMatchWhatTheControllerDeclares) {
+  // caps.surface means the controller declares the signal "s"; network its weights; compensator zeta.
+  for (const auto& c : models::builtin_controllers()) {
+    data::Scenario sc = data::parse_scenario("[controller]\nkind = \"" + c.name + "\"\n", "x.toml");
+    models::LoopOptions lo;
+    auto ctl = sc.controller.make(2, lo);
+    models::Layout st, sg;
+    models::RootTable roots;
+    ctl->declare(st, sg, roots);
+    EXPECT_EQ(sg.find("s") != nullptr, c.caps.surface) << c.name;
+    EXPECT_EQ(st.find("W_hat") != nullptr, c.caps.network) << c.name;
+    EXPECT_EQ(st.find("zeta") != nullptr, c.caps.compensator) << c.name;
+    EXPECT_EQ(ctl->name(), c.name);
+  }
+}
+
+TEST(Registry, TunableKeysAreSchemaKeysOfTheirController) {
+  std::set<std::string> schema;
+  for (const auto& r : data::schema_rows()) schema.insert(r.key);
+  for (const auto& c : models::builtin_controllers()) {
+    std::set<std::string> own;
+    for (const auto& p : c.params) own.insert(p.key);
+    for (const auto& k : c.tunable_keys()) {
+      EXPECT_TRUE(schema.count(k)) << c.name << " " << k;
+      EXPECT_TRUE(own.count(k)) << c.name << " " << k;
+    }
+  }
+  // The paper's case-2 gains of Table 1 are among CFFOP-FNITSMC-NN-ASO's tunable keys.
+  const auto k = models::find_builtin_controller("cffop_fnitsmc_nn_aso")->tunable_keys();
+  for (const char* key : {"controller.p1", "controller.r1", "controller.a3", "controller.aso.K1"})
+    EXPECT_NE(std::find(k.begin(), k.end(), key), k.end()) << key;
+}
+
+TEST(Registry, TypedParametersComeFromTheDeclaredValues) {
+  const data::Scenario sc = data::parse_scenario(
+      "[controller]\nkind = \"cffop_fnitsmc_nn_aso\"\np1 = [8, 6]\napproach = \"power\"\n"
+      "[controller.nn]\nnodes = 7\n[controller.aso]\nzeta0 = 0.02\n",
+      "x.toml");
+  const models::CffopParams c = models::fnitsm_params(sc.controller.params);
+  EXPECT_EQ(c.p1[0], 8.0);
+  EXPECT_EQ(c.p1[1], 6.0);
+  EXPECT_EQ(c.approach, models::ApproachLaw::Power);
+  EXPECT_EQ(c.nodes, 7);
+  EXPECT_EQ(c.zeta_init[1], 0.02);  // zeta0 × ones
+  EXPECT_EQ(c.gamma_W[0], 100.0);
+  EXPECT_THROW(sc.controller.params.number("controller.p1"), std::logic_error);    // a vector, not a number
+  EXPECT_THROW(sc.controller.params.number("controller.nope"), std::logic_error);  // not declared
+}
+
+TEST(Registry, PluginDeclarationsAreChecked) {
+  models::ControllerInfo c;
+  c.name = "pd";
+  c.make = [](const models::ParamValues&, int, const models::LoopOptions&) { return std::unique_ptr<models::Controller>(); };
+  c.params = {models::per_joint("controller.pd.kp", 1.0, models::at_least(0), "gain", "-")};
+  EXPECT_NO_THROW(models::check_plugin_declaration(c));
+  auto bad = c;
+  bad.name = "cffop_fnitsmc";
+  EXPECT_THROW(models::check_plugin_declaration(bad), std::invalid_argument);
+  bad = c;
+  bad.name = "PD-1";
+  EXPECT_THROW(models::check_plugin_declaration(bad), std::invalid_argument);
+  bad = c;
+  bad.params[0].key = "controller.a3";  // a built-in key
+  EXPECT_THROW(models::check_plugin_declaration(bad), std::invalid_argument);
+  bad = c;
+  bad.make = nullptr;
+  EXPECT_THROW(models::check_plugin_declaration(bad), std::invalid_argument);
+}
+
+}  // namespace
