@@ -8,6 +8,13 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O2")
+# The libraries go into controller plugins and the Python module (shared objects) as well as
+# the executable: position-independent, without interposition so calls inside a library stay
+# direct.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+add_compile_options(-fno-semantic-interposition)
+include(GNUInstallDirs)
+set(SETTLE_INCLUDE_INSTALL ${CMAKE_INSTALL_INCLUDEDIR})
 
 option(SETTLE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SETTLE_BUILD_BENCH "Build the Google Benchmark suite" ON)
@@ -57,7 +64,7 @@ add_library(settle_solver STATIC
   solver/cvodes_driver.cpp
   solver/arkode_driver.cpp
   solver/fixed_step.cpp)
-target_include_directories(settle_solver PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(settle_solver PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<INSTALL_INTERFACE:${SETTLE_INCLUDE_INSTALL}/settle>)
 target_link_libraries(settle_solver PUBLIC
   SUNDIALS::cvodes_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
   SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
@@ -73,7 +80,7 @@ add_library(settle_models STATIC
   models/closed_loop.cpp
   models/approach_law.cpp
   ${SETTLE_CONTROLLERS})
-target_include_directories(settle_models PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(settle_models PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<INSTALL_INTERFACE:${SETTLE_INCLUDE_INSTALL}/settle>)
 target_link_libraries(settle_models PUBLIC settle_solver Eigen3::Eigen fmt::fmt)
 
 # data/: scenario schema, loader and validator, HDF5 writer and reader.
@@ -86,15 +93,15 @@ add_library(settle_data STATIC
   data/run.cpp
   ${SETTLE_REV_CPP})
 add_dependencies(settle_data settle_git_revision)
-target_include_directories(settle_data PUBLIC ${CMAKE_SOURCE_DIR} ${HDF5_C_INCLUDE_DIRS})
-target_link_libraries(settle_data PUBLIC settle_models tomlplusplus::tomlplusplus fmt::fmt ${HDF5_C_LIBRARIES} ${CMAKE_DL_LIBS})
+target_include_directories(settle_data PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<INSTALL_INTERFACE:${SETTLE_INCLUDE_INSTALL}/settle>)
+target_link_libraries(settle_data PUBLIC settle_models tomlplusplus::tomlplusplus fmt::fmt HDF5::HDF5 ${CMAKE_DL_LIBS})
 
 # verify/: the design-claim checks and their reports (settle verify).
 add_library(settle_verify STATIC
   verify/verify.cpp
   verify/view.cpp
   verify/report.cpp)
-target_include_directories(settle_verify PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(settle_verify PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<INSTALL_INTERFACE:${SETTLE_INCLUDE_INSTALL}/settle>)
 target_link_libraries(settle_verify PUBLIC settle_data nlohmann_json::nlohmann_json Threads::Threads)
 
 # tuning/: gain auto-tuning over the simulations (settle tune): NLopt and Ceres.
@@ -103,7 +110,7 @@ add_library(settle_tuning STATIC
   tuning/evaluate.cpp
   tuning/optimize.cpp
   tuning/history.cpp)
-target_include_directories(settle_tuning PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(settle_tuning PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<INSTALL_INTERFACE:${SETTLE_INCLUDE_INSTALL}/settle>)
 target_link_libraries(settle_tuning PUBLIC settle_verify Ceres::ceres NLopt::nlopt Threads::Threads)
 
 if(SETTLE_FUZZ)
@@ -112,8 +119,42 @@ endif()
 
 add_executable(settle app/main.cpp app/verify_cmd.cpp app/process.cpp app/reproduce_cmd.cpp app/tune_cmd.cpp)
 target_link_libraries(settle PRIVATE settle_tuning settle_verify CLI11::CLI11 fmt::fmt)
-# Where settle finds its figure script (tools/plot_run.py); SETTLE_PLOT_SCRIPT overrides it.
-target_compile_definitions(settle PRIVATE SETTLE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# Where settle finds its shipped files (tools/, data/scenarios/, data/tuning/): installed, the
+# share/settle beside its bin/; in the build tree (the executable in CMAKE_BINARY_DIR), the
+# source tree (app/process.cpp).
+target_compile_definitions(settle PRIVATE SETTLE_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SETTLE_BUILD_DIR="${CMAKE_BINARY_DIR}"
+                                          SETTLE_DATA_INSTALL="${CMAKE_INSTALL_DATADIR}/settle")
+
+# ---------------------------------------------------------------------------------------
+# Install: the executable, the libraries with their headers and a CMake package
+# (find_package(settle CONFIG) gives settle::solver, ::models, ::data, ::verify, ::tuning),
+# the figure scripts, the shipped scenarios and tuning files, and the docs.
+foreach(lib solver models data verify tuning)
+  set_target_properties(settle_${lib} PROPERTIES EXPORT_NAME ${lib})
+endforeach()
+install(TARGETS settle RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS settle_solver settle_models settle_data settle_verify settle_tuning EXPORT settleTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+foreach(dir solver models models/controllers data verify tuning)
+  file(GLOB headers ${CMAKE_SOURCE_DIR}/${dir}/*.hpp)
+  install(FILES ${headers} DESTINATION ${SETTLE_INCLUDE_INSTALL}/settle/${dir})
+endforeach()
+install(FILES models/controllers/list.hpp DESTINATION ${SETTLE_INCLUDE_INSTALL}/settle/models/controllers)
+file(GLOB SETTLE_TOOLS ${CMAKE_SOURCE_DIR}/tools/*.py ${CMAKE_SOURCE_DIR}/tools/*.sh)
+install(PROGRAMS ${SETTLE_TOOLS} DESTINATION ${CMAKE_INSTALL_DATADIR}/settle/tools)
+install(DIRECTORY data/scenarios data/tuning DESTINATION ${CMAKE_INSTALL_DATADIR}/settle/data)
+install(FILES verify/report.schema.json DESTINATION ${CMAKE_INSTALL_DATADIR}/settle/verify)
+install(DIRECTORY examples DESTINATION ${CMAKE_INSTALL_DATADIR}/settle)
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+include(CMakePackageConfigHelpers)
+install(EXPORT settleTargets NAMESPACE settle:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/settle)
+configure_package_config_file(cmake/settleConfig.cmake.in ${CMAKE_BINARY_DIR}/settleConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/settle)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/settleConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/settleConfig.cmake ${CMAKE_BINARY_DIR}/settleConfigVersion.cmake
+              cmake/settle_plugin.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/settle)
+include(cmake/settle_plugin.cmake)
 
 if(SETTLE_BUILD_TESTS)
   enable_testing()

@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
   const std::string plugin_help =
       "allow this controller plugin library to be loaded (a scenario's controller.plugin); repeatable. "
       "Plugins in a directory of SETTLE_PLUGIN_PATH are allowed too (docs/plugins.md)";
-  sim->add_option("--plugin", plugins, plugin_help)->check(CLI::ExistingFile);
+  sim->add_option("--plugin", plugins, plugin_help)->check(CLI::ExistingFile)->allow_extra_args(false);
   sim->add_option("--set", sets,
                   "override any scenario key, value in TOML syntax: --set controller.a3=[20,20] "
                   "(the flags above win over a --set of the same key)");
@@ -151,7 +151,7 @@ int main(int argc, char** argv) {
   ver->add_option("--set", va.overrides, "override a scenario key, as for simulate (scenarios only)");
   ver->add_flag("!--no-figures", va.figures, "do not render figures");
   ver->add_flag("-q,--quiet", va.quiet, "no progress lines");
-  ver->add_option("--plugin", plugins, plugin_help + " (for a run file, only --plugin counts)")->check(CLI::ExistingFile);
+  ver->add_option("--plugin", plugins, plugin_help + " (for a run file, only --plugin counts)")->check(CLI::ExistingFile)->allow_extra_args(false);
 
   auto* rep = app.add_subcommand(
       "reproduce", "Rerun the paper's experiments (Figures 3-16), verify every run, write figures, tables and index.html");
@@ -173,7 +173,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000));
   tun->add_flag("!--no-figures", ta.figures, "do not render the plot");
   tun->add_flag("-q,--quiet", ta.quiet, "no progress lines");
-  tun->add_option("--plugin", plugins, plugin_help)->check(CLI::ExistingFile);
+  tun->add_option("--plugin", plugins, plugin_help)->check(CLI::ExistingFile)->allow_extra_args(false);
 
   try {
     app.parse(argc, argv);
@@ -198,6 +198,12 @@ int main(int argc, char** argv) {
     return settle::app::run_tune(ta);
   }
   if (*rep) {
+    try {
+      settle::app::shipped_dir();  // the scenarios and scripts it reads, found once, before any thread
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "settle: {}\n", e.what());
+      return 1;
+    }
     install_signal_handlers();
     return settle::app::run_reproduce(ra);
   }

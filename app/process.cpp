@@ -4,9 +4,12 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <fmt/core.h>
+
 #include <cerrno>
 #include <cstdlib>
 #include <filesystem>
+#include <stdexcept>
 
 namespace settle::app {
 
@@ -63,8 +66,29 @@ std::string python3() {
   return env_or("SETTLE_PYTHON3", std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3");
 }
 
+std::string shipped_dir() {
+  namespace fs = std::filesystem;
+  static const std::string dir = []() -> std::string {
+    if (const char* v = std::getenv("SETTLE_DATA_DIR"); v && *v) return v;
+    std::error_code ec;
+    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) {
+      // Installed: PREFIX/bin/settle beside PREFIX/share/settle.
+      const fs::path share = exe.parent_path().parent_path() / SETTLE_DATA_INSTALL;
+      if (fs::is_directory(share / "data" / "scenarios", ec)) return share.string();
+      // The build tree's executable reads the source tree (and only that executable does).
+      if (fs::equivalent(exe.parent_path(), SETTLE_BUILD_DIR, ec)) return SETTLE_SOURCE_DIR;
+    }
+    throw std::runtime_error(fmt::format("cannot find settle's shipped files (looked for {} beside {}; install settle with "
+                                         "cmake --install, or set SETTLE_DATA_DIR)",
+                                         SETTLE_DATA_INSTALL, ec ? "the executable" : exe.parent_path().string()));
+  }();
+  return dir;
+}
+
 std::string tool_script(const char* env_name, const std::string& file) {
-  return env_or(env_name, std::string(SETTLE_SOURCE_DIR) + "/tools/" + file);
+  if (const char* v = std::getenv(env_name); v && *v) return v;
+  return shipped_dir() + "/tools/" + file;
 }
 
 std::vector<std::string> written_figures(const std::string& out) {

@@ -14,7 +14,11 @@ int run_capture(const std::vector<std::string>& argv, std::string* out);
 // where python3-h5py and python3-matplotlib install), else python3 on the PATH.
 std::string python3();
 
-// A script of tools/: $<env_name> when set, else SETTLE_SOURCE_DIR/tools/<file>.
+// The directory of settle's shipped files (tools/, data/scenarios/, data/tuning/):
+// $SETTLE_DATA_DIR, else the installed PREFIX/share/settle beside the executable's bin/, else
+// (the executable of the build tree) the source tree. Throws std::runtime_error when none is.
+std::string shipped_dir();
+// A script of tools/: $<env_name> when set, else shipped_dir()/tools/<file>.
 std::string tool_script(const char* env_name, const std::string& file);
 
 // The figures a plot script reported: every "wrote PATH.png" line of its output whose

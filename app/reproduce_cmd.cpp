@@ -53,7 +53,7 @@ const char* kLaws[] = {"cffop", "exponential", "power_rate", "fast_power", "doub
 const char* kModes[] = {"continuous", "sampled", "rk4"};
 
 std::string scenario_path(const std::string& file) {
-  return std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/" + file;
+  return shipped_dir() + "/data/scenarios/" + file;
 }
 
 std::vector<Experiment> experiments(bool quick) {

@@ -523,7 +523,8 @@ class Loader {
       for (auto&& [ck, cv] : *t) collect_unknown(cv, ck, path + "." + std::string(ck.str()), out);
       return;
     }
-    out.push_back({path, k.source()});
+    // A key an override inserted has no source of its own: its value carries the tag.
+    out.push_back({path, k.source().path ? k.source() : v.source()});
   }
 
   void check_structure(const toml::table& t, const std::string& prefix, std::vector<Unknown>& out) const {

@@ -171,6 +171,8 @@ constexpr int kPluginAbi = 1;
 
 }  // namespace settle::models
 
-#define SETTLE_PLUGIN(declare_fn)                                                              \
-  extern "C" int settle_plugin_abi() { return ::settle::models::kPluginAbi; }                 \
-  extern "C" void settle_plugin_declare(::settle::models::ControllerInfo* out) { *out = declare_fn(); }
+#define SETTLE_PLUGIN(declare_fn)                                                                     \
+  extern "C" __attribute__((visibility("default"))) int settle_plugin_abi() { return ::settle::models::kPluginAbi; } \
+  extern "C" __attribute__((visibility("default"))) void settle_plugin_declare(::settle::models::ControllerInfo* out) { \
+    *out = declare_fn();                                                                               \
+  }

@@ -22,3 +22,21 @@ settle_test(test_bad_input SOURCES test_bad_input.cpp LIBS settle_data)
 settle_test(test_sliding SOURCES test_sliding.cpp LIBS settle_data)
 settle_test(test_verify SOURCES test_verify.cpp test_reproduce.cpp LIBS nlohmann_json::nlohmann_json settle_solver)
 settle_test(test_tuning SOURCES test_tuning.cpp LIBS settle_tuning)
+
+# Controller plugins: the example of examples/computed_torque, built here as it would be
+# against the installed package, and plugins that fail in each documented way.
+settle_add_plugin(computed_torque ${CMAKE_SOURCE_DIR}/examples/computed_torque/computed_torque.cpp)
+set(SETTLE_BAD_PLUGINS "")
+foreach(bad ABI NOT_A_PLUGIN DECLARE_THROWS NAME FACTORY_THROWS COMMAND_THROWS)
+  string(TOLOWER ${bad} low)
+  settle_add_plugin(bad_${low} plugins/bad_plugins.cpp)
+  target_compile_definitions(bad_${low} PRIVATE BAD_${bad})
+  list(APPEND SETTLE_BAD_PLUGINS bad_${low})
+endforeach()
+settle_test(test_plugin SOURCES test_plugin.cpp LIBS settle_data)
+add_dependencies(test_plugin computed_torque ${SETTLE_BAD_PLUGINS})
+target_compile_definitions(test_plugin PRIVATE SETTLE_PLUGIN_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+
+# The installed package, used with the source and build trees out of reach (tools/test_install.sh).
+add_test(NAME install.PrefixRunsWithoutTheSourceTree COMMAND ${CMAKE_SOURCE_DIR}/tools/test_install.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(install.PrefixRunsWithoutTheSourceTree PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)

@@ -83,6 +83,14 @@ TEST(Reproduce, QuickWritesACompleteIndexWhoseLinksResolve) {
     EXPECT_TRUE(fs::is_regular_file(out / e["run"].get<std::string>())) << e["id"];
     EXPECT_TRUE(fs::is_regular_file(out / e["id"].get<std::string>() / "report.json")) << e["id"];
   }
+  // Every report is valid against the project's own schema (the schema's controller and
+  // method lists once drifted from the registry's, and 6 of the 27 failed).
+  std::string reports;
+  for (const auto& e : man["experiments"]) reports += " " + (out / e["id"].get<std::string>() / "report.json").string();
+  const auto valid = sh("for f in" + reports + "; do " + std::string(SETTLE_PYTHON3) + " " + SETTLE_SOURCE_DIR +
+                        "/tests/validate_report.py " + SETTLE_SOURCE_DIR + "/verify/report.schema.json $f | grep -v '^valid$' "
+                        "| sed \"s|^|$f: |\"; done");
+  EXPECT_EQ(valid.text, "") << valid.text;
   // The tables: Markdown and CSV, one row per experiment of their group.
   EXPECT_EQ(lines(slurp(out / "tables" / "case1_indices.csv")), 1u + 9u);
   EXPECT_EQ(lines(slurp(out / "tables" / "case2_indices.csv")), 1u + 6u);
