@@ -117,6 +117,19 @@ if(SETTLE_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
+# python/: the module `settle` for Debian's python3 (pybind11; docs/python.md).
+option(SETTLE_BUILD_PYTHON "Build the Python module (pybind11)" ON)
+if(SETTLE_BUILD_PYTHON)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the python3 the module is built for (Debian's)")
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(settle_python python/settle_module.cpp)
+  set_target_properties(settle_python PROPERTIES OUTPUT_NAME settle LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+  target_link_libraries(settle_python PRIVATE settle_verify)
+  install(TARGETS settle_python LIBRARY DESTINATION lib/python3/dist-packages)
+endif()
+
 add_executable(settle app/main.cpp app/verify_cmd.cpp app/process.cpp app/reproduce_cmd.cpp app/tune_cmd.cpp)
 target_link_libraries(settle PRIVATE settle_tuning settle_verify CLI11::CLI11 fmt::fmt)
 # Where settle finds its shipped files (tools/, data/scenarios/, data/tuning/): installed, the

@@ -40,3 +40,12 @@ target_compile_definitions(test_plugin PRIVATE SETTLE_PLUGIN_DIR="${CMAKE_CURREN
 # The installed package, used with the source and build trees out of reach (tools/test_install.sh).
 add_test(NAME install.PrefixRunsWithoutTheSourceTree COMMAND ${CMAKE_SOURCE_DIR}/tools/test_install.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(install.PrefixRunsWithoutTheSourceTree PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+
+# The Python module under Debian's python3, and the notebook-style example that plots a run.
+if(SETTLE_BUILD_PYTHON)
+  add_test(NAME python.Module COMMAND ${SETTLE_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/test_python.py ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  add_test(NAME python.NotebookExamplePlotsARun
+           COMMAND ${SETTLE_PYTHON3} ${CMAKE_SOURCE_DIR}/examples/python/notebook.py ${CMAKE_CURRENT_BINARY_DIR}/notebook.png)
+  set_tests_properties(python.Module python.NotebookExamplePlotsARun PROPERTIES
+                       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MPLBACKEND=Agg" TIMEOUT 300)
+endif()

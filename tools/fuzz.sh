@@ -13,7 +13,7 @@ cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 target="${2:-fuzz_scenario}"
 tools/setup.sh
-CXX=clang++ CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSETTLE_FUZZ=ON \
+CXX=clang++ CC=clang cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSETTLE_FUZZ=ON -DSETTLE_BUILD_PYTHON=OFF \
   -DSETTLE_BUILD_TESTS=OFF -DSETTLE_BUILD_BENCH=OFF > build-fuzz.log 2>&1 || { cat build-fuzz.log; exit 1; }
 cmake --build build-fuzz -j2 --target "$target" >> build-fuzz.log 2>&1 || { tail -50 build-fuzz.log; exit 1; }
 case "$target" in

@@ -3,7 +3,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup.sh
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DSETTLE_SANITIZE=ON -DSETTLE_BUILD_BENCH=OFF > build-asan.log 2>&1 \
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DSETTLE_SANITIZE=ON -DSETTLE_BUILD_BENCH=OFF -DSETTLE_BUILD_PYTHON=OFF > build-asan.log 2>&1 \
   || { cat build-asan.log; exit 1; }
 cmake --build build-asan -j2 >> build-asan.log 2>&1 || { tail -50 build-asan.log; exit 1; }
 cd build-asan

@@ -28,6 +28,18 @@ run verify --plugin ./libcomputed_torque.so ct.h5 -q --report-dir rep > verify.t
 run tune --plugin ./libcomputed_torque.so computed_torque_tune.toml -o ct_tune.h5 -q --no-figures > tune.txt
 test -s ct_tune.best.toml
 run reproduce --quick -q --out repro > reproduce.txt
+# The Python module from the prefix, with the example plugin and the notebook-style example.
+env -i HOME="$tmp" PATH=/usr/bin:/bin PYTHONPATH="$prefix/lib/python3/dist-packages" MPLBACKEND=Agg /usr/bin/python3 - \
+  "$prefix" "$tmp/work/libcomputed_torque.so" <<'PY'
+import sys, settle
+prefix, lib = sys.argv[1], sys.argv[2]
+assert settle.__file__.startswith(prefix), settle.__file__
+r = settle.simulate("computed_torque.toml", t_final=0.5, plugins=[lib])
+assert r["summary"]["ok"] and r["scenario"]["controller"] == "plugin:computed_torque", r["summary"]
+PY
+env -i HOME="$tmp" PATH=/usr/bin:/bin PYTHONPATH="$prefix/lib/python3/dist-packages" MPLBACKEND=Agg \
+  /usr/bin/python3 "$share/examples/python/notebook.py" notebook.png > /dev/null
+test -s notebook.png
 # Without its share/ beside it, the executable says so in one line instead of reading a source tree.
 mkdir -p "$tmp/lonely/bin" && cp "$prefix/bin/settle" "$tmp/lonely/bin/"
 if env -i PATH=/usr/bin:/bin "$tmp/lonely/bin/settle" reproduce --quick -q --out lonely > lonely.txt 2>&1; then
