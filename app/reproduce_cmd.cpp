@@ -49,7 +49,7 @@ struct Experiment {
   std::string mode;        // continuous, sampled, rk4
 };
 
-const char* kLaws[] = {"cffop", "exponential", "power_rate", "fast_power", "double_power", "super_twisting"};
+const std::vector<std::string>& kLaws = settle::models::kReachingLaws;
 const char* kModes[] = {"continuous", "sampled", "rk4"};
 
 std::string scenario_path(const std::string& file) {
@@ -59,7 +59,7 @@ std::string scenario_path(const std::string& file) {
 std::vector<Experiment> experiments(bool quick) {
   std::vector<Experiment> out;
   for (const char* fig : {"fig3", "fig4"}) {
-    for (const char* law : kLaws) {
+    for (const std::string& law : kLaws) {
       out.push_back({fmt::format("approach/{}/{}", fig, law), fig, law,
                      fmt::format("approach_{}.toml", fig),
                      {fmt::format("approach.law=\"{}\"", law)}, "continuous"});
@@ -413,7 +413,7 @@ std::vector<Verdict> verdicts(const std::vector<Outcome>& all, bool quick) {
   std::vector<Verdict> out;
   auto law_values = [&](const char* fig, double Outcome::*field) {
     std::vector<std::pair<std::string, double>> v;
-    for (const char* law : kLaws)
+    for (const std::string& law : kLaws)
       if (const auto* o = find(all, fig, law)) v.emplace_back(law, o->*field);
     return v;
   };

@@ -77,7 +77,7 @@ const std::vector<KeyInfo>& schema() {
       {"scenario.name", "string", "file name without extension", "", "scenario name, used in reports and output files", "-"},
       {"scenario.description", "string", "\"\"", "", "free-text description", "-"},
       // plant
-      {"plant.model", "string", "\"two_link\"", "\"two_link\", \"approach_law\"", "plant model: the two-link arm, or the scalar approach-law system s' = sat(−ρ1 s − ρ2 Ξ(s)) of the [approach] table (then no other plant, reference, disturbance or controller key may be given)", "MODEL.md §1, §11, §12"},
+      {"plant.model", "string", "\"two_link\"", quoted_list(kModels), "plant model: the two-link arm, or the scalar approach-law system s' = sat(−ρ1 s − ρ2 Ξ(s)) of the [approach] table (then no other plant, reference, disturbance or controller key may be given)", "MODEL.md §1, §11, §12"},
       {"plant.joints", "int", "2", "1..8; two_link requires 2", "number of joints n (length of every per-joint array)", "MODEL.md §1"},
       {"plant.g", "double", "9.8", "> 0", "gravity [m/s^2]; sets both the nominal and the true g", "MODEL.md §1"},
       {"plant.nominal.m1", "double", "0.5", "> 0", "nominal mass of link 1 m̂1 [kg] (controllers)", "MODEL.md §1"},
@@ -121,8 +121,8 @@ const std::vector<KeyInfo>& schema() {
       {"controller.kind", "string", "\"cffop_fnitsmc\"", quoted_list(controller_kinds()), "controller variant (eq 48 / 50 / 49), or a Case 1 baseline: AFNITSMC (the FNITSM surface without p1, τ = M̂(q̈_r + r1Θ1 + r2Θ2 + k̂ sign(s)) + N̂) or ANFTSMC (BASELINES.md), or a plugin (controller.plugin)", "MODEL.md §5, BASELINES.md"},
       {"controller.plugin", "string", "\"\"", "a shared library, relative to the scenario", "the plugin library of controller.kind = \"plugin\" (loaded only with the user's consent: settle --plugin LIB, or its directory in SETTLE_PLUGIN_PATH; docs/plugins.md)", "docs/plugins.md"},
       // approach-law system (plant.model = "approach_law")
-      {"approach.law", "string", "\"cffop\"", "\"cffop\", \"exponential\", \"power_rate\", \"fast_power\", \"double_power\", \"super_twisting\"", "reaching law u(s): CFFOP −ρ1 s − ρ2 Ξ(s); exponential −ρ1 s − ρ2 sign(s); power-rate −ρ2 sig^β(s); fast power −ρ1 s − ρ2 sig^β(s); double power −ρ1 sig^α(s) − ρ2 sig^β(s); super-twisting −k1 sig^{1/2}(s) + v, v' = −k2 sign(s)", "MODEL.md §12, eq 44"},
-      {"approach.disturbance", "string", "\"none\"", "\"none\", \"figure4\"", "Δ(t) added to s': none (Figure 3) or 5 sin t + 0.5 sin(200πt) (Figure 4)", "MODEL.md §12"},
+      {"approach.law", "string", "\"cffop\"", quoted_list(models::kReachingLaws), "reaching law u(s): CFFOP −ρ1 s − ρ2 Ξ(s); exponential −ρ1 s − ρ2 sign(s); power-rate −ρ2 sig^β(s); fast power −ρ1 s − ρ2 sig^β(s); double power −ρ1 sig^α(s) − ρ2 sig^β(s); super-twisting −k1 sig^{1/2}(s) + v, v' = −k2 sign(s)", "MODEL.md §12, eq 44"},
+      {"approach.disturbance", "string", "\"none\"", quoted_list(models::kApproachDisturbances), "Δ(t) added to s': none (Figure 3) or 5 sin t + 0.5 sin(200πt) (Figure 4)", "MODEL.md §12"},
       {"approach.rho1", "double", "1 (Figure 3)", ">= 0", "linear gain ρ1 (CFFOP, exponential, fast power; the sig^α gain of the double power law)", "MODEL.md §11, §12, eq 44"},
       {"approach.rho2", "double", "1 (Figure 3)", "> 0", "power-term (or sign-term) gain ρ2", "MODEL.md §11, §12, eq 44"},
       {"approach.k1", "double", "1.5 (assumed)", "> 0", "super-twisting gain k1 of −k1 sig^{1/2}(s)", "MODEL.md §12"},
@@ -132,7 +132,7 @@ const std::vector<KeyInfo>& schema() {
       {"approach.eps", "double", "0.5 (Figure 3)", "> 0", "Ξ branch threshold ε3", "MODEL.md §12, eq 44"},
       {"approach.alpha", "double", "2 (Figure 3)", ">= 1", "Ξ outer power α3", "MODEL.md §12, eq 44"},
       {"approach.beta", "double", "0.5 (Figure 3)", "in (0, 1)", "Ξ inner power β2", "MODEL.md §12, eq 44"},
-      {"approach.xi_form", "string", "\"paper\"", "\"paper\", \"continuous\"", "Ξ as printed or continuous (as controller.xi_form)", "MODEL.md §6"},
+      {"approach.xi_form", "string", "\"paper\"", quoted_list(models::kXiForms), "Ξ as printed or continuous (as controller.xi_form)", "MODEL.md §6"},
       {"approach.s0", "double", "2 (assumed)", "finite", "initial value s(0)", "MODEL.md §12"},
       {"approach.u_max", "double", "0", ">= 0", "output limit |u| <= u_max; 0 = none", "MODEL.md §12"},
       {"approach.band", "double", "0", ">= 0", "stop when |s| reaches this band (a terminal root); 0 = run to t_final", "MODEL.md §11"},
@@ -694,7 +694,7 @@ Scenario Loader::run() {
   sc.description = str("scenario.description", "");
 
   // --- plant (MODEL.md §1-2) -------------------------------------------------------------
-  if (choice("plant.model", "two_link", {"two_link", "approach_law"}) == 1) {
+  if (static_cast<Model>(choice("plant.model", "two_link", kModels)) == Model::ApproachLaw) {
     read_approach(sc);
   } else {
     read_arm(sc);
@@ -721,10 +721,8 @@ void Loader::read_approach(Scenario& sc) {
   }
   auto& A = sc.approach;
   const models::ApproachParams d;
-  A.law = static_cast<models::ReachingLaw>(choice(
-      "approach.law", "cffop",
-      {"cffop", "exponential", "power_rate", "fast_power", "double_power", "super_twisting"}));
-  A.disturbance = static_cast<models::ApproachDisturbance>(choice("approach.disturbance", "none", {"none", "figure4"}));
+  A.law = static_cast<models::ReachingLaw>(choice("approach.law", "cffop", models::kReachingLaws));
+  A.disturbance = static_cast<models::ApproachDisturbance>(choice("approach.disturbance", "none", models::kApproachDisturbances));
   A.rho1 = number("approach.rho1", d.rho1, ge(0));
   A.rho2 = number("approach.rho2", d.rho2, gt(0));
   A.k1 = number("approach.k1", d.k1, gt(0));
@@ -734,7 +732,7 @@ void Loader::read_approach(Scenario& sc) {
   A.eps = number("approach.eps", d.eps, gt(0));
   A.alpha = number("approach.alpha", d.alpha, ge(1));
   A.beta = number("approach.beta", d.beta, open01());
-  A.xi_form = static_cast<models::XiForm>(choice("approach.xi_form", "paper", {"paper", "continuous"}));
+  A.xi_form = static_cast<models::XiForm>(choice("approach.xi_form", "paper", models::kXiForms));
   A.s0 = number("approach.s0", d.s0, any());
   A.u_max = number("approach.u_max", 0.0, ge(0));
   A.band = number("approach.band", 0.0, ge(0));
@@ -781,7 +779,7 @@ void Loader::read_arm(Scenario& sc) {
   {
     auto& R = sc.reference;
     const toml::node* kind_node = find("reference.kind");
-    const std::vector<std::string> kinds = {"paper_eq46", "constant", "step", "sinusoid"};
+    const std::vector<std::string>& kinds = models::kReferenceKinds;
     const std::size_t k = choice("reference.kind", "paper_eq46", kinds);
     if (k == 0 && !two)
       fail(kind_node, "reference.kind",
@@ -808,7 +806,7 @@ void Loader::read_arm(Scenario& sc) {
   // --- disturbance (MODEL.md §1, eq 47) --------------------------------------------------
   {
     const toml::node* kind_node = find("disturbance.kind");
-    const std::vector<std::string> kinds = {"none", "paper_eq47", "sinusoids"};
+    const std::vector<std::string>& kinds = models::kDisturbanceKinds;
     const std::size_t k = choice("disturbance.kind", "paper_eq47", kinds);
     if (k == 1 && !two)
       fail(kind_node, "disturbance.kind",

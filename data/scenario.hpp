@@ -26,6 +26,8 @@ class InputError : public std::runtime_error {
 
 // What is simulated: the two-link arm in closed loop, or the scalar approach-law system.
 enum class Model { TwoLink, ApproachLaw };
+inline const std::vector<std::string> kModels = {"two_link", "approach_law"};  // plant.model, in Model's order
+inline const char* to_string(Model m) { return kModels.at(static_cast<std::size_t>(m)).c_str(); }
 
 struct Scenario {
   std::string name;

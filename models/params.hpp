@@ -39,6 +39,7 @@ struct PlantParams {
 };
 
 enum class ReferenceKind { PaperEq46, Constant, Step, Sinusoid };
+inline const std::vector<std::string> kReferenceKinds = {"paper_eq46", "constant", "step", "sinusoid"};
 struct ReferenceParams {
   ReferenceKind kind = ReferenceKind::PaperEq46;
   VecN value;                  // constant: q_r = value
@@ -54,6 +55,7 @@ struct SinusoidTerm {
   double phase = 0.0;          // [rad]
 };
 enum class DisturbanceKind { None, PaperEq47, Sinusoids };
+inline const std::vector<std::string> kDisturbanceKinds = {"none", "paper_eq47", "sinusoids"};
 struct DisturbanceParams {
   DisturbanceKind kind = DisturbanceKind::PaperEq47;
   std::vector<SinusoidTerm> terms;  // sinusoids: tau_d,j = sum of its terms
@@ -64,6 +66,8 @@ struct DisturbanceParams {
 // baseline (the surface without p1 and an adaptive sign term; BASELINES.md).
 enum class FnitsmVariant { Cffop, CffopNn, CffopNnAso, Afnitsmc };
 enum class XiForm { Paper, Continuous };
+inline const std::vector<std::string> kXiForms = {"paper", "continuous"};
+inline const char* to_string(XiForm f) { return kXiForms.at(static_cast<std::size_t>(f)).c_str(); }
 // The approach law of the FNITSM controllers: CFFOP (eq 44/48), the plain power law (eq 28),
 // or AFNITSMC's adaptive sign term k-hat sign(s) (BASELINES.md), set by controller.kind.
 enum class ApproachLaw { Cffop, Power, AdaptiveSign };
@@ -111,19 +115,14 @@ struct AnftsmcParams {
 // The reaching laws of the approach-law study (MODEL.md §12): CFFOP (eq 44) and the
 // standard laws it is compared with.
 enum class ReachingLaw { Cffop, Exponential, PowerRate, FastPower, DoublePower, SuperTwisting };
-inline const char* to_string(ReachingLaw l) {
-  switch (l) {
-    case ReachingLaw::Cffop: return "cffop";
-    case ReachingLaw::Exponential: return "exponential";
-    case ReachingLaw::PowerRate: return "power_rate";
-    case ReachingLaw::FastPower: return "fast_power";
-    case ReachingLaw::DoublePower: return "double_power";
-    case ReachingLaw::SuperTwisting: return "super_twisting";
-  }
-  return "?";
-}
+// The names scenarios write for each kind, in the enum's order (one list per kind: the
+// loader's choices, the schema and the reproduction read these).
+inline const std::vector<std::string> kReachingLaws = {"cffop", "exponential", "power_rate", "fast_power", "double_power",
+                                                       "super_twisting"};
+inline const char* to_string(ReachingLaw l) { return kReachingLaws.at(static_cast<std::size_t>(l)).c_str(); }
 // Delta(t) of the approach-law study: none (Figure 3) or 5 sin t + 0.5 sin(200 pi t) (Figure 4).
 enum class ApproachDisturbance { None, Figure4 };
+inline const std::vector<std::string> kApproachDisturbances = {"none", "figure4"};
 
 // Scalar approach-law system s' = sat(u(s)) + Delta(t) (MODEL.md §11-12), used for Theorem 2
 // and Figures 3-4.

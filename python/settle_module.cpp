@@ -86,7 +86,7 @@ py::dict scenario_dict(const data::Scenario& sc) {
   py::dict d;
   d["name"] = sc.name;
   d["description"] = sc.description;
-  d["model"] = sc.model == data::Model::TwoLink ? "two_link" : "approach_law";
+  d["model"] = data::to_string(sc.model);
   d["controller"] = sc.model == data::Model::TwoLink ? sc.controller.name() : "approach_law";
   d["joints"] = sc.model == data::Model::TwoLink ? sc.plant.joints : 1;
   d["source_path"] = sc.source_path;

@@ -377,7 +377,7 @@ CheckResult check_switching(const Setup& S, const View& v) {
   if (!S.arm) {
     const auto& A = S.sc.approach;
     note("Ξ", 0, models::xi(A.eps, A.alpha, A.beta, A.eps, false, A.xi_form), models::xi(A.eps, A.alpha, A.beta, A.eps, true, A.xi_form));
-    c.inputs = {{"eps", A.eps}, {"alpha", A.alpha}, {"beta", A.beta}, {"xi_form", A.xi_form == models::XiForm::Paper ? "paper" : "continuous"}};
+    c.inputs = {{"eps", A.eps}, {"alpha", A.alpha}, {"beta", A.beta}, {"xi_form", models::to_string(A.xi_form)}};
     channel = "s_dot";
   } else {
     const auto& C = S.C;
@@ -388,7 +388,7 @@ CheckResult check_switching(const Setup& S, const View& v) {
         note("Ξ(s)", i, models::xi(C.eps4[i], C.alpha4, C.beta3, C.eps4[i], false, C.xi_form),
              models::xi(C.eps4[i], C.alpha4, C.beta3, C.eps4[i], true, C.xi_form));
     }
-    c.inputs = {{"xi_form", C.xi_form == models::XiForm::Paper ? "paper" : "continuous"},
+    c.inputs = {{"xi_form", models::to_string(C.xi_form)},
                 {"eps1", vec_json(C.eps1)}, {"eps2", vec_json(C.eps2)}, {"eps4", vec_json(C.eps4)},
                 {"beta3", C.beta3}, {"alpha4", C.alpha4}};
   }

@@ -418,7 +418,7 @@ std::vector<S> approach_group() {
       per_joint("controller.eps4", 0.1, greater(0), "Ξ branch threshold ε4", "MODEL.md §6, §9, eq 44").in("rad/s").tune(),
       number("controller.alpha4", 2.5, at_least(1), "Ξ outer power α4", "MODEL.md §6, §9, eq 44").tune(),
       number("controller.beta3", 1.0 / 3.0, open_interval(0, 1), "Ξ inner power β3", "MODEL.md §6, §9, eq 44").defaults("1/3").tune(),
-      choice("controller.xi_form", "paper", {"paper", "continuous"},
+      choice("controller.xi_form", "paper", kXiForms,
              "Ξ as printed (inner branch sig^β(s)/ε^β, jumps at |s| = ε) or continuous (inner branch sig^β(s))", "MODEL.md §6")
           .tune(),
       // Eq 28 gains: not in Table 1; assumed equal to the CFFOP gains a3, a4.
@@ -518,7 +518,7 @@ CffopParams fnitsm_params(const ParamValues& p) {
   if (p.has("controller.approach")) c.approach = p.choice("controller.approach") == "power" ? ApproachLaw::Power : ApproachLaw::Cffop;
   vec("controller.a3", c.a3); vec("controller.a4", c.a4); vec("controller.eps4", c.eps4);
   num("controller.alpha4", c.alpha4); num("controller.beta3", c.beta3);
-  if (p.has("controller.xi_form")) c.xi_form = p.choice("controller.xi_form") == "continuous" ? XiForm::Continuous : XiForm::Paper;
+  if (p.has("controller.xi_form")) c.xi_form = p.choice("controller.xi_form") == to_string(XiForm::Continuous) ? XiForm::Continuous : XiForm::Paper;
   vec("controller.a1", c.a1); vec("controller.a2", c.a2); num("controller.alpha2", c.alpha2);
   if (p.has("controller.nn.nodes")) c.nodes = static_cast<int>(p.integer("controller.nn.nodes"));
   vec("controller.nn.gamma_W", c.gamma_W);
