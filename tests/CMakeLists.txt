@@ -49,3 +49,4 @@ if(SETTLE_BUILD_PYTHON)
   set_tests_properties(python.Module python.NotebookExamplePlotsARun PROPERTIES
                        ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MPLBACKEND=Agg" TIMEOUT 300)
 endif()
+settle_test(test_checks SOURCES test_checks.cpp LIBS settle_verify)

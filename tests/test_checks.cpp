@@ -1,0 +1,121 @@
+// The verify checks one at a time (verify/checks.hpp), without verify()'s reruns, and their
+// one catalog against the report schema, docs/verify.md and the tolerance table.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "data/run.hpp"
+#include "data/scenario.hpp"
+#include "models/functions.hpp"
+#include "verify/checks.hpp"
+
+namespace {
+
+using namespace settle;
+using verify::Status;
+
+std::string slurp(const std::string& rel) {
+  std::ifstream in(std::string(SETTLE_SOURCE_DIR) + "/" + rel);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+std::string scen(const char* n) { return std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/" + n + ".toml"; }
+
+TEST(CheckCatalog, IsTheOneListOfTheReportsTheSchemaAndTheDocs) {
+  const auto& cat = verify::check_catalog();
+  ASSERT_EQ(cat.size(), verify::check_ids().size());
+  std::vector<std::string> ids;
+  for (const auto& c : cat) ids.push_back(c.id);
+  EXPECT_EQ(ids, verify::check_ids());
+  const auto schema = nlohmann::json::parse(slurp("verify/report.schema.json"));
+  const auto listed = schema["properties"]["checks"]["items"]["properties"]["id"]["enum"].get<std::vector<std::string>>();
+  EXPECT_EQ(listed, ids);
+  const std::string docs = slurp("docs/verify.md");
+  std::set<std::string> tol_keys;
+  for (const auto& t : verify::tolerance_schema()) tol_keys.insert(t.key);
+  std::set<std::string> used;
+  for (const auto& c : cat) {
+    EXPECT_NE(docs.find("| `" + c.id + "` |"), std::string::npos) << c.id << " has no row in docs/verify.md";
+    for (const auto& k : c.tolerances) {
+      EXPECT_TRUE(tol_keys.count(k)) << c.id << " reads unknown tolerance " << k;
+      used.insert(k);
+    }
+  }
+  for (const auto& k : tol_keys) {
+    EXPECT_TRUE(used.count(k)) << "tolerance " << k << " belongs to no check";
+    EXPECT_NE(docs.find("| `" + k + "` |"), std::string::npos) << k << " has no row in docs/verify.md";
+  }
+}
+
+TEST(CheckParams, AloneOnAScenarioAndWithItsOwnTolerance) {
+  verify::Tolerances tol;
+  const auto sc = data::load_scenario(scen("paper_case1"));
+  EXPECT_EQ(verify::check_params(verify::Setup(sc, tol)).status, Status::Pass);
+  // σ1 = 0.4 breaks σ1 = σ2/(2 − σ2) = 1/3 (relative difference 0.2).
+  const auto off = data::load_scenario(scen("paper_case1"), {"controller.sigma1=0.4"});
+  const auto bad = verify::check_params(verify::Setup(off, tol));
+  EXPECT_EQ(bad.status, Status::Fail);
+  EXPECT_NE(bad.evidence.find("σ1 = σ2/(2 − σ2)"), std::string::npos) << bad.evidence;
+  verify::Tolerances loose;
+  loose.set("params.identity_rel=0.25");
+  EXPECT_EQ(verify::check_params(verify::Setup(off, loose)).status, Status::Pass);
+  // ANFTSMC has no FNITSM surface: the paper's conditions do not apply to it.
+  const auto an = data::load_scenario(scen("paper_case1"), {"controller.kind=\"anftsmc\""});
+  EXPECT_EQ(verify::check_params(verify::Setup(an, tol)).status, Status::NA);
+}
+
+TEST(CheckSwitching, AnalyticJumpsAreTheFunctionsOwn) {
+  // Ξ as printed jumps at |s| = ε4: the check's jump is |outer − inner| of
+  // the model's own branches, and the continuous form has none.
+  verify::Tolerances tol;
+  for (const char* form : {"paper", "continuous"}) {
+    const auto sc = data::load_scenario(scen("paper_case1"), {std::string("controller.xi_form=\"") + form + "\"", "solver.t_final=0.05"});
+    const auto run = data::simulate(sc);
+    const auto c = verify::check_switching(verify::Setup(sc, tol), verify::make_view(run));
+    double xi_jump = 0;
+    for (const auto& j : c.details["analytic_jumps"])
+      if (j["function"] == "Ξ(s)") {
+        EXPECT_DOUBLE_EQ(j["jump"].get<double>(), std::abs(j["outer"].get<double>() - j["inner"].get<double>()));
+        xi_jump = std::max(xi_jump, j["jump"].get<double>());
+      }
+    const double eps = 0.1, beta = 1.0 / 3.0, alpha = 2.5;
+    const double printed = std::abs(models::xi(eps, alpha, beta, eps, true, models::XiForm::Paper) -
+                                    models::xi(eps, alpha, beta, eps, false, models::XiForm::Paper));
+    if (std::string(form) == "paper") {
+      EXPECT_GT(printed, 0.1);
+      EXPECT_DOUBLE_EQ(xi_jump, printed);
+      EXPECT_EQ(c.status, Status::Fail);
+    } else {
+      EXPECT_LT(xi_jump, 1e-15);
+    }
+  }
+}
+
+TEST(CheckLyapunov, DecidesOnEtaAndItsTolerance) {
+  verify::Tolerances tol;
+  const auto sc = data::load_scenario(scen("paper_case2_aso"));
+  const verify::Setup S(sc, tol);
+  verify::View none;
+  verify::Eta holds;
+  holds.eta = -1e-3, holds.rows = 100;
+  EXPECT_EQ(verify::check_lyapunov(S, none, holds).status, Status::Pass);
+  verify::Eta broken = holds;
+  broken.eta = 1e-6, broken.violated = 7, broken.t = 0.5;
+  const auto f = verify::check_lyapunov(S, none, broken);
+  EXPECT_EQ(f.status, Status::Fail);
+  EXPECT_EQ(f.details["rows_violated"].get<int>(), 7);
+  verify::Tolerances loose;
+  loose.set("lyapunov.eta=1e-5");
+  EXPECT_EQ(verify::check_lyapunov(verify::Setup(sc, loose), none, broken).status, Status::Pass);
+  // Without the ASO there is no Theorem 1 to check.
+  const auto c1 = data::load_scenario(scen("paper_case1"));
+  EXPECT_EQ(verify::check_lyapunov(verify::Setup(c1, tol), none, holds).status, Status::NA);
+}
+
+}  // namespace
