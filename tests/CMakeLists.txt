@@ -38,8 +38,12 @@ add_dependencies(test_plugin computed_torque ${SETTLE_BAD_PLUGINS})
 target_compile_definitions(test_plugin PRIVATE SETTLE_PLUGIN_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 
 # The installed package, used with the source and build trees out of reach (tools/test_install.sh).
-add_test(NAME install.PrefixRunsWithoutTheSourceTree COMMAND ${CMAKE_SOURCE_DIR}/tools/test_install.sh ${CMAKE_BINARY_DIR})
-set_tests_properties(install.PrefixRunsWithoutTheSourceTree PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+# (Not in the sanitizer build: a plugin built against its installed, instrumented libraries
+# would need the sanitizer's flags, which the package does not carry.)
+if(NOT SETTLE_SANITIZE)
+  add_test(NAME install.PrefixRunsWithoutTheSourceTree COMMAND ${CMAKE_SOURCE_DIR}/tools/test_install.sh ${CMAKE_BINARY_DIR})
+  set_tests_properties(install.PrefixRunsWithoutTheSourceTree PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+endif()
 
 # The Python module under Debian's python3, and the notebook-style example that plots a run.
 if(SETTLE_BUILD_PYTHON)
