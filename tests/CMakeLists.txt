@@ -18,7 +18,7 @@ settle_test(test_models SOURCES test_functions.cpp test_arm.cpp LIBS settle_mode
 settle_test(test_solver SOURCES test_approach.cpp test_solver.cpp LIBS settle_models)
 settle_test(test_data SOURCES test_scenario.cpp test_h5io.cpp test_registry.cpp LIBS settle_data nlohmann_json::nlohmann_json)
 settle_test(test_paper SOURCES test_paper.cpp test_cli.cpp test_loop.cpp test_baselines.cpp LIBS settle_data)
-settle_test(test_bad_input SOURCES test_bad_input.cpp LIBS settle_data)
+settle_test(test_bad_input SOURCES test_bad_input.cpp test_golden.cpp LIBS settle_data)
 settle_test(test_sliding SOURCES test_sliding.cpp LIBS settle_data)
 settle_test(test_verify SOURCES test_verify.cpp test_reproduce.cpp LIBS nlohmann_json::nlohmann_json settle_solver)
 settle_test(test_tuning SOURCES test_tuning.cpp LIBS settle_tuning)

@@ -91,6 +91,11 @@ TEST(Reproduce, QuickWritesACompleteIndexWhoseLinksResolve) {
                         "/tests/validate_report.py " + SETTLE_SOURCE_DIR + "/verify/report.schema.json $f | grep -v '^valid$' "
                         "| sed \"s|^|$f: |\"; done");
   EXPECT_EQ(valid.text, "") << valid.text;
+  // The tables hold their recorded digits (tests/golden/reproduce_quick, tools/update_golden.sh).
+  for (const char* t : {"case1_indices", "case2_indices", "approach_laws"})
+    EXPECT_EQ(slurp(out / "tables" / (std::string(t) + ".csv")),
+              slurp(fs::path(SETTLE_SOURCE_DIR) / "tests/golden/reproduce_quick" / (std::string(t) + ".csv")))
+        << t << " moved: if that is intended, run tools/update_golden.sh and say why";
   // The tables: Markdown and CSV, one row per experiment of their group.
   EXPECT_EQ(lines(slurp(out / "tables" / "case1_indices.csv")), 1u + 9u);
   EXPECT_EQ(lines(slurp(out / "tables" / "case2_indices.csv")), 1u + 6u);
