@@ -47,6 +47,9 @@ struct Scenario {
   // The fully resolved scenario (every key, defaults filled in, overrides applied) as TOML.
   std::string resolved_toml;
   std::string source_path;
+  // What drives the plant, as reports name it: the controller (NAME or plugin:NAME), or
+  // "approach_law" for the scalar approach-law system, which has none.
+  std::string controller_name() const { return model == Model::ApproachLaw ? "approach_law" : controller.name(); }
 };
 
 // Load, apply overrides ("dotted.key=toml-value"), validate. Throws InputError.

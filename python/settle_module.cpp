@@ -87,7 +87,7 @@ py::dict scenario_dict(const data::Scenario& sc) {
   d["name"] = sc.name;
   d["description"] = sc.description;
   d["model"] = data::to_string(sc.model);
-  d["controller"] = sc.model == data::Model::TwoLink ? sc.controller.name() : "approach_law";
+  d["controller"] = sc.controller_name();
   d["joints"] = sc.model == data::Model::TwoLink ? sc.plant.joints : 1;
   d["source_path"] = sc.source_path;
   d["resolved_toml"] = sc.resolved_toml;

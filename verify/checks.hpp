@@ -48,7 +48,7 @@ struct Setup {
   models::CffopParams C;
   double kappa = 0, lambda = 0;  // Theorem 1 (ASO only)
   Setup(const data::Scenario& s, const Tolerances& t);
-  std::string controller() const { return arm ? sc.controller.name() : "approach_law"; }
+  std::string controller() const { return sc.controller_name(); }
 };
 
 // Theorem 1 quantities along a run: sup(V1' + kappa V1^lambda) and where.

@@ -111,7 +111,7 @@ json to_json(const Report& r, const std::vector<std::pair<std::string, std::stri
                 {"path", r.input.path},
                 {"scenario", sc.name},
                 {"model", data::to_string(sc.model)},
-                {"controller", sc.model == data::Model::TwoLink ? sc.controller.name() : "approach_law"},
+                {"controller", sc.controller_name()},
                 {"mode", solver::to_string(sc.solver.mode)},
                 {"method", solver::to_string(sc.solver.integrator())},
                 {"rtol", sc.solver.rtol},
