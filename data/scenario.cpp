@@ -1,6 +1,7 @@
-// settle/data: the scenario loader and validator (scenario.hpp; every key is documented in
-// docs/scenario_keys.md, kept by hand in step with the schema table below: a test checks that
-// every schema key appears there).
+// settle/data: the scenario loader and validator (scenario.hpp). The schema is the table below
+// plus every controller's declared parameters (models/registry.hpp); docs/scenario_keys.md
+// documents it, and tests/test_registry.cpp checks every row's type, default, range and spec
+// against it, both ways.
 //
 // Pipeline: parse the TOML text (syntax errors carry file:line:col) -> apply the --set
 // overrides (each value parsed as TOML and inserted into the tree, its nodes tagged with the
@@ -40,8 +41,8 @@ namespace {
 using models::VecN;
 
 // ---------------------------------------------------------------------------------------
-// The schema. One row per dotted key; schema_keys() comes from it, docs/scenario_keys.md
-// follows it.
+// The schema. One row per dotted key; schema_rows() and schema_keys() come from it,
+// docs/scenario_keys.md follows it. The controllers' rows are their declarations'.
 // Keys "disturbance.terms.X" are the keys inside each [[disturbance.terms]] table.
 using KeyInfo = KeyDoc;
 
