@@ -100,6 +100,7 @@ target_link_libraries(settle_data PUBLIC settle_models tomlplusplus::tomlplusplu
 add_library(settle_verify STATIC
   verify/verify.cpp
   verify/checks.cpp
+  verify/reproduce.cpp
   verify/view.cpp
   verify/report.cpp)
 target_include_directories(settle_verify PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<INSTALL_INTERFACE:${SETTLE_INCLUDE_INSTALL}/settle>)
