@@ -2,6 +2,8 @@
 // experiment list, and the verdicts decided from typed outcomes.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <set>
 #include <string>
 #include <vector>
@@ -51,6 +53,30 @@ TEST(ReproduceLibrary, Figure3IsDecidedByTheReachingTimes) {
   EXPECT_EQ(figure3(all), "not supported");
   all[0].status = "solver_failure";       // CFFOP's run did not complete: nothing to rank
   EXPECT_EQ(figure3(all), "not checked");
+}
+
+}  // namespace
+
+namespace {
+
+TEST(ReproduceLibrary, OutcomesReadVerifysTypedFindings) {
+  // extract() takes settling and chattering from Report::findings, not from JSON details:
+  // the latest joint decides, a joint that never settles makes it inf, NaN fractions are skipped.
+  settle::verify::Report r;
+  r.located.scenario.model = settle::data::Model::TwoLink;
+  r.findings.settled_e1 = {0.7, 1.3};
+  r.findings.settled_s = {0.4, std::numeric_limits<double>::infinity()};
+  r.findings.hf_fraction = {std::numeric_limits<double>::quiet_NaN(), 0.02, 0.01};
+  settle::reproduce::Outcome o;
+  settle::reproduce::extract(r, o);
+  EXPECT_EQ(o.settle_e1, 1.3);
+  EXPECT_TRUE(std::isinf(o.settle_s));
+  EXPECT_EQ(o.hf, 0.02);
+  settle::verify::Report none;
+  settle::reproduce::Outcome n;
+  settle::reproduce::extract(none, n);
+  EXPECT_TRUE(std::isnan(n.settle_e1));
+  EXPECT_TRUE(std::isnan(n.hf));
 }
 
 }  // namespace

@@ -427,7 +427,7 @@ CheckResult check_theorem1(const Setup& S, const View& located, const Eta& e, co
 
 // ---------------------------------------------------------------------------------------
 // tracking.settling
-CheckResult check_settling(const Setup& S, const View& v, json& plot) {
+CheckResult check_settling(const Setup& S, const View& v, json& plot, Report::Findings* found) {
   const CheckInfo& info = check_info("tracking.settling");
   const std::string &id = info.id, &title = info.title;
   if (!S.arm) return na(id, title, "the approach-law system has no joint errors (see approach.theorem2)");
@@ -451,6 +451,7 @@ CheckResult check_settling(const Setup& S, const View& v, json& plot) {
     const auto t = settled_after(v, "threshold_" + sig, i, in0);
     const bool ok = t && v.t_end - *t >= hold;
     per.push_back({{"signal", sig}, {"joint", i + 1}, {"level", level}, {"settled_at", t ? json(*t) : json(nullptr)}, {"holds", ok}});
+    if (found) (sig == "e1" ? found->settled_e1 : found->settled_s).push_back(t ? *t : std::numeric_limits<double>::infinity());
     plot_list.push_back(t ? json(*t) : json(nullptr));
     if (t) worst = std::max(worst, *t);
     if (!ok && bad.empty())
@@ -461,7 +462,10 @@ CheckResult check_settling(const Setup& S, const View& v, json& plot) {
   for (int i = 0; i < S.n; ++i) one("e1", i, e1tol, pe1);
   if (S.has_s)
     for (int i = 0; i < S.n; ++i) one("s", i, stol, ps);
-  if (missing) return na(id, title, "the located run has no rows of e1 or s");
+  if (missing) {
+    if (found) found->settled_e1.clear(), found->settled_s.clear();
+    return na(id, title, "the located run has no rows of e1 or s");
+  }
   c.details["levels"] = per;
   plot["e1_tol"] = json::array();
   for (int i = 0; i < S.n; ++i) plot["e1_tol"].push_back(e1tol);
@@ -678,7 +682,7 @@ CheckResult check_nn(const Setup& S, const View& v) {
 
 // ---------------------------------------------------------------------------------------
 // chattering
-CheckResult check_chattering(const Setup& S, const View& v, double output_dt) {
+CheckResult check_chattering(const Setup& S, const View& v, double output_dt, Report::Findings* found) {
   const CheckInfo& info = check_info("chattering");
   const std::string &id = info.id, &title = info.title;
   const std::string name = S.arm ? "tau_m" : "s_dot";
@@ -724,6 +728,7 @@ CheckResult check_chattering(const Setup& S, const View& v, double output_dt) {
       hf = total > 0 ? high / total : 0.0;
     }
     per.push_back({{"component", i + 1}, {"total_variation_per_second", span > 0 ? tv / span : 0.0}, {"hf_power_fraction", num(hf)}});
+    if (found) found->hf_fraction.push_back(std::isfinite(hf) ? hf : NAN);
     if (hf > worst || std::isnan(hf)) { worst = hf; worst_i = i; }
   }
   c.inputs = {{"signal", name}, {"f_hz", fc}, {"hf_max", S.tol["chattering.hf_max"]}, {"sample_rate_hz", fs}};

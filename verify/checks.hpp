@@ -66,11 +66,11 @@ CheckResult check_switching(const Setup& S, const View& v);
 CheckResult check_theorem1(const Setup& S, const View& located, const Eta& e, const Sim* practical, double band_p,
                            nlohmann::json& plot);
 CheckResult check_lyapunov(const Setup& S, const View& v, const Eta& e);
-CheckResult check_settling(const Setup& S, const View& v, nlohmann::json& plot);
+CheckResult check_settling(const Setup& S, const View& v, nlohmann::json& plot, Report::Findings* found = nullptr);
 CheckResult check_theorem2(const Setup& S, const Sim* reach, double band);
 CheckResult check_aso(const Setup& S, const View& v, nlohmann::json& plot);
 CheckResult check_nn(const Setup& S, const View& v);
-CheckResult check_chattering(const Setup& S, const View& v, double output_dt);
+CheckResult check_chattering(const Setup& S, const View& v, double output_dt, Report::Findings* found = nullptr);
 CheckResult check_saturation(const Setup& S, const View& v);
 CheckResult check_self_convergence(const Setup& S, const View& v, const Sim* tight);
 CheckResult check_gap(const Setup& S, const View& v, const data::Scenario& sc, const Sim* rk4, const Sim* sampled,

@@ -106,27 +106,17 @@ void extract(const verify::Report& r, Outcome& o) {
     }
     return;
   }
-  auto check = [&](const std::string& id) -> const verify::CheckResult* {
-    for (const auto& c : r.checks)
-      if (c.id == id) return &c;
-    return nullptr;
+  // Settling and chattering, from verify's typed findings.
+  const auto& f = r.findings;
+  auto latest = [](const std::vector<double>& v) {
+    double w = -1;
+    for (double t : v) w = std::max(w, t);
+    return w >= 0 ? w : kNaN;
   };
-  if (const auto* c = check("tracking.settling"); c && c->details.contains("levels")) {
-    double e1 = -1, s = -1;
-    for (const auto& l : c->details["levels"]) {
-      const double t = l["settled_at"].is_number() ? l["settled_at"].get<double>() : std::numeric_limits<double>::infinity();
-      double& worst = l["signal"] == "e1" ? e1 : s;
-      worst = std::max(worst, t);
-    }
-    if (e1 >= 0) o.settle_e1 = e1;
-    if (s >= 0) o.settle_s = s;
-  }
-  if (const auto* c = check("chattering"); c && c->details.contains("components")) {
-    double w = kNaN;
-    for (const auto& k : c->details["components"])
-      if (k["hf_power_fraction"].is_number()) w = std::isnan(w) ? k["hf_power_fraction"].get<double>() : std::max(w, k["hf_power_fraction"].get<double>());
-    o.hf = w;
-  }
+  o.settle_e1 = latest(f.settled_e1);
+  o.settle_s = latest(f.settled_s);
+  for (double h : f.hf_fraction)
+    if (std::isfinite(h)) o.hf = std::isnan(o.hf) ? h : std::max(o.hf, h);
   if (const auto* e1 = tr.find("e1")) {
     const int n = e1->rows * e1->cols;
     double over = 0.0;  // no zero crossing: no overshoot

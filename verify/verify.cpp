@@ -317,11 +317,11 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
   R.checks.push_back(check_switching(S, primary));
   R.checks.push_back(check_theorem1(S, located, eta, find("practical-band"), band_p, R.plot));
   R.checks.push_back(check_lyapunov(S, primary, eta));
-  R.checks.push_back(check_settling(S, located, R.plot));
+  R.checks.push_back(check_settling(S, located, R.plot, &R.findings));
   R.checks.push_back(check_theorem2(S, find("reaching-time"), reach_band));
   R.checks.push_back(check_aso(S, primary, R.plot));
   R.checks.push_back(check_nn(S, primary));
-  R.checks.push_back(check_chattering(S, primary, sc.solver.output_dt));
+  R.checks.push_back(check_chattering(S, primary, sc.solver.output_dt, &R.findings));
   R.checks.push_back(check_saturation(S, primary));
   R.checks.push_back(check_self_convergence(S, primary, find("self-convergence")));
   R.checks.push_back(check_gap(S, primary, sc, find("rk4"), find("sampled-data at the paper"), find("sampled-data at h/2"),

@@ -82,6 +82,12 @@ struct Report {
   // Summary of every simulation verify ran: purpose, mode, status, wall time.
   nlohmann::json simulations = nlohmann::json::array();
   nlohmann::json plot = nlohmann::json::object();  // numbers the figure script draws
+  // What the checks measured, typed, for code that reads it (the reproduction); the same
+  // numbers are in the checks' details.
+  struct Findings {
+    std::vector<double> settled_e1, settled_s;  // per joint: located settling time of |e1|, |s| (inf: never); empty: not measured
+    std::vector<double> hf_fraction;            // per component of τ_m: power fraction above chattering.f_hz (NaN: not measured)
+  } findings;
   bool interrupted = false;
   int count(Status s) const;
 };
