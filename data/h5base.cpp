@@ -9,6 +9,8 @@
 
 #include "data/run.hpp"
 
+#include <H5PLpublic.h>
+
 namespace settle::data::h5 {
 namespace {
 
@@ -33,7 +35,12 @@ std::string hdf5_detail() {
 
 }  // namespace
 
-void silence_hdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+// Also: HDF5 never loads a filter plugin. A run file names its filters, and a file alone must
+// never make settle load code (docs/plugins.md); settle writes none that needs one.
+void silence_hdf5() {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  H5PLset_loading_state(0);
+}
 
 std::string call_failed(const std::string& call) {
   std::string detail = hdf5_detail();

@@ -42,13 +42,24 @@ std::string canonical(const std::string& p) {
   return ec ? std::string() : c.string();
 }
 
+thread_local bool run_file_only = false;
+
 bool allowed(const std::string& file) {
   for (const auto& l : consent().libraries)
     if (canonical(l) == file) return true;
+  if (run_file_only) return false;
   const std::string dir = fs::path(file).parent_path().string();
+  // Only absolute directories: a relative entry would mean another directory in every cwd.
   for (const auto& d : consent().directories)
-    if (!d.empty() && canonical(d) == dir) return true;
+    if (fs::path(d).is_absolute() && canonical(d) == dir) return true;
   return false;
+}
+
+// A plugin's own text in a one-line message: control characters as spaces.
+std::string one_line_text(std::string s) {
+  for (char& c : s)
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = ' ';
+  return s;
 }
 
 }  // namespace
@@ -57,6 +68,9 @@ void set_plugin_consent(PluginConsent c) {
   std::lock_guard<std::mutex> lock(mutex());
   consent() = std::move(c);
 }
+
+RunFilePluginScope::RunFilePluginScope() : outer_(run_file_only) { run_file_only = true; }
+RunFilePluginScope::~RunFilePluginScope() { run_file_only = outer_; }
 
 PluginConsent current_plugin_consent() {
   std::lock_guard<std::mutex> lock(mutex());
@@ -112,7 +126,7 @@ const models::ControllerInfo& load_plugin(const std::string& path, const std::st
     declare(info.get());
     models::check_plugin_declaration(*info);
   } catch (const std::exception& e) {
-    throw fail(fmt::format("invalid plugin declaration: {}", e.what()));
+    throw fail(fmt::format("invalid plugin declaration: {}", one_line_text(e.what())));
   } catch (...) {
     throw fail("invalid plugin declaration: it threw a non-standard exception");
   }

@@ -23,6 +23,19 @@ struct PluginConsent {
 // Replace the process-wide consent; read it.
 void set_plugin_consent(PluginConsent consent);
 PluginConsent current_plugin_consent();
+
+// While one lives, loads on this thread count only the consented libraries, not the
+// directories: a run file's plugin needs the user to have named it (verify RUN.h5).
+class RunFilePluginScope {
+ public:
+  RunFilePluginScope();
+  ~RunFilePluginScope();
+  RunFilePluginScope(const RunFilePluginScope&) = delete;
+  RunFilePluginScope& operator=(const RunFilePluginScope&) = delete;
+
+ private:
+  bool outer_;
+};
 // `libraries`, and when `environment` the directories of SETTLE_PLUGIN_PATH (':'-separated).
 PluginConsent plugin_consent(std::vector<std::string> libraries, bool environment);
 

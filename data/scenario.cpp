@@ -361,8 +361,8 @@ class Loader {
   std::string where(const toml::node* n) const { return n ? where(n->source()) : path_; }
 
   [[noreturn]] void fail_at(const std::string& loc, std::string_view key, const std::string& text) const {
-    if (loc == std::string(kSetPrefix) + std::string(key)) throw InputError(fmt::format("{}: {}", one_line(loc), text));
-    throw InputError(fmt::format("{}: {}: {}", one_line(loc), one_line(key), text));
+    if (loc == std::string(kSetPrefix) + std::string(key)) throw InputError(fmt::format("{}: {}", one_line(loc), one_line(text)));
+    throw InputError(fmt::format("{}: {}: {}", one_line(loc), one_line(key), one_line(text)));
   }
   [[noreturn]] void fail(const toml::node* n, std::string_view key, const std::string& expected,
                          const std::string& got) const {
@@ -558,12 +558,15 @@ class Loader {
   }
 
   // Every declared parameter, in order, then the bounds between parameters.
-  void read_params(const std::vector<const models::ParamSpec*>& specs, const Why& no_default,
+  void read_params(const std::vector<const models::ParamSpec*>& specs, const Why& no_default_n,
                    models::ParamValues& out) {
     using T = models::ParamSpec::Type;
     using D = models::ParamSpec::Default;
     for (const models::ParamSpec* p : specs) {
       const std::string& key = p->key;
+      // A key without a default is required whatever plant.joints is (a plugin's).
+      const Why required{find("controller.kind"), "required by controller.kind = \"plugin\" (no default)"};
+      const Why& no_default = p->def_kind == D::Required ? required : no_default_n;
       switch (p->type) {
         case T::Number:
           out.set_number(key, number(key, p->def_kind == D::Required ? std::nullopt : std::optional<double>(p->def.at(0)),
@@ -906,7 +909,8 @@ std::string apply_override(toml::table& root, const std::string& ov, const Loade
                                  })));
   // controller.NAME.KEY may be a plugin's key: the loader checks it once the plugin is loaded.
   const std::size_t d2 = key.find('.', 11);
-  const bool plugin_key = key.rfind("controller.", 0) == 0 && d2 != std::string::npos && !is_table(key.substr(0, d2));
+  const bool plugin_key = key.rfind("controller.", 0) == 0 && d2 != std::string::npos && !is_table(key.substr(0, d2)) &&
+                          !is_leaf(key.substr(0, d2));
   if (!is_leaf(key) && !plugin_key) {
     const std::string s = suggestion(key, leaf_keys());
     throw InputError(fmt::format("--set {}: unknown key ({})", one_line(key),

@@ -4,6 +4,7 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace settle::models {
@@ -218,25 +219,71 @@ std::vector<const ParamSpec*> builtin_controller_params() {
 }
 
 void check_plugin_declaration(const ControllerInfo& info) {
-  const bool name_ok = !info.name.empty() && info.name.size() <= 64 &&
-                       std::all_of(info.name.begin(), info.name.end(), [](char c) {
-                         return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_';
-                       });
-  if (!name_ok) throw std::invalid_argument(fmt::format("its name \"{}\" is not 1 to 64 of a-z, 0-9 and _", info.name));
-  if (find_builtin_controller(info.name) || info.name == "plugin")
-    throw std::invalid_argument(fmt::format("its name \"{}\" is a built-in controller.kind", info.name));
-  if (!info.make) throw std::invalid_argument("it declares no factory (ControllerInfo::make)");
+  auto plain = [](const std::string& t, bool dots) {
+    return !t.empty() && std::all_of(t.begin(), t.end(), [&](char c) {
+      return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || (dots && c == '.');
+    });
+  };
+  const bool name_ok = info.name.size() <= 64 && plain(info.name, false) &&
+                       std::none_of(info.name.begin(), info.name.end(), [](char c) { return c >= 'A' && c <= 'Z'; });
+  if (!name_ok) throw std::invalid_argument("its name is not 1 to 64 of a-z, 0-9 and _");
+  if (find_builtin_controller(info.name) || info.name == "plugin" || info.name == "kind")
+    throw std::invalid_argument(fmt::format("its name \"{}\" is a built-in controller.kind or key", info.name));
   const std::string prefix = "controller." + info.name + ".";
+  for (const ParamSpec* b : builtin_controller_params())
+    if (b->key.rfind(prefix, 0) == 0 || b->key == "controller." + info.name)
+      throw std::invalid_argument(fmt::format("its name \"{}\" is a built-in table or key of [controller]", info.name));
+  if (!info.make) throw std::invalid_argument("it declares no factory (ControllerInfo::make)");
+  std::vector<const ParamSpec*> seen;
+  auto earlier = [&](const std::string& key) -> const ParamSpec* {
+    for (const ParamSpec* q : seen)
+      if (q->key == key) return q;
+    return nullptr;
+  };
+  using T = ParamSpec::Type;
+  using D = ParamSpec::Default;
   for (const auto& p : info.params) {
-    if (p.key.rfind(prefix, 0) != 0 || p.key.size() == prefix.size() || p.key.find_first_of(" \t\"'") != std::string::npos)
-      throw std::invalid_argument(fmt::format("its parameter \"{}\" is not a key under {}", p.key, prefix));
-    if (p.doc.empty()) throw std::invalid_argument(fmt::format("its parameter {} has no doc line", p.key));
-    if (p.type == ParamSpec::Type::Choice &&
-        std::find(p.choices.begin(), p.choices.end(), p.def_choice) == p.choices.end())
-      throw std::invalid_argument(fmt::format("its parameter {} defaults to \"{}\", not one of its choices", p.key, p.def_choice));
-    if (p.def_kind == ParamSpec::Default::RepeatKey &&
-        std::none_of(info.params.begin(), info.params.end(), [&](const ParamSpec& q) { return q.key == p.def_key; }))
-      throw std::invalid_argument(fmt::format("its parameter {} repeats undeclared {}", p.key, p.def_key));
+    if (p.key.rfind(prefix, 0) != 0 || p.key.size() == prefix.size() || p.key.size() > 128 || !plain(p.key, true) ||
+        p.key.back() == '.' || p.key.find("..") != std::string::npos)
+      throw std::invalid_argument(fmt::format("a parameter key is not a dotted key of a-z, A-Z, 0-9 and _ under {}", prefix));
+    const std::string& k = p.key;
+    if (earlier(k)) throw std::invalid_argument(fmt::format("its parameter {} is declared twice", k));
+    if (p.doc.empty()) throw std::invalid_argument(fmt::format("its parameter {} has no doc line", k));
+    const std::size_t want = p.type == T::Vector ? (p.def_kind == D::TwoJoint ? 2 : p.def_kind == D::Value ? p.def.size() : 1) : 1;
+    if (p.def_kind != D::Required && p.def_kind != D::RepeatKey && p.type != T::Choice && p.def.size() != want)
+      throw std::invalid_argument(fmt::format("its parameter {} has {} default values, not {}", k, p.def.size(), want));
+    for (double v : p.def)
+      if (!std::isfinite(v)) throw std::invalid_argument(fmt::format("its parameter {} has a non-finite default", k));
+    if (p.type == T::Vector) {
+      if (p.length < 0 || p.length > kMaxJoints)
+        throw std::invalid_argument(fmt::format("its parameter {} has length {}, not 0 (per joint) to {}", k, p.length, kMaxJoints));
+      if (p.def_kind == D::Value && static_cast<int>(p.def.size()) != p.length)
+        throw std::invalid_argument(fmt::format("its parameter {} has a fixed default of {} values and length {}", k, p.def.size(), p.length));
+      if (p.length > 0 && p.def_kind != D::Value && p.def_kind != D::Required)
+        throw std::invalid_argument(fmt::format("its parameter {} of fixed length needs a fixed default or none", k));
+    } else if (p.def_kind != D::Value && p.def_kind != D::Required) {
+      throw std::invalid_argument(fmt::format("its parameter {} is a scalar with a per-joint default", k));
+    }
+    if (p.type == T::Integer && !(std::isfinite(p.bound.lo) && std::isfinite(p.bound.hi) && p.bound.lo <= p.bound.hi &&
+                                  std::abs(p.bound.lo) < 1e15 && std::abs(p.bound.hi) < 1e15))
+      throw std::invalid_argument(fmt::format("its integer parameter {} needs finite bounds lo <= hi", k));
+    if (p.type == T::Choice) {
+      if (p.choices.empty() || std::find(p.choices.begin(), p.choices.end(), p.def_choice) == p.choices.end())
+        throw std::invalid_argument(fmt::format("its parameter {} defaults to a value that is not one of its choices", k));
+    }
+    if (p.def_kind == D::RepeatKey) {
+      const ParamSpec* q = earlier(p.def_key);
+      if (!q || q->type != T::Number)
+        throw std::invalid_argument(fmt::format("its parameter {} repeats {}, which is not a number declared before it", k, p.def_key));
+    }
+    if (!p.bound.above_key.empty()) {
+      const ParamSpec* q = nullptr;
+      for (const auto& r : info.params)
+        if (r.key == p.bound.above_key) q = &r;
+      if (p.type != T::Number || !q || q->type != T::Number)
+        throw std::invalid_argument(fmt::format("its parameter {} is bounded by {}, which is not a number it declares", k, p.bound.above_key));
+    }
+    seen.push_back(&p);
   }
 }
 

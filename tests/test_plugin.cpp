@@ -170,7 +170,7 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(BadCase{"abi", 2, "built for plugin ABI 999, this settle has ABI 1"},
                       BadCase{"not_a_plugin", 2, "not a settle plugin"},
                       BadCase{"declare_throws", 2, "invalid plugin declaration: the declaration failed on purpose"},
-                      BadCase{"name", 2, "invalid plugin declaration: its name \"cffop_fnitsmc\" is a built-in controller.kind"},
+                      BadCase{"name", 2, "invalid plugin declaration: its name \"cffop_fnitsmc\" is a built-in controller.kind or key"},
                       BadCase{"factory_throws", 2, "controller.bad.gain is not usable here"},
                       BadCase{"command_throws", 3, "the model threw at t = "}),
     [](const auto& info) { return std::string(info.param.lib); });

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <regex>
@@ -179,6 +180,29 @@ TEST(Registry, PluginDeclarationsAreChecked) {
   bad = c;
   bad.make = nullptr;
   EXPECT_THROW(models::check_plugin_declaration(bad), std::invalid_argument);
+  // Found in review: declarations the loader could not read safely are refused up front.
+  auto with = [&](models::ParamSpec p) {
+    auto d = c;
+    d.params.push_back(std::move(p));
+    return d;
+  };
+  using models::at_least;
+  for (const auto& d : {
+           with(models::fixed("controller.pd.w", std::vector<double>(9, 0.0), at_least(0), "nine", "-")),  // > kMaxJoints
+           with([] { auto p = models::number("controller.pd.x", 1.0, at_least(0), "x", "-"); p.def.clear(); return p; }()),
+           with(models::per_joint("controller.pd.z", 0.0, at_least(0), "z", "-").repeat_of("controller.pd.later")),
+           with(models::number("controller.pd.y", 1.0, models::greater_than_key("controller.pd.none"), "y", "-")),
+           with(models::number("controller.pd.kp", 1.0, at_least(0), "twice", "-")),
+           with(models::number("controller.pd.bad\nkey", 1.0, at_least(0), "newline", "-")),
+           with([] { auto p = models::integer("controller.pd.n", 1, 0, 9, "n", "-"); p.bound.hi = INFINITY; return p; }()),
+       })
+    EXPECT_THROW(models::check_plugin_declaration(d), std::invalid_argument) << d.params.back().key;
+  for (const char* name : {"nn", "aso", "kind", "plugin", "anftsmc", "p1"}) {
+    auto d = c;
+    d.name = name;
+    for (auto& p : d.params) p.key = "controller." + std::string(name) + ".kp";
+    EXPECT_THROW(models::check_plugin_declaration(d), std::invalid_argument) << name;
+  }
 }
 
 }  // namespace

@@ -554,6 +554,13 @@ TEST(Resolved, EveryResolvedKeyIsInTheSchemaAndTheDocs) {
 
 // Found in review: quoted dotted keys, control bytes in messages, integer upper bounds,
 // output grids too fine, inputs that are not regular files.
+TEST(Errors, SetUnderABuiltInKeyIsUnknownNotAPluginKey) {
+  // controller.NAME.KEY may be a plugin's key, checked once the plugin loads; but not under a
+  // built-in key such as controller.p1 (found in review).
+  const std::string e = parse_error("", {"controller.p1.x=1"});
+  EXPECT_EQ(e.rfind("--set controller.p1.x: unknown key", 0), 0u) << e;
+}
+
 TEST(Errors, QuotedDottedKeyIsRejected) {
   EXPECT_EQ(parse_error("\"plant.g\" = -5.0\n"),
             "x.toml:1: plant.g: expected an unquoted key such as plant.g (got the quoted key \"plant.g\")");

@@ -138,15 +138,8 @@ Input load_input(const std::string& path, const std::vector<std::string>& overri
   {
     // A run file travels between people: the plugin it names loads only when the user named
     // that library on the command line (--plugin), never from SETTLE_PLUGIN_PATH alone.
-    const data::PluginConsent all = data::current_plugin_consent();
-    data::set_plugin_consent({all.libraries, {}});
-    try {
-      in.scenario = data::parse_scenario(it->second, path + " (attribute scenario_toml)");
-    } catch (...) {
-      data::set_plugin_consent(all);
-      throw;
-    }
-    data::set_plugin_consent(all);
+    const data::RunFilePluginScope only_named;
+    in.scenario = data::parse_scenario(it->second, path + " (attribute scenario_toml)");
   }
   in.scenario.source_path = path;
   return in;
