@@ -10,7 +10,8 @@
 set -euo pipefail
 build=$(cd "$1" && pwd)
 tmp=$(mktemp -d /tmp/settle_install.XXXXXX)
-trap 'rm -rf "$tmp"' EXIT
+# On a failure, show the tails of what the steps wrote before the scratch prefix goes.
+trap 'rc=$?; if [ $rc -ne 0 ]; then for f in "$tmp"/*.log "$tmp"/work/*.txt; do [ -f "$f" ] && { echo "== $f"; tail -20 "$f"; }; done; fi; rm -rf "$tmp"' EXIT
 prefix=$tmp/prefix
 cmake --install "$build" --prefix "$prefix" > "$tmp/install.log"
 share=$prefix/share/settle
