@@ -72,11 +72,6 @@ void set_plugin_consent(PluginConsent c) {
 RunFilePluginScope::RunFilePluginScope() : outer_(run_file_only) { run_file_only = true; }
 RunFilePluginScope::~RunFilePluginScope() { run_file_only = outer_; }
 
-PluginConsent current_plugin_consent() {
-  std::lock_guard<std::mutex> lock(mutex());
-  return consent();
-}
-
 PluginConsent plugin_consent(std::vector<std::string> libraries, bool environment) {
   PluginConsent c;
   c.libraries = std::move(libraries);

@@ -20,9 +20,8 @@ struct PluginConsent {
   std::vector<std::string> directories;  // directories whose plugins the user allows
 };
 
-// Replace the process-wide consent; read it.
+// Replace the process-wide consent.
 void set_plugin_consent(PluginConsent consent);
-PluginConsent current_plugin_consent();
 
 // While one lives, loads on this thread count only the consented libraries, not the
 // directories: a run file's plugin needs the user to have named it (verify RUN.h5).

@@ -46,13 +46,6 @@ using models::VecN;
 // Keys "disturbance.terms.X" are the keys inside each [[disturbance.terms]] table.
 using KeyInfo = KeyDoc;
 
-// The solver's methods, as the schema's range text: "bdf", "adams", ...
-std::string method_choices() {
-  std::string t;
-  for (const auto& m : solver::methods()) t += (t.empty() ? "\"" : ", \"") + std::string(m.name) + "\"";
-  return t;
-}
-
 // controller.kind's options: the registry's built-in controllers, then "plugin".
 std::vector<std::string> controller_kinds() {
   std::vector<std::string> k;
@@ -65,6 +58,13 @@ std::string quoted_list(const std::vector<std::string>& v) {
   std::string t;
   for (const auto& x : v) t += (t.empty() ? "\"" : ", \"") + x + "\"";
   return t;
+}
+
+// The solver's methods by name ("bdf", "adams", ...): the choices of solver.method and hold_method.
+std::vector<std::string> method_names() {
+  std::vector<std::string> names;
+  for (const auto& m : solver::methods()) names.emplace_back(m.name);
+  return names;
 }
 
 // A schema row from a declared parameter.
@@ -139,8 +139,8 @@ const std::vector<KeyInfo>& schema() {
       {"approach.band", "double", "0", ">= 0", "stop when |s| reaches this band (a terminal root); 0 = run to t_final", "MODEL.md §11"},
       // solver
       {"solver.mode", "string", "\"continuous\"", "\"continuous\", \"sampled\", \"rk4\", \"euler\"", "integration mode", "SOLVER.md"},
-      {"solver.method", "string", "\"bdf\"", method_choices(), "integrator: CVODES linear multistep (bdf, adams) or ARKODE Runge-Kutta (explicit bs23, dp45, verner56; implicit dirk45); docs/performance.md says which is fastest where", "SOLVER.md item 5"},
-      {"solver.hold_method", "string", "\"dp45\"", method_choices(), "sampled-data mode: the integrator of the plant between samples (the held input makes it smooth; solver.method is then unused)", "SOLVER.md \"Sampled-data\""},
+      {"solver.method", "string", "\"bdf\"", quoted_list(method_names()), "integrator: CVODES linear multistep (bdf, adams) or ARKODE Runge-Kutta (explicit bs23, dp45, verner56; implicit dirk45); docs/performance.md says which is fastest where", "SOLVER.md item 5"},
+      {"solver.hold_method", "string", "\"dp45\"", quoted_list(method_names()), "sampled-data mode: the integrator of the plant between samples (the held input makes it smooth; solver.method is then unused)", "SOLVER.md \"Sampled-data\""},
       {"solver.rtol", "double", "1e-8", "> 0", "relative tolerance (states and quadratures)", "SOLVER.md"},
       {"solver.atol", "double", "1e-10", "> 0", "absolute tolerance (states and quadratures)", "SOLVER.md"},
       {"solver.t_final", "double", "10 (assumed)", ">= 1e-9", "simulation horizon t_f [s]", "MODEL.md §2"},
@@ -825,7 +825,7 @@ void Loader::read_arm(Scenario& sc) {
     const std::vector<std::string> kinds = controller_kinds();
     const std::string kind = kinds[choice("controller.kind", "cffop_fnitsmc", kinds)];
     // Kept in the resolved scenario only when it matters (a plugin) or was given.
-    const std::string plugin = kind == "plugin" || find("controller.plugin") ? str("controller.plugin", "") : "";
+    if (kind == "plugin" || find("controller.plugin")) str("controller.plugin", "");
     sc.controller.info = kind == "plugin" ? plugin_ : models::find_builtin_controller(kind);
     std::vector<const models::ParamSpec*> specs = models::builtin_controller_params();
     if (plugin_) {
@@ -833,7 +833,6 @@ void Loader::read_arm(Scenario& sc) {
       put("controller.plugin", plugin_->plugin);
       for (const auto& s : plugin_->params) specs.push_back(&s);
     }
-    (void)plugin;
     read_params(specs, no_default, sc.controller.params);
   }
 }
@@ -848,8 +847,7 @@ void Loader::read_solver(Scenario& sc) {
       const std::string m = modes[choice("solver.mode", "continuous", modes)];
       if (!solver::parse_mode(m, &S.mode))
         fail(find("solver.mode"), "solver.mode", "a mode known to the solver", quote(m));
-      std::vector<std::string> methods;
-      for (const auto& mi : solver::methods()) methods.push_back(mi.name);
+      const std::vector<std::string> methods = method_names();
       const std::string me = methods[choice("solver.method", "bdf", methods)];
       if (!solver::parse_method(me, &S.method))
         fail(find("solver.method"), "solver.method", "a method known to the solver", quote(me));

@@ -497,19 +497,13 @@ ControllerInfo family(FnitsmVariant v, std::string doc, std::string source, std:
   return c;
 }
 
-// Every parameter of the family, read from values that may hold only some groups: a group
-// the controller does not read keeps CffopParams' defaults.
-template <typename F>
-void read_if(const ParamValues& p, std::string_view key, F&& f) {
-  if (p.has(key)) f(key);
-}
-
 }  // namespace
 
 CffopParams fnitsm_params(const ParamValues& p) {
   CffopParams c;
-  auto vec = [&](std::string_view key, VecN& out) { read_if(p, key, [&](std::string_view k) { out = p.vec(k); }); };
-  auto num = [&](std::string_view key, double& out) { read_if(p, key, [&](std::string_view k) { out = p.number(k); }); };
+  // Values may hold only some groups: a key the controller does not read keeps the default.
+  auto vec = [&](std::string_view key, VecN& out) { if (p.has(key)) out = p.vec(key); };
+  auto num = [&](std::string_view key, double& out) { if (p.has(key)) out = p.number(key); };
   vec("controller.p1", c.p1);
   vec("controller.r1", c.r1); vec("controller.r2", c.r2);
   num("controller.omega1", c.omega1); num("controller.omega2", c.omega2);
