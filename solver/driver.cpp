@@ -101,107 +101,121 @@ Summary Driver::run() {
   const double t0 = opts_.t0, tf = opts_.t_final;
   rec_.start(t0);
   double t = t0;
-  rec_.emit(t, 3);
-  long k_sample = 0;
-  auto sample_time = [&](long k) { return t0 + static_cast<double>(k) * opts_.step; };
-  if (sampled) {
-    sys_.set_held(true);
-    rec_.held = true;
-    rec_.do_sample(t, opts_.step);
-    ++k_sample;
-    ++rec_.summary.stats.samples;
-  }
-  create(t0);
-  roots_init();
-
-  auto at_end = [&](double tt) { return tt >= tf - 1e-14 * std::max(1.0, std::abs(tf)); };
-  bool done = false;
-  while (!done && rec_.summary.status == Status::Ok) {
-    const double tiny = 1e-14 * std::max(1.0, std::abs(t));
-    // A sample instant due now (reached by the last call, or coinciding with an event):
-    // sample, then restart (the held input jumps).
-    if (sampled && sample_time(k_sample) <= t + tiny) {
+  // The model's own calls outside the integrator's callbacks (the samples of sampled-data mode,
+  // the event handling, the output rows) end the run as a solver failure too, never as an
+  // exception out of the solver: the same one line as guarded()'s.
+  try {
+    rec_.emit(t, 3);
+    long k_sample = 0;
+    auto sample_time = [&](long k) { return t0 + static_cast<double>(k) * opts_.step; };
+    if (sampled) {
+      sys_.set_held(true);
+      rec_.held = true;
       rec_.do_sample(t, opts_.step);
       ++k_sample;
       ++rec_.summary.stats.samples;
-      reinit(t);
-      continue;
     }
-    // Next hard stop: a sample instant or the end.
-    double t_stop = tf;
-    if (sampled) t_stop = std::min(t_stop, sample_time(k_sample));
-    const double t_out = rec_.next_output_time();
-    if (t_out < tf && t_out <= t + tiny) {
-      // An output time that coincides with the event just handled: the state is there.
-      rec_.emit_output(t);
-      continue;
-    }
-    const double t_target = std::min(t_out, t_stop);
-    set_stop(t_stop, std::max(1L, opts_.max_steps - rec_.summary.stats.steps - segment_steps()));
-    double tret = t;
-    const int flag = advance(t_target, &tret);
-    integrated_ = true;
-    if (flag < 0) {
-      const double tc = read_failed_state();
-      if (stop_requested()) {
+    create(t0);
+    roots_init();
+
+    auto at_end = [&](double tt) { return tt >= tf - 1e-14 * std::max(1.0, std::abs(tf)); };
+    bool done = false;
+    while (!done && rec_.summary.status == Status::Ok) {
+      const double tiny = 1e-14 * std::max(1.0, std::abs(t));
+      // A sample instant due now (reached by the last call, or coinciding with an event):
+      // sample, then restart (the held input jumps).
+      if (sampled && sample_time(k_sample) <= t + tiny) {
+        rec_.do_sample(t, opts_.step);
+        ++k_sample;
+        ++rec_.summary.stats.samples;
+        reinit(t);
+        continue;
+      }
+      // Next hard stop: a sample instant or the end.
+      double t_stop = tf;
+      if (sampled) t_stop = std::min(t_stop, sample_time(k_sample));
+      const double t_out = rec_.next_output_time();
+      if (t_out < tf && t_out <= t + tiny) {
+        // An output time that coincides with the event just handled: the state is there.
+        rec_.emit_output(t);
+        continue;
+      }
+      const double t_target = std::min(t_out, t_stop);
+      set_stop(t_stop, std::max(1L, opts_.max_steps - rec_.summary.stats.steps - segment_steps()));
+      double tret = t;
+      const int flag = advance(t_target, &tret);
+      integrated_ = true;
+      if (flag < 0) {
+        const double tc = read_failed_state();
+        if (stop_requested()) {
+          rec_.summary.status = Status::Interrupted;
+          rec_.summary.message = "interrupted by signal " + std::to_string(stop_requested()) +
+                                 " at t = " + std::to_string(tc) + " s";
+        } else if (too_much_work(flag)) {
+          rec_.summary.status = Status::StepLimit;
+          rec_.summary.message = "step limit of " + std::to_string(opts_.max_steps) +
+                                 " steps reached at t = " + std::to_string(tc) + " s (" +
+                                 failure_message(flag, tc) + ")";
+        } else {
+          rec_.summary.status = Status::SolverFailure;
+          rec_.summary.message = failure_message(flag, tc);
+        }
+        t = tc;
+        break;
+      }
+      t = tret;
+      bad_component_ = -1;  // any non-finite evaluation before this return was recovered from
+      sliding_fail_time_ = -1.0;
+      read_state(t);
+
+      if (flag == kRoot) {
+        root_info(rootsfound_.data());
+        rec_.handle_roots(t, rootsfound_.data());
+        if (rec_.summary.status != Status::Ok) break;
+        if (at_end(t)) { done = true; break; }  // a root at t_f
+        // Restart even after a pure re-detection: the reinitialised root check deactivates a
+        // root function that is exactly zero at the new initial point until it moves away,
+        // instead of failing with "root found at and very near t" (SUNDIALS issue 722).
+        reinit(t);
+      } else {
+        // At t_target, or at t_stop (a sample instant, handled at the loop's top).
+        if (t >= t_out) rec_.emit_output(t);
+        if (at_end(t)) done = true;
+      }
+      // Limits.
+      if (stop_requested() && rec_.summary.status == Status::Ok) {
         rec_.summary.status = Status::Interrupted;
         rec_.summary.message = "interrupted by signal " + std::to_string(stop_requested()) +
-                               " at t = " + std::to_string(tc) + " s";
-      } else if (too_much_work(flag)) {
+                               " at t = " + std::to_string(t) + " s";
+      }
+      if (rec_.summary.stats.steps + segment_steps() > opts_.max_steps) {
         rec_.summary.status = Status::StepLimit;
-        rec_.summary.message = "step limit of " + std::to_string(opts_.max_steps) +
-                               " steps reached at t = " + std::to_string(tc) + " s (" +
-                               failure_message(flag, tc) + ")";
-      } else {
-        rec_.summary.status = Status::SolverFailure;
-        rec_.summary.message = failure_message(flag, tc);
+        rec_.summary.message = "step limit of " + std::to_string(opts_.max_steps) + " reached at t = " + std::to_string(t);
       }
-      t = tc;
-      break;
-    }
-    t = tret;
-    bad_component_ = -1;  // any non-finite evaluation before this return was recovered from
-    sliding_fail_time_ = -1.0;
-    read_state(t);
-
-    if (flag == kRoot) {
-      root_info(rootsfound_.data());
-      rec_.handle_roots(t, rootsfound_.data());
-      if (rec_.summary.status != Status::Ok) break;
-      if (at_end(t)) { done = true; break; }  // a root at t_f
-      // Restart even after a pure re-detection: the reinitialised root check deactivates a
-      // root function that is exactly zero at the new initial point until it moves away,
-      // instead of failing with "root found at and very near t" (SUNDIALS issue 722).
-      reinit(t);
-    } else {
-      // At t_target, or at t_stop (a sample instant, handled at the loop's top).
-      if (t >= t_out) rec_.emit_output(t);
-      if (at_end(t)) done = true;
-    }
-    // Limits.
-    if (stop_requested() && rec_.summary.status == Status::Ok) {
-      rec_.summary.status = Status::Interrupted;
-      rec_.summary.message = "interrupted by signal " + std::to_string(stop_requested()) +
-                             " at t = " + std::to_string(t) + " s";
-    }
-    if (rec_.summary.stats.steps + segment_steps() > opts_.max_steps) {
-      rec_.summary.status = Status::StepLimit;
-      rec_.summary.message = "step limit of " + std::to_string(opts_.max_steps) + " reached at t = " + std::to_string(t);
-    }
-    if (opts_.max_wall_seconds > 0) {
-      const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-      if (w > opts_.max_wall_seconds) {
-        rec_.summary.status = Status::WallLimit;
-        rec_.summary.message = "wall-time limit of " + std::to_string(opts_.max_wall_seconds) + " s reached at t = " + std::to_string(t);
+      if (opts_.max_wall_seconds > 0) {
+        const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+        if (w > opts_.max_wall_seconds) {
+          rec_.summary.status = Status::WallLimit;
+          rec_.summary.message = "wall-time limit of " + std::to_string(opts_.max_wall_seconds) + " s reached at t = " + std::to_string(t);
+        }
       }
     }
+  } catch (...) {
+    if (model_error_.empty()) model_error_ = model_exception_message(t);
+    rec_.summary.status = Status::SolverFailure;
+    rec_.summary.message = model_error_;
   }
   if (integrated_) accumulate_stats();
   if (sampled) {
     sys_.set_held(true);
     if (rec_.summary.status == Status::Ok) sys_.sample_commit(rec_.x.data());  // z at t_f
   }
-  rec_.finish(t);
+  try {
+    rec_.finish(t);  // the last row evaluates the model at t once more
+  } catch (...) {
+    rec_.summary.status = Status::SolverFailure;
+    rec_.summary.message = model_exception_message(t);
+  }
   rec_.summary.stats.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (warnings_ > 0 && rec_.summary.message.empty() && !last_warning_.empty())
@@ -209,6 +223,20 @@ Summary Driver::run() {
                            " warning(s), last: " + last_warning_;
   if (sampled) sys_.set_held(false);
   return std::move(rec_.summary);
+}
+
+std::string model_exception_message(double t) {
+  std::string m;
+  try {
+    throw;
+  } catch (const std::exception& e) {
+    m = "the model threw at t = " + std::to_string(t) + " s: " + e.what();
+  } catch (...) {
+    m = "the model threw a non-standard exception at t = " + std::to_string(t) + " s";
+  }
+  for (char& c : m)
+    if (static_cast<unsigned char>(c) < 0x20) c = ' ';  // one line, whatever the model wrote
+  return m;
 }
 
 }  // namespace settle::solver

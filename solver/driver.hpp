@@ -57,14 +57,8 @@ class Driver {
   int guarded(double t, F&& f) {
     try {
       return f();
-    } catch (const std::exception& e) {
-      if (model_error_.empty()) {
-        model_error_ = "the model threw at t = " + std::to_string(t) + " s: " + e.what();
-        for (char& c : model_error_)
-          if (static_cast<unsigned char>(c) < 0x20) c = ' ';  // one line, whatever the model wrote
-      }
     } catch (...) {
-      if (model_error_.empty()) model_error_ = "the model threw a non-standard exception at t = " + std::to_string(t) + " s";
+      if (model_error_.empty()) model_error_ = model_exception_message(t);
     }
     return -1;
   }

@@ -50,60 +50,71 @@ class FixedStep {
     pack();
     const long nsteps = static_cast<long>(std::ceil((tf - t0) / h - 1e-9));
     double t = t0;
-    for (long k = 0; k < nsteps && rec_.summary.status == Status::Ok; ++k) {
-      const double tk = t0 + static_cast<double>(k) * h;
-      const double hk = std::min(h, tf - tk);
-      int r = 0;
-      if (opts_.mode == Mode::Euler) {
-        r = deriv(tk, xa.data(), k1.data());
-        rec_.summary.stats.rhs_evals += 1;
-        if (r == 0) for (std::size_t i = 0; i < na; ++i) xa[i] += hk * k1[i];
-      } else {
-        r = deriv(tk, xa.data(), k1.data());
-        for (std::size_t i = 0; r == 0 && i < na; ++i) tmp[i] = xa[i] + 0.5 * hk * k1[i];
-        if (r == 0) r = deriv(tk + 0.5 * hk, tmp.data(), k2.data());
-        for (std::size_t i = 0; r == 0 && i < na; ++i) tmp[i] = xa[i] + 0.5 * hk * k2[i];
-        if (r == 0) r = deriv(tk + 0.5 * hk, tmp.data(), k3.data());
-        for (std::size_t i = 0; r == 0 && i < na; ++i) tmp[i] = xa[i] + hk * k3[i];
-        if (r == 0) r = deriv(tk + hk, tmp.data(), k4.data());
-        rec_.summary.stats.rhs_evals += 4;
-        if (r == 0)
-          for (std::size_t i = 0; i < na; ++i)
-            xa[i] += hk / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    // The model's exceptions end the run as a solver failure (model_exception_message).
+    try {
+      for (long k = 0; k < nsteps && rec_.summary.status == Status::Ok; ++k) {
+        const double tk = t0 + static_cast<double>(k) * h;
+        const double hk = std::min(h, tf - tk);
+        int r = 0;
+        if (opts_.mode == Mode::Euler) {
+          r = deriv(tk, xa.data(), k1.data());
+          rec_.summary.stats.rhs_evals += 1;
+          if (r == 0) for (std::size_t i = 0; i < na; ++i) xa[i] += hk * k1[i];
+        } else {
+          r = deriv(tk, xa.data(), k1.data());
+          for (std::size_t i = 0; r == 0 && i < na; ++i) tmp[i] = xa[i] + 0.5 * hk * k1[i];
+          if (r == 0) r = deriv(tk + 0.5 * hk, tmp.data(), k2.data());
+          for (std::size_t i = 0; r == 0 && i < na; ++i) tmp[i] = xa[i] + 0.5 * hk * k2[i];
+          if (r == 0) r = deriv(tk + 0.5 * hk, tmp.data(), k3.data());
+          for (std::size_t i = 0; r == 0 && i < na; ++i) tmp[i] = xa[i] + hk * k3[i];
+          if (r == 0) r = deriv(tk + hk, tmp.data(), k4.data());
+          rec_.summary.stats.rhs_evals += 4;
+          if (r == 0)
+            for (std::size_t i = 0; i < na; ++i)
+              xa[i] += hk / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        if (r != 0) {
+          rec_.summary.status = Status::SolverFailure;
+          rec_.summary.message =
+              "fixed-step " + std::string(to_string(opts_.mode)) + " failed at t = " +
+              std::to_string(tk) + ": " +
+              (bad_ >= 0 ? "non-finite derivative of " +
+                               (bad_ < static_cast<long>(nx_) ? sys_.state_label(bad_)
+                                                              : "quadrature " + std::to_string(bad_ - nx_))
+                         : "right-hand side error " + std::to_string(r));
+          break;
+        }
+        t = (k + 1 == nsteps) ? tf : tk + hk;
+        ++rec_.summary.stats.steps;
+        unpack();
+        rec_.update_sides_fixed_step(t);
+        rec_.emit_output(t);
+        if (stop_requested()) {
+          rec_.summary.status = Status::Interrupted;
+          rec_.summary.message = "interrupted by signal " + std::to_string(stop_requested()) +
+                                 " at t = " + std::to_string(t) + " s";
+        }
+        if (opts_.max_wall_seconds > 0 &&
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() >
+                opts_.max_wall_seconds) {
+          rec_.summary.status = Status::WallLimit;
+          rec_.summary.message = "wall-time limit reached at t = " + std::to_string(t);
+        }
+        if (rec_.summary.stats.steps >= opts_.max_steps && k + 1 < nsteps) {
+          rec_.summary.status = Status::StepLimit;
+          rec_.summary.message = "step limit reached at t = " + std::to_string(t);
+        }
       }
-      if (r != 0) {
-        rec_.summary.status = Status::SolverFailure;
-        rec_.summary.message =
-            "fixed-step " + std::string(to_string(opts_.mode)) + " failed at t = " +
-            std::to_string(tk) + ": " +
-            (bad_ >= 0 ? "non-finite derivative of " +
-                             (bad_ < static_cast<long>(nx_) ? sys_.state_label(bad_)
-                                                            : "quadrature " + std::to_string(bad_ - nx_))
-                       : "right-hand side error " + std::to_string(r));
-        break;
-      }
-      t = (k + 1 == nsteps) ? tf : tk + hk;
-      ++rec_.summary.stats.steps;
-      unpack();
-      rec_.update_sides_fixed_step(t);
-      rec_.emit_output(t);
-      if (stop_requested()) {
-        rec_.summary.status = Status::Interrupted;
-        rec_.summary.message = "interrupted by signal " + std::to_string(stop_requested()) +
-                               " at t = " + std::to_string(t) + " s";
-      }
-      if (opts_.max_wall_seconds > 0 &&
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() >
-              opts_.max_wall_seconds) {
-        rec_.summary.status = Status::WallLimit;
-        rec_.summary.message = "wall-time limit reached at t = " + std::to_string(t);
-      }
-      if (rec_.summary.stats.steps >= opts_.max_steps && k + 1 < nsteps) {
-        rec_.summary.status = Status::StepLimit;
-        rec_.summary.message = "step limit reached at t = " + std::to_string(t);
-      }
+    } catch (...) {
+      rec_.summary.status = Status::SolverFailure;
+      rec_.summary.message = model_exception_message(t);
     }
-    rec_.finish(t);
+    try {
+      rec_.finish(t);  // the last row evaluates the model at t once more
+    } catch (...) {
+      rec_.summary.status = Status::SolverFailure;
+      rec_.summary.message = model_exception_message(t);
+    }
     rec_.summary.stats.wall_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     return std::move(rec_.summary);

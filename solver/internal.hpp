@@ -163,4 +163,9 @@ class Recorder {
 
 Summary integrate_fixed_step(HybridSystem& sys, const Options& opts, Observer* obs);
 
+// The one line that says what a model callback threw at t: call it in a catch block. An
+// exception never crosses the integrator's C frames, nor leaves the solver: it ends the run as
+// a solver failure with this message.
+std::string model_exception_message(double t);
+
 }  // namespace settle::solver
