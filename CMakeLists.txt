@@ -77,6 +77,7 @@ add_library(settle_models STATIC
   models/arm.cpp
   models/signals.cpp
   models/registry.cpp
+  models/plants.cpp
   models/closed_loop.cpp
   models/approach_law.cpp
   ${SETTLE_CONTROLLERS})
@@ -91,16 +92,23 @@ add_library(settle_data STATIC
   data/files.cpp
   data/plugins.cpp
   data/run.cpp
+  data/process.cpp
   ${SETTLE_REV_CPP})
 add_dependencies(settle_data settle_git_revision)
 target_include_directories(settle_data PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<INSTALL_INTERFACE:${SETTLE_INCLUDE_INSTALL}/settle>)
 target_link_libraries(settle_data PUBLIC settle_models tomlplusplus::tomlplusplus fmt::fmt HDF5::HDF5 ${CMAKE_DL_LIBS})
+# Where settle finds its shipped files (tools/, data/scenarios/, data/tuning/): installed, the
+# share/settle beside its bin/; in the build tree (the executable in CMAKE_BINARY_DIR), the
+# source tree (data/process.cpp).
+target_compile_definitions(settle_data PRIVATE SETTLE_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SETTLE_BUILD_DIR="${CMAKE_BINARY_DIR}"
+                                              SETTLE_DATA_INSTALL="${CMAKE_INSTALL_DATADIR}/settle")
 
 # verify/: the design-claim checks and their reports (settle verify).
 add_library(settle_verify STATIC
   verify/verify.cpp
   verify/checks.cpp
   verify/reproduce.cpp
+  verify/outputs.cpp
   verify/view.cpp
   verify/report.cpp)
 target_include_directories(settle_verify PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<INSTALL_INTERFACE:${SETTLE_INCLUDE_INSTALL}/settle>)
@@ -132,13 +140,8 @@ if(SETTLE_BUILD_PYTHON)
   install(TARGETS settle_python LIBRARY DESTINATION lib/python3/dist-packages)
 endif()
 
-add_executable(settle app/main.cpp app/verify_cmd.cpp app/process.cpp app/reproduce_cmd.cpp app/tune_cmd.cpp)
+add_executable(settle app/main.cpp app/verify_cmd.cpp app/reproduce_cmd.cpp app/tune_cmd.cpp)
 target_link_libraries(settle PRIVATE settle_tuning settle_verify CLI11::CLI11 fmt::fmt)
-# Where settle finds its shipped files (tools/, data/scenarios/, data/tuning/): installed, the
-# share/settle beside its bin/; in the build tree (the executable in CMAKE_BINARY_DIR), the
-# source tree (app/process.cpp).
-target_compile_definitions(settle PRIVATE SETTLE_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SETTLE_BUILD_DIR="${CMAKE_BINARY_DIR}"
-                                          SETTLE_DATA_INSTALL="${CMAKE_INSTALL_DATADIR}/settle")
 
 # ---------------------------------------------------------------------------------------
 # Install: the executable, the libraries with their headers and a CMake package

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "app/process.hpp"
+#include "data/process.hpp"
 #include "app/reproduce_cmd.hpp"
 #include "app/tune_cmd.hpp"
 #include "app/verify_cmd.hpp"
@@ -199,7 +199,7 @@ int main(int argc, char** argv) {
   }
   if (*rep) {
     try {
-      settle::app::shipped_dir();  // the scenarios and scripts it reads, found once, before any thread
+      settle::data::shipped_dir();  // the scenarios and scripts it reads, found once, before any thread
     } catch (const std::exception& e) {
       fmt::print(stderr, "settle: {}\n", e.what());
       return 1;
@@ -232,7 +232,7 @@ int main(int argc, char** argv) {
     }
     // Check the output path before spending a run on it.
     if (!out_path.empty()) {
-      if (const std::string why = settle::app::output_path_problem(out_path, scenario_path, "scenario"); !why.empty()) {
+      if (const std::string why = settle::data::output_path_problem(out_path, scenario_path, "scenario"); !why.empty()) {
         fmt::print(stderr, "settle: -o {}: cannot write the run there ({})\n", out_path, why);
         return 2;
       }

@@ -25,7 +25,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "app/process.hpp"
+#include "data/process.hpp"
 #include "app/verify_cmd.hpp"
 #include "models/approach_law.hpp"
 #include "solver/hybrid.hpp"
@@ -41,12 +41,7 @@ using nlohmann::json;
 using reproduce::Outcome;
 using reproduce::Table;
 
-std::string scenario_path(const std::string& file) { return shipped_dir() + "/data/scenarios/" + file; }
-
-void write_file(const fs::path& p, const std::string& text) {
-  fs::create_directories(p.parent_path());
-  data::write_file_atomic(p.string(), text);
-}
+std::string scenario_path(const std::string& file) { return data::shipped_dir() + "/data/scenarios/" + file; }
 
 }  // namespace
 
@@ -61,41 +56,20 @@ int run_reproduce(const ReproduceArgs& a) {
       return 2;
     }
   }
-  const std::string given = a.out.empty() ? std::string("reproduce") : a.out;
-  std::error_code ec;
-  // Normalised (a trailing slash, "x/./y"), and never ".", ".." or "/": the directory is
-  // replaced as a whole.
-  fs::path out = fs::absolute(given, ec).lexically_normal();
-  if (!ec && out.filename().empty() && out.has_parent_path() && out != out.root_path()) out = out.parent_path();
-  if (ec || out.filename().empty() || out.filename() == "." || out.filename() == ".." || out == out.root_path()) {
-    fmt::print(stderr, "settle: --out {}: expected a directory name (not ., .. or /)\n", given);
+  reproduce::Directory dir;
+  try {
+    dir = reproduce::open_directory(a.out.empty() ? std::string("reproduce") : a.out);
+  } catch (const data::InputError& e) {
+    fmt::print(stderr, "settle: {}\n", e.what());
     return 2;
-  }
-  if (fs::exists(out, ec) && !fs::is_directory(out, ec)) {
-    fmt::print(stderr, "settle: --out {}: exists and is not a directory\n", given);
-    return 2;
-  }
-  // An existing directory is replaced only when it is empty or an earlier reproduction.
-  if (fs::is_directory(out, ec) && !fs::is_empty(out, ec) && !fs::exists(out / "manifest.json", ec)) {
-    fmt::print(stderr, "settle: --out {}: exists and is not a settle reproduction (no manifest.json); choose another directory\n", given);
-    return 2;
-  }
-  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
-  fs::create_directories(parent, ec);
-  if (ec || access(parent.c_str(), W_OK) != 0) {
-    fmt::print(stderr, "settle: --out {}: cannot write its parent directory {}\n", out.string(), parent.string());
-    return 2;
-  }
-  const fs::path tmp = parent / fmt::format(".{}.partial-{}", out.filename().string(), getpid());
-  fs::remove_all(tmp, ec);
-  fs::create_directories(tmp, ec);
-  if (ec) {
-    fmt::print(stderr, "settle: cannot create {}: {}\n", tmp.string(), ec.message());
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "settle: {}\n", e.what());
     return 1;
   }
+  const fs::path tmp(dir.partial);
+  const std::string out = dir.out;
   auto abandon = [&](int rc) {
-    std::error_code e2;
-    fs::remove_all(tmp, e2);
+    reproduce::abandon(dir);
     return rc;
   };
 
@@ -143,7 +117,7 @@ int run_reproduce(const ReproduceArgs& a) {
     if (solver::stop_requested()) {
       const int sig = solver::stop_requested();
       while (!pending.empty()) pending.front().second.wait(), pending.pop_front();
-      fmt::print(stderr, "\nsettle: interrupted by signal {}; nothing written to {}\n", sig, out.string());
+      fmt::print(stderr, "\nsettle: interrupted by signal {}; nothing written to {}\n", sig, out);
       return abandon(128 + sig);
     }
     if (o.rc != 0) o.error = fmt::format("settle verify exited with {}", o.rc);
@@ -165,46 +139,13 @@ int run_reproduce(const ReproduceArgs& a) {
                                reproduce::index_table(all, "case1", "Case 1 (Figure 9): IAE, ITAE and ISV per controller and mode"),
                                reproduce::index_table(all, "case2", "Case 2 (Figure 16): IAE, ITAE and ISV with and without the ASO, per mode")};
   if (fair) tables.push_back(*fair);
-  json manifest = {{"quick", a.quick}, {"experiments", json::array()}};
-  for (const auto& o : all) {
-    json j = {{"id", o.e.id}, {"group", o.e.group}, {"label", o.e.label}, {"mode", o.e.mode}, {"ran", o.ran()},
-              {"status", o.status}, {"complete", reproduce::complete(o)},
-              {"run", o.e.id + "/run.h5"}, {"report", o.e.id + "/report.html"}};
-    if (o.ran()) {
-      j["iae"] = o.iae;
-      j["itae"] = o.itae;
-      j["isv_tau_m"] = o.isv_m;
-      j["isv_tau_c"] = o.isv_c;
-      j["checks"] = o.checks;
-      auto put = [&](const char* k, double v) { j[k] = std::isfinite(v) ? json(v) : json(nullptr); };
-      put("t_reach", o.t_reach);
-      put("settle_e1", o.settle_e1);
-    }
-    manifest["experiments"].push_back(j);
-  }
   std::vector<std::pair<std::string, std::string>> figs;  // name -> file (png)
   std::string fig_note;
   try {
-    for (const auto& t : tables) {
-      write_file(tmp / "tables" / (t.name + ".csv"), reproduce::to_csv(t));
-      write_file(tmp / "tables" / (t.name + ".md"), reproduce::to_markdown(t));
-    }
-    write_file(tmp / "manifest.json", manifest.dump(1) + "\n");
-    if (a.figures) {
-      std::string cap;
-      const int rc = run_capture({python3(), tool_script("SETTLE_REPRODUCE_SCRIPT", "reproduce_figs.py"),
-                                  (tmp / "manifest.json").string(), (tmp / "figures").string()}, &cap);
-      if (rc != 0) {
-        fig_note = fmt::format("The paper figures were not rendered: reproduce_figs.py exited with {} ({}).", rc, last_line(cap));
-        fmt::print(stderr, "settle: warning: {}\n", fig_note);
-      }
-      for (const auto& png : written_figures(cap)) {
-        const fs::path p(png);
-        figs.emplace_back(p.stem().string(), "figures/" + p.filename().string());
-      }
-    } else {
-      fig_note = "Figures were not requested (--no-figures).";
-    }
+    bool figs_failed = false;
+    figs = reproduce::write_tables_and_figures(dir.partial, tables, reproduce::manifest(all, a.quick), a.figures, &fig_note,
+                                               &figs_failed);
+    if (figs_failed) fmt::print(stderr, "settle: warning: {}\n", fig_note);
   } catch (const std::exception& e) {
     fmt::print(stderr, "settle: {}\n", e.what());
     return abandon(1);
@@ -214,38 +155,29 @@ int run_reproduce(const ReproduceArgs& a) {
   // index.html
   const auto vs = reproduce::verdicts(all, a.quick);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  reproduce::IndexPage page{all, vs, tables, figs, fig_note, a.quick, total, shipped_dir() + "/data/scenarios"};
+  reproduce::IndexPage page{all, vs, tables, figs, fig_note, a.quick, total, data::shipped_dir() + "/data/scenarios"};
   const std::string index = reproduce::index_html(page);
   try {
-    write_file(tmp / "index.html", index);
+    data::write_file_atomic((tmp / "index.html").string(), index);
   } catch (const std::exception& e) {
     fmt::print(stderr, "settle: {}\n", e.what());
     return abandon(1);
   }
   if (solver::stop_requested()) {
-    fmt::print(stderr, "settle: interrupted by signal {}; nothing written to {}\n", solver::stop_requested(), out.string());
+    fmt::print(stderr, "settle: interrupted by signal {}; nothing written to {}\n", solver::stop_requested(), out);
     return abandon(128 + solver::stop_requested());
   }
   // Publish: the old directory goes only once the new one is complete.
-  const fs::path old = parent / fmt::format(".{}.old-{}", out.filename().string(), getpid());
-  const bool had = fs::exists(out, ec);
-  if (had) fs::rename(out, old, ec);
-  if (ec) {
-    fmt::print(stderr, "settle: cannot replace {}: {}\n", out.string(), ec.message());
+  try {
+    reproduce::publish(dir);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "settle: {}\n", e.what());
     return abandon(1);
   }
-  fs::rename(tmp, out, ec);
-  if (ec) {
-    std::error_code e2;
-    if (had) fs::rename(old, out, e2);
-    fmt::print(stderr, "settle: cannot move the reproduction into {}: {}\n", out.string(), ec.message());
-    return abandon(1);
-  }
-  if (had) fs::remove_all(old, ec);
   int failed = 0;
   for (const auto& o : all) failed += !o.ran();
   for (const auto& d : vs) fmt::print("{:<14} {:<17} {}\n", d.paper, d.verdict, d.claim);
-  fmt::print("wrote {}/index.html ({} experiments, {} did not run, {} figures, {:.0f} s)\n", out.string(), all.size(), failed, figs.size(), total);
+  fmt::print("wrote {}/index.html ({} experiments, {} did not run, {} figures, {:.0f} s)\n", out, all.size(), failed, figs.size(), total);
   return write_failed ? 1 : failed ? 3 : 0;
 }
 

@@ -10,7 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "app/process.hpp"
+#include "data/process.hpp"
 #include "data/run.hpp"
 #include "solver/hybrid.hpp"
 #include "tuning/history.hpp"
@@ -180,7 +180,7 @@ int tune_main(const TuneArgs& a) {
     return 2;
   }
   const std::string out = !a.out.empty() ? a.out : !a.resume.empty() ? a.resume : "tune.h5";
-  if (const std::string why = output_path_problem(out, a.tuning, "tuning"); !why.empty()) {
+  if (const std::string why = data::output_path_problem(out, a.tuning, "tuning"); !why.empty()) {
     fmt::print(stderr, "settle: -o {}: cannot write the tuning record there ({})\n", out, why);
     return 2;
   }
@@ -375,12 +375,10 @@ int tune_main(const TuneArgs& a) {
     fmt::print("wrote {}\nwrote {}\nwrote {}\n", out, beside(out, ".best.toml"), beside(out, ".summary.md"));
   }
   if (a.figures) {
-    std::string log;
-    const int rc = run_capture({python3(), tool_script("SETTLE_TUNE_PLOT_SCRIPT", "plot_tune.py"), out,
-                                beside(out, a.pareto > 0 ? ".pareto" : ".convergence")},
-                               &log);
-    if (rc != 0) fmt::print(stderr, "settle: warning: no figure ({})\n", last_line(log));
-    for (const auto& f : written_figures(log)) fmt::print("wrote {} (and .svg)\n", f);
+    std::string error;
+    const auto figures = tuning::plot_record(out, beside(out, a.pareto > 0 ? ".pareto" : ".convergence"), &error);
+    if (!error.empty()) fmt::print(stderr, "settle: warning: no figure ({})\n", error);
+    for (const auto& f : figures) fmt::print("wrote {} (and .svg)\n", f);
   }
   return 0;
 }

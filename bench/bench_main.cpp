@@ -29,8 +29,8 @@ std::string path(const std::string& n) {
 
 void BM_Rhs(benchmark::State& st) {
   const auto sc = data::load_scenario(path("paper_case2_aso"));
-  models::ClosedLoop loop(sc.plant, sc.reference, sc.disturbance,
-                          sc.controller.make(2, {}));
+  const auto owned = data::closed_loop(sc, {});
+  models::ClosedLoop& loop = *owned;
   std::vector<double> x(loop.num_states()), xd(loop.num_states()), g(loop.roots().size());
   loop.initial_state(0, x.data());
   std::vector<int> sides;

@@ -79,8 +79,8 @@ Outcome run_settle(const data::Scenario& sc) {
 Outcome run_peer(const data::Scenario& sc) {
   namespace odeint = boost::numeric::odeint;
   models::LoopOptions lo;  // no arrival holds: a plain loop has no modes to hold
-  models::ClosedLoop loop(sc.plant, sc.reference, sc.disturbance,
-                          sc.controller.make(sc.plant.joints, lo), lo);
+  const auto owned = data::closed_loop(sc, lo);
+  models::ClosedLoop& loop = *owned;
   const std::size_t nx = loop.num_states(), nq = loop.num_quadratures();
   std::vector<double> y(nx + nq, 0.0), g;
   loop.initial_state(0.0, y.data());
@@ -96,7 +96,8 @@ Outcome run_peer(const data::Scenario& sc) {
   const int n = sc.plant.joints;
   std::vector<double> times = {0.0};
   times.insert(times.end(), kCheckTimes.begin(), kCheckTimes.end());
-  const models::Reference ref(sc.reference, n);
+  const auto reference = sc.reference.make(n);
+  const models::Reference& ref = *reference;
   auto observe = [&](const std::vector<double>& s, double t) {
     if (t <= 0.0) return;
     models::VecN r, rd, rdd;

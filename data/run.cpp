@@ -165,6 +165,12 @@ RunResult simulate_approach(const Scenario& sc, RowSink& sink) {
 
 }  // namespace
 
+std::unique_ptr<models::ClosedLoop> closed_loop(const Scenario& sc, const models::LoopOptions& lo) {
+  const int n = sc.plant.joints;
+  return std::make_unique<models::ClosedLoop>(sc.plant, sc.reference.make(n), models::Disturbance(sc.disturbance.terms(n), n),
+                                              sc.controller.make(n, lo), lo);
+}
+
 RunResult simulate(const Scenario& sc, const std::vector<models::Threshold>& thresholds, RowSink* rows) {
   const auto wall0 = std::chrono::steady_clock::now();
   Trajectory kept;
@@ -187,8 +193,8 @@ RunResult simulate(const Scenario& sc, const std::vector<models::Threshold>& thr
   lo.power_zero_events = sc.power_zero_events;
   lo.thresholds = thresholds;
   if (sc.arrival) lo.arrival_level = sc.arrival_level > 0 ? sc.arrival_level : 1e3 * sc.solver.atol;
-  models::ClosedLoop loop(sc.plant, sc.reference, sc.disturbance,
-                          sc.controller.make(sc.plant.joints, lo), lo);
+  const auto owned = closed_loop(sc, lo);
+  models::ClosedLoop& loop = *owned;
   TrajectoryRecorder rec(loop, sink, run.metrics.peak_tau_c);
   run.summary = solver::integrate(loop, sc.solver, &rec);
   run.quadrature_names = loop.quadrature_names();

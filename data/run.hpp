@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "data/scenario.hpp"
+#include "models/closed_loop.hpp"
 #include "solver/hybrid.hpp"
 
 namespace settle::data {
@@ -70,6 +71,10 @@ class RowSink {
   // values contiguous (row-major within a channel).
   virtual void row(double t, std::int8_t kind, const double* states, const double* signals) = 0;
 };
+
+// The closed loop of an arm scenario: its plant, its reference, disturbance and controller
+// from their declarations (models/registry.hpp).
+std::unique_ptr<models::ClosedLoop> closed_loop(const Scenario& scenario, const models::LoopOptions& opts);
 
 // Simulate a validated scenario (mode, tolerances, etc. from scenario.solver). Thresholds add
 // located levels (|e1_i| = tol for settling times, ...) as events of kind "threshold_<signal>".

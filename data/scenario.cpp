@@ -72,71 +72,42 @@ KeyInfo row_of(const models::ParamSpec& p) {
   return {p.key, p.type_name(), p.default_text(), p.range_doc(), p.doc, p.source};
 }
 
+// The families whose kind key chooses a declared entry (models/registry.hpp).
+const std::vector<const models::Family*>& families() {
+  static const std::vector<const models::Family*> f = {&models::plant_model_family(), &models::reference_family(),
+                                                       &models::disturbance_family(), &models::reaching_law_family()};
+  return f;
+}
+
+// A family's kind row.
+KeyInfo kind_row(const models::Family& f) {
+  return {f.kind_key, "string", "\"" + f.def + "\"", f.choices_text(), f.doc, f.source};
+}
+
+// "two_link requires 2": the plant models defined for one joint count.
+std::string joints_rule() {
+  std::string t;
+  for (const auto* e : models::plant_model_family().entries)
+    if (e->joints) t += fmt::format("{}{} requires {}", t.empty() ? "" : ", ", e->name, e->joints);
+  return t;
+}
+
 const std::vector<KeyInfo>& schema() {
   static const std::vector<KeyInfo> rows = {
       // scenario
       {"scenario.name", "string", "file name without extension", "", "scenario name, used in reports and output files", "-"},
       {"scenario.description", "string", "\"\"", "", "free-text description", "-"},
-      // plant
-      {"plant.model", "string", "\"two_link\"", quoted_list(kModels), "plant model: the two-link arm, or the scalar approach-law system s' = sat(−ρ1 s − ρ2 Ξ(s)) of the [approach] table (then no other plant, reference, disturbance or controller key may be given)", "MODEL.md §1, §11, §12"},
-      {"plant.joints", "int", "2", "1..8; two_link requires 2", "number of joints n (length of every per-joint array)", "MODEL.md §1"},
-      {"plant.g", "double", "9.8", "> 0", "gravity [m/s^2]; sets both the nominal and the true g", "MODEL.md §1"},
-      {"plant.nominal.m1", "double", "0.5", "> 0", "nominal mass of link 1 m̂1 [kg] (controllers)", "MODEL.md §1"},
-      {"plant.nominal.m2", "double", "1.5", "> 0", "nominal mass of link 2 m̂2 [kg] (controllers)", "MODEL.md §1"},
-      {"plant.nominal.l1", "double", "1.0", "> 0", "nominal length of link 1 [m] (controllers)", "MODEL.md §1"},
-      {"plant.nominal.l2", "double", "0.8", "> 0", "nominal length of link 2 [m] (controllers)", "MODEL.md §1"},
-      {"plant.nominal.J1", "double", "5.0", "> 0", "nominal inertia of link 1 Ĵ1 [kg m^2] (controllers)", "MODEL.md §1"},
-      {"plant.nominal.J2", "double", "5.0", "> 0", "nominal inertia of link 2 Ĵ2 [kg m^2] (controllers)", "MODEL.md §1"},
-      {"plant.true.m1", "double", "1.2 × plant.nominal.m1", "> 0", "true mass of link 1 [kg] (plant only)", "MODEL.md §1"},
-      {"plant.true.m2", "double", "1.2 × plant.nominal.m2", "> 0", "true mass of link 2 [kg] (plant only)", "MODEL.md §1"},
-      {"plant.true.l1", "double", "plant.nominal.l1", "> 0", "true length of link 1 [m] (plant only)", "MODEL.md §1"},
-      {"plant.true.l2", "double", "plant.nominal.l2", "> 0", "true length of link 2 [m] (plant only)", "MODEL.md §1"},
-      {"plant.true.J1", "double", "1.2 × plant.nominal.J1", "> 0", "true inertia of link 1 [kg m^2] (plant only)", "MODEL.md §1"},
-      {"plant.true.J2", "double", "1.2 × plant.nominal.J2", "> 0", "true inertia of link 2 [kg m^2] (plant only)", "MODEL.md §1"},
-      {"plant.tau_max", "array[n]", "[30, 30]", "each > 0", "actuator limits τ_max [N m], τ_m = sat(τ_c)", "MODEL.md §1, eq 3, 11"},
-      {"plant.q0", "array[n]", "[0.2, 2.0] = q_d(0) (assumed); required if n != 2", "finite", "initial joint angles q(0) [rad]", "MODEL.md §2"},
-      {"plant.qd0", "array[n]", "zeros", "finite", "initial joint velocities q̇(0) [rad/s]", "MODEL.md §2"},
-      {"plant.friction.viscous", "array[n]", "zeros (assumed)", "each >= 0", "true viscous friction f_d [N m s/rad] (plant)", "MODEL.md §1"},
-      {"plant.friction.coulomb", "array[n]", "zeros (assumed)", "each >= 0", "true Coulomb friction f_c [N m] (plant)", "MODEL.md §1"},
-      {"plant.friction_nominal.viscous", "array[n]", "zeros (assumed)", "each >= 0", "viscous friction in the controllers' model N̂ [N m s/rad]", "MODEL.md §3"},
-      {"plant.friction_nominal.coulomb", "array[n]", "zeros (assumed)", "each >= 0", "Coulomb friction in the controllers' model N̂ [N m]", "MODEL.md §3"},
-      // reference
-      {"reference.kind", "string", "\"paper_eq46\"", "\"paper_eq46\" (n = 2), \"constant\", \"step\", \"sinusoid\"", "reference q_r(t)", "MODEL.md §2, eq 46"},
-      {"reference.value", "array[n]", "none; required by kind \"constant\"", "finite", "constant reference q_r = value [rad]", "-"},
-      {"reference.initial", "array[n]", "none; required by kind \"step\"", "finite", "step reference before step_time [rad]", "-"},
-      {"reference.final", "array[n]", "none; required by kind \"step\"", "finite", "step reference after step_time [rad]", "-"},
-      {"reference.step_time", "double", "none; required by kind \"step\"", ">= 0", "instant of the step [s]", "-"},
-      {"reference.offset", "array[n]", "none; required by kind \"sinusoid\"", "finite", "q_r = offset + amplitude sin(omega t + phase): offset [rad]", "-"},
-      {"reference.amplitude", "array[n]", "none; required by kind \"sinusoid\"", "finite", "sinusoid reference amplitude [rad]", "-"},
-      {"reference.omega", "array[n]", "none; required by kind \"sinusoid\"", "finite", "sinusoid reference angular frequency [rad/s]", "-"},
-      {"reference.phase", "array[n]", "none; required by kind \"sinusoid\"", "finite", "sinusoid reference phase [rad]", "-"},
-      // disturbance
-      {"disturbance.kind", "string", "\"paper_eq47\"", "\"none\", \"paper_eq47\" (n = 2), \"sinusoids\"", "external disturbance τ_d, subtracted from τ_m", "MODEL.md §1, eq 47"},
-      {"disturbance.terms", "array of tables", "[] (at least one term required by kind \"sinusoids\")", "", "[[disturbance.terms]]: τ_d,joint += amplitude sin(omega t + phase)", "MODEL.md §1"},
-      {"disturbance.terms.joint", "int", "none; required", "1..n (1-based)", "joint the term acts on", "-"},
-      {"disturbance.terms.amplitude", "double", "none; required", "finite", "term amplitude [N m]", "-"},
-      {"disturbance.terms.omega", "double", "none; required", "finite", "term angular frequency [rad/s]", "-"},
-      {"disturbance.terms.phase", "double", "0", "finite", "term phase [rad]", "-"},
+      // plant: plant.model and plant.joints here; each model's keys, each family's kind and
+      // keys come from their declarations (models/registry.hpp), inserted after these rows.
+      {"plant.model", "string", "", "", "", ""},
+      {"plant.joints", "int", "2", "1..8; " + joints_rule(), "number of joints n (length of every per-joint array)", "MODEL.md §1"},
+      {"reference.kind", "", "", "", "", ""},
+      {"disturbance.kind", "", "", "", "", ""},
       // controller: controller.kind and controller.plugin here; every controller's own keys
       // come from its declaration (models/registry.hpp), inserted after these two rows.
       {"controller.kind", "string", "\"cffop_fnitsmc\"", quoted_list(controller_kinds()), "controller variant (eq 48 / 50 / 49), or a Case 1 baseline: AFNITSMC (the FNITSM surface without p1, τ = M̂(q̈_r + r1Θ1 + r2Θ2 + k̂ sign(s)) + N̂) or ANFTSMC (BASELINES.md), or a plugin (controller.plugin)", "MODEL.md §5, BASELINES.md"},
       {"controller.plugin", "string", "\"\"", "a shared library, relative to the scenario", "the plugin library of controller.kind = \"plugin\" (loaded only with the user's consent: settle --plugin LIB, or its directory in SETTLE_PLUGIN_PATH; docs/plugins.md)", "docs/plugins.md"},
-      // approach-law system (plant.model = "approach_law")
-      {"approach.law", "string", "\"cffop\"", quoted_list(models::kReachingLaws), "reaching law u(s): CFFOP −ρ1 s − ρ2 Ξ(s); exponential −ρ1 s − ρ2 sign(s); power-rate −ρ2 sig^β(s); fast power −ρ1 s − ρ2 sig^β(s); double power −ρ1 sig^α(s) − ρ2 sig^β(s); super-twisting −k1 sig^{1/2}(s) + v, v' = −k2 sign(s)", "MODEL.md §12, eq 44"},
-      {"approach.disturbance", "string", "\"none\"", quoted_list(models::kApproachDisturbances), "Δ(t) added to s': none (Figure 3) or 5 sin t + 0.5 sin(200πt) (Figure 4)", "MODEL.md §12"},
-      {"approach.rho1", "double", "1 (Figure 3)", ">= 0", "linear gain ρ1 (CFFOP, exponential, fast power; the sig^α gain of the double power law)", "MODEL.md §11, §12, eq 44"},
-      {"approach.rho2", "double", "1 (Figure 3)", "> 0", "power-term (or sign-term) gain ρ2", "MODEL.md §11, §12, eq 44"},
-      {"approach.k1", "double", "1.5 (assumed)", "> 0", "super-twisting gain k1 of −k1 sig^{1/2}(s)", "MODEL.md §12"},
-      {"approach.k2", "double", "1.1 (assumed)", "> 0", "super-twisting gain k2 of v' = −k2 sign(s)", "MODEL.md §12"},
-      {"approach.v0", "double", "0 (assumed)", "finite", "super-twisting initial integral state v(0)", "MODEL.md §12"},
-      {"approach.sta_hold", "double", "0 (= 1e3 k2 atol)", ">= 0", "super-twisting: hold the second-order sliding set s = s' = 0 once k2|s| + (v + Δ)²/2 falls to this level (only when k2 > sup|Δ'|); 0 = 1e3 k2 solver.atol, the smallest level whose crossings the integrator resolves", "SOLVER.md item 4"},
-      {"approach.eps", "double", "0.5 (Figure 3)", "> 0", "Ξ branch threshold ε3", "MODEL.md §12, eq 44"},
-      {"approach.alpha", "double", "2 (Figure 3)", ">= 1", "Ξ outer power α3", "MODEL.md §12, eq 44"},
-      {"approach.beta", "double", "0.5 (Figure 3)", "in (0, 1)", "Ξ inner power β2", "MODEL.md §12, eq 44"},
-      {"approach.xi_form", "string", "\"paper\"", quoted_list(models::kXiForms), "Ξ as printed or continuous (as controller.xi_form)", "MODEL.md §6"},
-      {"approach.s0", "double", "2 (assumed)", "finite", "initial value s(0)", "MODEL.md §12"},
-      {"approach.u_max", "double", "0", ">= 0", "output limit |u| <= u_max; 0 = none", "MODEL.md §12"},
-      {"approach.band", "double", "0", ">= 0", "stop when |s| reaches this band (a terminal root); 0 = run to t_final", "MODEL.md §11"},
+      {"approach.law", "", "", "", "", ""},
       // solver
       {"solver.mode", "string", "\"continuous\"", "\"continuous\", \"sampled\", \"rk4\", \"euler\"", "integration mode", "SOLVER.md"},
       {"solver.method", "string", "\"bdf\"", quoted_list(method_names()), "integrator: CVODES linear multistep (bdf, adams) or ARKODE Runge-Kutta (explicit bs23, dp45, verner56; implicit dirk45); docs/performance.md says which is fastest where", "SOLVER.md item 5"},
@@ -158,21 +129,49 @@ const std::vector<KeyInfo>& schema() {
   };
   static const std::vector<KeyInfo> all = [] {
     std::vector<KeyInfo> out;
+    auto specs = [&](const std::vector<const models::ParamSpec*>& ps) {
+      for (const models::ParamSpec* p : ps) {
+        out.push_back(row_of(*p));
+        for (const auto& f : p->fields) {
+          models::ParamSpec full = f;
+          full.key = p->key + "." + f.key;
+          out.push_back(row_of(full));
+        }
+      }
+    };
+    auto own = [&](const std::string& model) {
+      std::vector<const models::ParamSpec*> ps;
+      for (const auto& p : static_cast<const models::ComponentInfo*>(models::plant_model_family().find(model))->params)
+        ps.push_back(&p);
+      specs(ps);
+    };
     for (const auto& r : rows) {
-      out.push_back(r);
-      if (r.key == "controller.plugin")
-        for (const models::ParamSpec* p : models::builtin_controller_params()) out.push_back(row_of(*p));
+      const models::Family* f = nullptr;
+      for (const models::Family* g : families())
+        if (g->kind_key == r.key) f = g;
+      if (f) out.push_back(kind_row(*f));
+      else out.push_back(r);
+      if (r.key == "plant.joints") own("two_link");
+      if (f && f != &models::plant_model_family()) specs(f->params());
+      if (r.key == "approach.law") own("approach_law");
+      if (r.key == "controller.plugin") specs(models::builtin_controller_params());
     }
     return out;
   }();
   return all;
 }
 
-constexpr std::string_view kTermsKey = "disturbance.terms";
-constexpr std::string_view kTermsPrefix = "disturbance.terms.";
 constexpr std::string_view kSetPrefix = "--set ";
 
-bool is_term_field(std::string_view key) { return key.substr(0, kTermsPrefix.size()) == kTermsPrefix; }
+// A key inside a record of an array of tables ("disturbance.terms.joint").
+bool is_term_field(std::string_view key) {
+  for (const models::Family* f : families())
+    for (const models::ParamSpec* p : f->params())
+      if (p->type == models::ParamSpec::Type::Records && key.size() > p->key.size() + 1 &&
+          key.substr(0, p->key.size() + 1) == p->key + ".")
+        return true;
+  return false;
+}
 
 // Keys that may appear in the tree (every schema key except the fields inside a term).
 const std::vector<std::string>& leaf_keys() {
@@ -202,11 +201,6 @@ bool is_leaf(std::string_view key) {
   return std::find(k.begin(), k.end(), key) != k.end();
 }
 bool is_table(const std::string& key) { return table_keys().count(key) > 0; }
-
-const std::vector<std::string>& term_fields() {
-  static const std::vector<std::string> f = {"joint", "amplitude", "omega", "phase"};
-  return f;
-}
 
 // ---------------------------------------------------------------------------------------
 // Suggestions: nearest key by Levenshtein distance over the full dotted keys, also matching
@@ -317,7 +311,6 @@ using Range = models::Bound;
 Range any() { return models::any_finite(); }
 Range gt(double a) { return models::greater(a); }
 Range ge(double a) { return models::at_least(a); }
-Range open01() { return models::open_interval(0, 1); }
 
 VecN rep(int n, double v) { return VecN::Constant(n, v); }
 VecN vec2(double a, double b) {
@@ -326,9 +319,6 @@ VecN vec2(double a, double b) {
   return v;
 }
 
-// 1.2 × x, the paper's +20 %, computed as (12 x)/10 so that decimal inputs give the nearest
-// double (1.2 × 1.5 = 1.7999999999999998, (12 × 1.5)/10 = 1.8).
-double plus20(double x) { return (12.0 * x) / 10.0; }
 
 std::string file_stem(const std::string& path) {
   std::string s = std::filesystem::path(path).stem().string();
@@ -557,44 +547,51 @@ class Loader {
             s.empty() ? "unknown key (no similar key; see docs/scenario_keys.md)" : "unknown key (" + s + ")");
   }
 
-  // Every declared parameter, in order, then the bounds between parameters.
-  void read_params(const std::vector<const models::ParamSpec*>& specs, const Why& no_default_n,
-                   models::ParamValues& out) {
+  // One declared parameter; `no_default` says why a key without a default is required.
+  // `chosen`: the key belongs to the chosen entry of its family (an array of tables of another
+  // entry is not required).
+  void read_param(const models::ParamSpec& p, const Why& no_default, models::ParamValues& out, bool chosen = true) {
     using T = models::ParamSpec::Type;
     using D = models::ParamSpec::Default;
-    for (const models::ParamSpec* p : specs) {
-      const std::string& key = p->key;
-      // A key without a default is required whatever plant.joints is (a plugin's).
-      const Why required{find("controller.kind"), "required by controller.kind = \"plugin\" (no default)"};
-      const Why& no_default = p->def_kind == D::Required ? required : no_default_n;
-      switch (p->type) {
-        case T::Number:
-          out.set_number(key, number(key, p->def_kind == D::Required ? std::nullopt : std::optional<double>(p->def.at(0)),
-                                     p->bound, no_default));
-          break;
-        case T::Integer:
-          out.set_integer(key, integer(key, p->def_kind == D::Required ? std::nullopt
-                                                                     : std::optional<long>(static_cast<long>(p->def.at(0))),
-                                       static_cast<long>(p->bound.lo), static_cast<long>(p->bound.hi), no_default));
-          break;
-        case T::Choice:
-          out.set_choice(key, p->choices[choice(key, p->def_choice, p->choices)]);
-          break;
-        case T::Vector: {
-          const int len = p->length > 0 ? p->length : n_;
-          std::optional<VecN> def;
-          switch (p->def_kind) {
-            case D::Value: def = Eigen::Map<const Eigen::VectorXd>(p->def.data(), static_cast<Eigen::Index>(p->def.size())); break;
-            case D::Repeat: def = rep(len, p->def.at(0)); break;
-            case D::TwoJoint: if (len == 2) def = vec2(p->def.at(0), p->def.at(1)); break;
-            case D::RepeatKey: def = rep(len, out.number(p->def_key)); break;
-            case D::Required: break;
-          }
-          out.set_vec(key, vec(key, def, p->bound, no_default, p->length));
-          break;
-        }
+    const std::string& key = p.key;
+    const bool none = p.def_kind == D::Required;
+    switch (p.type) {
+      case T::Number: {
+        std::optional<double> def;
+        if (p.def_kind == D::Scaled) def = (p.def.at(0) * out.number(p.def_key)) / p.def.at(1);
+        else if (!none) def = p.def.at(0);
+        out.set_number(key, number(key, def, p.bound, no_default));
+        break;
       }
+      case T::Integer:
+        out.set_integer(key, integer(key, none ? std::nullopt : std::optional<long>(static_cast<long>(p.def.at(0))),
+                                     static_cast<long>(p.bound.lo), p.joint_index ? n_ : static_cast<long>(p.bound.hi),
+                                     no_default));
+        break;
+      case T::Choice:
+        out.set_choice(key, p.choices[choice(key, p.def_choice, p.choices)]);
+        break;
+      case T::Vector: {
+        const int len = p.length > 0 ? p.length : n_;
+        std::optional<VecN> def;
+        switch (p.def_kind) {
+          case D::Value: def = Eigen::Map<const Eigen::VectorXd>(p.def.data(), static_cast<Eigen::Index>(p.def.size())); break;
+          case D::Repeat: def = rep(len, p.def.at(0)); break;
+          case D::TwoJoint: if (len == 2) def = vec2(p.def.at(0), p.def.at(1)); break;
+          case D::RepeatKey: def = rep(len, out.number(p.def_key)); break;
+          case D::Scaled: case D::Required: break;
+        }
+        out.set_vec(key, vec(key, def, p.bound, no_default, p.length));
+        break;
+      }
+      case T::Records:
+        out.set_records(key, read_records(p, no_default, chosen && none));
+        break;
     }
+  }
+
+  // The bounds between parameters (Bound::above_key), once all are read.
+  void check_bounds(const std::vector<const models::ParamSpec*>& specs, const models::ParamValues& out) const {
     for (const models::ParamSpec* p : specs) {
       const std::string& other = p->bound.above_key;
       if (other.empty()) continue;
@@ -608,52 +605,126 @@ class Loader {
     }
   }
 
-  void read_terms(models::DisturbanceParams& d, const toml::node* kind_node, bool required) {
-    const std::string key(kTermsKey);
+  // Every declared parameter of a controller, in order, then the bounds between them.
+  void read_params(const std::vector<const models::ParamSpec*>& specs, const Why& no_default_n,
+                   models::ParamValues& out) {
+    for (const models::ParamSpec* p : specs) {
+      // A key without a default is required whatever plant.joints is (a plugin's).
+      const Why required{find("controller.kind"), "required by controller.kind = \"plugin\" (no default)"};
+      read_param(*p, p->def_kind == models::ParamSpec::Default::Required ? required : no_default_n, out);
+    }
+    check_bounds(specs, out);
+  }
+
+  // A family's kind key and the keys of its entries (models::Family): the chosen entry's
+  // keys, required where they have no default; another entry's keys as the family says.
+  const models::ComponentInfo* read_family(const models::Family& f, const Why& no_default_n, models::ParamValues& out) {
+    const toml::node* kind_node = find(f.kind_key);
+    const std::vector<std::string> names = f.names();
+    const std::size_t k = choice(f.kind_key, f.def, names);
+    const models::ComponentInfo* e = f.entries[k];
+    out.set_choice(f.kind_key, e->name);
+    if (f.show_joints && e->joints && e->joints != n_) {
+      std::vector<std::string> fit;
+      for (const auto* o : f.entries)
+        if (!o->joints || o->joints == n_) fit.push_back(quote(o->name));
+      std::string alt;
+      for (std::size_t i = 0; i < fit.size(); ++i) alt += (i ? (i + 1 == fit.size() ? " or " : ", ") : "") + fit[i];
+      fail(kind_node, f.kind_key,
+           fmt::format("{} ({} is defined for {} joints, plant.joints = {})", alt, quote(e->name), e->joints, n_),
+           quote(e->name));
+    }
+    const Why need{kind_node, fmt::format("required by {} = \"{}\"", f.kind_key, e->name)};
+    const std::vector<const models::ParamSpec*> specs = f.params();
+    for (const models::ParamSpec* p : specs) {
+      const bool mine = std::any_of(e->params.begin(), e->params.end(), [&](const models::ParamSpec& q) { return q.key == p->key; });
+      // An array of tables is always kept in the resolved scenario (empty when not given).
+      if (mine || f.every_key || find(p->key) || p->type == models::ParamSpec::Type::Records)
+        read_param(*p, p->def_kind == models::ParamSpec::Default::Required ? need : no_default_n, out, mine);
+      if (mine && p->type == models::ParamSpec::Type::Records && out.records(p->key).empty())
+        fail(find(p->key), p->key, fmt::format("at least one [[{}]] table, {}", p->key, need.reason), "an empty array");
+    }
+    return e;
+  }
+
+  // An array of tables, each with the keys of p.fields; `need` says why it is required.
+  std::vector<models::ParamValues> read_records(const models::ParamSpec& p, const Why& need, bool required) {
+    using T = models::ParamSpec::Type;
+    const std::string& key = p.key;
     const toml::node* n = find(key);
-    const std::string expected = "an array of [[disturbance.terms]] tables with keys joint, amplitude, omega, phase";
+    std::string names;
+    for (const auto& f : p.fields) names += (names.empty() ? "" : ", ") + f.key;
+    const std::string expected = fmt::format("an array of [[{}]] tables with keys {}", key, names);
     toml::array out;
+    std::vector<models::ParamValues> values;
     if (!n) {
-      if (required) fail(kind_node, key, expected + ", required by disturbance.kind = \"sinusoids\"", "nothing");
+      if (required) fail(need.at, key, expected + ", " + need.reason, "nothing");
     } else {
       const toml::array* a = n->as_array();
       if (!a) fail(n, key, expected, describe(*n));
-      if (required && a->empty())
-        fail(n, key, "at least one term, required by disturbance.kind = \"sinusoids\"", "an empty array");
       for (std::size_t i = 0; i < a->size(); ++i) {
         const toml::node& e = (*a)[i];
         const std::string tkey = fmt::format("{}[{}]", key, i + 1);
         const toml::table* t = e.as_table();
-        if (!t) fail(&e, tkey, "a table with keys joint, amplitude, omega, phase", describe(e));
-        // Unknown keys inside a term, the first in the file.
+        if (!t) fail(&e, tkey, "a table with keys " + names, describe(e));
+        // Unknown keys inside a record, the first in the file.
         const toml::key* bad = nullptr;
         for (auto&& [k, v] : *t) {
-          if (std::find(term_fields().begin(), term_fields().end(), k.str()) != term_fields().end()) continue;
+          if (std::any_of(p.fields.begin(), p.fields.end(), [&](const models::ParamSpec& f) { return f.key == k.str(); })) continue;
           if (!bad || k.source().begin.line < bad->source().begin.line) bad = &k;
         }
         if (bad) {
           std::vector<std::string> cands;
-          for (const auto& f : term_fields()) cands.push_back(tkey + "." + f);
+          for (const auto& f : p.fields) cands.push_back(tkey + "." + f.key);
           const std::string s = suggestion(tkey + "." + std::string(bad->str()), cands);
           fail_at(where(bad->source()), tkey + "." + std::string(bad->str()),
-                  "unknown key (" + (s.empty() ? "expected one of joint, amplitude, omega, phase" : s) + ")");
+                  "unknown key (" + (s.empty() ? "expected one of " + names : s) + ")");
         }
-        const Why need{&e, "required in every [[disturbance.terms]]"};
-        models::SinusoidTerm term;
-        term.joint = static_cast<int>(integer_node(t->get("joint"), tkey + ".joint", std::nullopt, 1, n_, need)) - 1;
-        term.amplitude = number_node(t->get("amplitude"), tkey + ".amplitude", std::nullopt, any(), need);
-        term.omega = number_node(t->get("omega"), tkey + ".omega", std::nullopt, any(), need);
-        term.phase = number_node(t->get("phase"), tkey + ".phase", 0.0, any());
-        d.terms.push_back(term);
+        const Why field_need{&e, fmt::format("required in every [[{}]]", key)};
+        models::ParamValues r;
         toml::table rt;
-        rt.insert("joint", static_cast<int64_t>(term.joint + 1));
-        rt.insert("amplitude", term.amplitude);
-        rt.insert("omega", term.omega);
-        rt.insert("phase", term.phase);
+        for (const auto& f : p.fields) {
+          const std::string fkey = tkey + "." + f.key;
+          const bool none = f.def_kind == models::ParamSpec::Default::Required;
+          if (f.type == T::Integer) {
+            const long lo = static_cast<long>(f.bound.lo), hi = f.joint_index ? n_ : static_cast<long>(f.bound.hi);
+            const long v = integer_node(t->get(f.key), fkey, none ? std::nullopt : std::optional<long>(static_cast<long>(f.def.at(0))),
+                                        lo, hi, field_need);
+            r.set_integer(f.key, v);
+            rt.insert(f.key, static_cast<int64_t>(v));
+          } else {
+            const double v = number_node(t->get(f.key), fkey, none ? std::nullopt : std::optional<double>(f.def.at(0)), f.bound,
+                                         field_need);
+            r.set_number(f.key, v);
+            rt.insert(f.key, v);
+          }
+        }
+        values.push_back(std::move(r));
         out.push_back(std::move(rt));
       }
     }
     put(key, std::move(out));
+    return values;
+  }
+
+  // A key of a table the plant model does not read is a mistake, not a silent no-op.
+  void reject_other_tables(const models::PlantModelInfo& model) const {
+    std::string reads = "[scenario]";
+    for (const auto& t : model.tables) reads += ", [" + t + "]";
+    for (const auto& k : leaves_) {
+      const std::string table = k.substr(0, k.find('.'));
+      if (k == "plant.model" || table == "scenario" || table == "solver" ||
+          std::find(model.tables.begin(), model.tables.end(), table) != model.tables.end())
+        continue;
+      if (const toml::node* n = find(k)) {
+        std::string other;
+        for (const auto& m : models::builtin_plant_models())
+          if (std::find(m.tables.begin(), m.tables.end(), table) != m.tables.end()) other = m.name;
+        fail_at(where(n->source()), k,
+                fmt::format("not used by plant.model = \"{}\" (it reads only {} and [solver]{})", model.name, reads,
+                            other.empty() ? "" : fmt::format("; [{}] needs plant.model = \"{}\"", table, other)));
+      }
+    }
   }
 
   // The plugin the scenario names (controller.kind = "plugin"), loaded before any key is
@@ -697,12 +768,14 @@ Scenario Loader::run() {
   sc.name = str("scenario.name", file_stem(path_));
   sc.description = str("scenario.description", "");
 
-  // --- plant (MODEL.md §1-2) -------------------------------------------------------------
-  if (static_cast<Model>(choice("plant.model", "two_link", kModels)) == Model::ApproachLaw) {
-    read_approach(sc);
-  } else {
-    read_arm(sc);
+  // --- plant (MODEL.md §1-2): the model, and the tables it reads ----------------------
+  {
+    const models::Family& f = models::plant_model_family();
+    sc.plant_model = static_cast<const models::PlantModelInfo*>(f.entries[choice(f.kind_key, f.def, f.names())]);
+    reject_other_tables(*sc.plant_model);
   }
+  if (sc.plant_model->approach) read_approach(sc);
+  else read_arm(sc);
   read_solver(sc);
 
   std::ostringstream os;
@@ -714,111 +787,35 @@ Scenario Loader::run() {
 
 void Loader::read_approach(Scenario& sc) {
   sc.model = Model::ApproachLaw;
-  // The arm's sections do not apply: a key given there is a mistake, not a silent no-op.
-  for (const auto& k : leaf_keys()) {
-    if (k == "plant.model" || k.rfind("scenario.", 0) == 0 || k.rfind("solver.", 0) == 0 ||
-        k.rfind("approach.", 0) == 0)
-      continue;
-    if (const toml::node* n = find(k))
-      fail_at(where(n->source()), k,
-              "not used by plant.model = \"approach_law\" (it reads only [scenario], [approach] and [solver])");
-  }
-  auto& A = sc.approach;
-  const models::ApproachParams d;
-  A.law = static_cast<models::ReachingLaw>(choice("approach.law", "cffop", models::kReachingLaws));
-  A.disturbance = static_cast<models::ApproachDisturbance>(choice("approach.disturbance", "none", models::kApproachDisturbances));
-  A.rho1 = number("approach.rho1", d.rho1, ge(0));
-  A.rho2 = number("approach.rho2", d.rho2, gt(0));
-  A.k1 = number("approach.k1", d.k1, gt(0));
-  A.k2 = number("approach.k2", d.k2, gt(0));
-  A.v0 = number("approach.v0", d.v0, any());
-  A.sta_hold = number("approach.sta_hold", d.sta_hold, ge(0));
-  A.eps = number("approach.eps", d.eps, gt(0));
-  A.alpha = number("approach.alpha", d.alpha, ge(1));
-  A.beta = number("approach.beta", d.beta, open01());
-  A.xi_form = static_cast<models::XiForm>(choice("approach.xi_form", "paper", models::kXiForms));
-  A.s0 = number("approach.s0", d.s0, any());
-  A.u_max = number("approach.u_max", 0.0, ge(0));
-  A.band = number("approach.band", 0.0, ge(0));
+  const Why none{};
+  models::ParamValues v;
+  read_family(models::reaching_law_family(), none, v);
+  for (const auto& p : sc.plant_model->params) read_param(p, none, v);
+  sc.plant_model->approach(v, sc.approach);
 }
 
 void Loader::read_arm(Scenario& sc) {
-  sc.model = Model::TwoLink;
-  for (const auto& k : leaf_keys())
-    if (k.rfind("approach.", 0) == 0)
-      if (const toml::node* n = find(k))
-        fail_at(where(n->source()), k, "not used by plant.model = \"two_link\" ([approach] needs plant.model = \"approach_law\")");
-  const long joints = integer("plant.joints", 2, 1, models::kMaxJoints);
-  if (joints != 2) fail(find("plant.joints"), "plant.joints", "2 for plant.model = \"two_link\"", fmt::format("{}", joints));
+  sc.model = Model::Arm;
+  const models::PlantModelInfo& model = *sc.plant_model;
+  const long joints = integer("plant.joints", model.joints ? model.joints : 2, 1, models::kMaxJoints);
+  if (model.joints && joints != model.joints)
+    fail(find("plant.joints"), "plant.joints", fmt::format("{} for plant.model = \"{}\"", model.joints, model.name),
+         fmt::format("{}", joints));
   n_ = static_cast<int>(joints);
-  const bool two = n_ == 2;
   const Why no_default{find("plant.joints"), fmt::format("required: no default for plant.joints = {}", n_)};
 
-  auto& P = sc.plant;
-  P.joints = n_;
-  const models::ArmParams arm_def;
-  const double g = number("plant.g", arm_def.g, gt(0));
-  P.nominal.g = P.truth.g = g;
-  P.nominal.m1 = number("plant.nominal.m1", arm_def.m1, gt(0));
-  P.nominal.m2 = number("plant.nominal.m2", arm_def.m2, gt(0));
-  P.nominal.l1 = number("plant.nominal.l1", arm_def.l1, gt(0));
-  P.nominal.l2 = number("plant.nominal.l2", arm_def.l2, gt(0));
-  P.nominal.J1 = number("plant.nominal.J1", arm_def.J1, gt(0));
-  P.nominal.J2 = number("plant.nominal.J2", arm_def.J2, gt(0));
-  P.truth.m1 = number("plant.true.m1", plus20(P.nominal.m1), gt(0));
-  P.truth.m2 = number("plant.true.m2", plus20(P.nominal.m2), gt(0));
-  P.truth.l1 = number("plant.true.l1", P.nominal.l1, gt(0));
-  P.truth.l2 = number("plant.true.l2", P.nominal.l2, gt(0));
-  P.truth.J1 = number("plant.true.J1", plus20(P.nominal.J1), gt(0));
-  P.truth.J2 = number("plant.true.J2", plus20(P.nominal.J2), gt(0));
-  P.tau_max = vec("plant.tau_max", rep(n_, 30.0), gt(0));
-  P.q0 = vec("plant.q0", two ? std::optional<VecN>(vec2(0.2, 2.0)) : std::nullopt, any(), no_default);
-  P.qd0 = vec("plant.qd0", rep(n_, 0.0), any());
-  P.friction.viscous = vec("plant.friction.viscous", rep(n_, 0.0), ge(0));
-  P.friction.coulomb = vec("plant.friction.coulomb", rep(n_, 0.0), ge(0));
-  P.friction_nominal.viscous = vec("plant.friction_nominal.viscous", rep(n_, 0.0), ge(0));
-  P.friction_nominal.coulomb = vec("plant.friction_nominal.coulomb", rep(n_, 0.0), ge(0));
-
-  // --- reference (MODEL.md §2) -----------------------------------------------------------
   {
-    auto& R = sc.reference;
-    const toml::node* kind_node = find("reference.kind");
-    const std::vector<std::string>& kinds = models::kReferenceKinds;
-    const std::size_t k = choice("reference.kind", "paper_eq46", kinds);
-    if (k == 0 && !two)
-      fail(kind_node, "reference.kind",
-           fmt::format("\"constant\", \"step\" or \"sinusoid\" (\"paper_eq46\" is defined for 2 joints, plant.joints = {})", n_),
-           quote(kinds[k]));
-    R.kind = static_cast<models::ReferenceKind>(k);
-    const Why need{kind_node, fmt::format("required by reference.kind = \"{}\"", kinds[k])};
-    // Keys of the chosen kind are required; keys of other kinds are optional, checked and
-    // kept when given, and unused.
-    auto opt_vec = [&](std::string_view key, bool required, VecN& out) {
-      if (required) out = vec(key, std::nullopt, any(), need);
-      else if (find(key)) out = vec(key, std::nullopt, any());
-    };
-    opt_vec("reference.value", k == 1, R.value);
-    opt_vec("reference.initial", k == 2, R.initial);
-    opt_vec("reference.final", k == 2, R.final);
-    if (k == 2 || find("reference.step_time")) R.step_time = number("reference.step_time", std::nullopt, ge(0), need);
-    opt_vec("reference.offset", k == 3, R.offset);
-    opt_vec("reference.amplitude", k == 3, R.amplitude);
-    opt_vec("reference.omega", k == 3, R.omega);
-    opt_vec("reference.phase", k == 3, R.phase);
+    models::ParamValues v;
+    std::vector<const models::ParamSpec*> specs;
+    for (const auto& p : model.params) specs.push_back(&p);
+    for (const auto* p : specs) read_param(*p, no_default, v);
+    check_bounds(specs, v);
+    model.arm(v, n_, sc.plant);
   }
-
-  // --- disturbance (MODEL.md §1, eq 47) --------------------------------------------------
-  {
-    const toml::node* kind_node = find("disturbance.kind");
-    const std::vector<std::string>& kinds = models::kDisturbanceKinds;
-    const std::size_t k = choice("disturbance.kind", "paper_eq47", kinds);
-    if (k == 1 && !two)
-      fail(kind_node, "disturbance.kind",
-           fmt::format("\"none\" or \"sinusoids\" (\"paper_eq47\" is defined for 2 joints, plant.joints = {})", n_),
-           quote(kinds[k]));
-    sc.disturbance.kind = static_cast<models::DisturbanceKind>(k);
-    read_terms(sc.disturbance, kind_node, k == 2);
-  }
+  // --- reference (MODEL.md §2) and disturbance (MODEL.md §1, eq 47) ---------------------
+  sc.reference.info = static_cast<const models::ReferenceInfo*>(read_family(models::reference_family(), no_default, sc.reference.params));
+  sc.disturbance.info =
+      static_cast<const models::DisturbanceInfo*>(read_family(models::disturbance_family(), no_default, sc.disturbance.params));
 
   // --- controller (MODEL.md §4-9, Table 1): the registry's declarations ----------------
   {

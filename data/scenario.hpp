@@ -24,19 +24,20 @@ class InputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// What is simulated: the two-link arm in closed loop, or the scalar approach-law system.
-enum class Model { TwoLink, ApproachLaw };
-inline const std::vector<std::string> kModels = {"two_link", "approach_law"};  // plant.model, in Model's order
-inline const char* to_string(Model m) { return kModels.at(static_cast<std::size_t>(m)).c_str(); }
+// What is simulated: an arm in closed loop, or the scalar approach-law system (plant.model's
+// declaration, models/registry.hpp, says which).
+enum class Model { Arm, ApproachLaw };
 
 struct Scenario {
   std::string name;
   std::string description;
-  Model model = Model::TwoLink;
+  const models::PlantModelInfo* plant_model = nullptr;  // plant.model's declaration
+  Model model = Model::Arm;
   models::ApproachParams approach;   // plant.model = "approach_law" only
-  models::PlantParams plant;         // the rest: plant.model = "two_link" only
-  models::ReferenceParams reference;
-  models::DisturbanceParams disturbance;
+  models::PlantParams plant;         // the rest: an arm only
+  models::ReferenceConfig reference;     // reference.kind's declaration and the values read for it
+  models::DisturbanceConfig disturbance; // disturbance.kind's
+
   models::ControllerConfig controller;   // controller.kind's declaration and the values read for it
   solver::Options solver;
   // Restart the integrator at zero crossings of fractional-power arguments (SOLVER.md 2).
@@ -50,6 +51,8 @@ struct Scenario {
   // What drives the plant, as reports name it: the controller (NAME or plugin:NAME), or
   // "approach_law" for the scalar approach-law system, which has none.
   std::string controller_name() const { return model == Model::ApproachLaw ? "approach_law" : controller.name(); }
+  // plant.model, as reports name it.
+  std::string model_name() const { return plant_model ? plant_model->name : "two_link"; }
 };
 
 // Load, apply overrides ("dotted.key=toml-value"), validate. Throws InputError.

@@ -11,19 +11,19 @@
 
 namespace settle::models {
 
-ClosedLoop::ClosedLoop(const PlantParams& plant, const ReferenceParams& ref,
-                       const DisturbanceParams& dist, std::unique_ptr<Controller> controller,
-                       const LoopOptions& opts)
+ClosedLoop::ClosedLoop(const PlantParams& plant, std::unique_ptr<Reference> ref, Disturbance dist,
+                       std::unique_ptr<Controller> controller, const LoopOptions& opts)
     : plant_(plant),
       n_(plant.joints),
       truth_(plant.truth),
       nominal_(plant.nominal),
-      reference_(ref, plant.joints),
-      disturbance_(dist, plant.joints),
+      reference_(std::move(ref)),
+      disturbance_(std::move(dist)),
       controller_(std::move(controller)),
       opts_(opts) {
   if (n_ != truth_.joints()) throw std::invalid_argument("the two-link arm has 2 joints");
   if (!controller_) throw std::invalid_argument("closed loop without a controller");
+  if (!reference_) throw std::invalid_argument("closed loop without a reference");
   auto need = [&](const VecN& v, const char* what) {
     if (v.size() != n_) throw std::invalid_argument(std::string(what) + " must have one entry per joint");
   };
@@ -70,7 +70,7 @@ ClosedLoop::ClosedLoop(const PlantParams& plant, const ReferenceParams& ref,
       root_coulomb_[i] = roots_.add(r);
     }
   }
-  if (reference_.has_step()) {
+  if (reference_->has_step()) {
     // Monitored between samples too: the reference is not the controller's (IAE, e1).
     solver::RootSpec r{"ref_step", -1, "t - step_time (step reference)"};
     r.plant = true;
@@ -176,7 +176,7 @@ void ClosedLoop::evaluate_command(double t, const double* x, const int* sides) {
   ctx_.n = n_;
   ctx_.q = Eigen::Map<const Eigen::VectorXd>(x + off_q_, n_);
   ctx_.qd = Eigen::Map<const Eigen::VectorXd>(x + off_qd_, n_);
-  reference_.eval(t, ctx_.qr, ctx_.qr_d, ctx_.qr_dd, root_ref_ >= 0 && sides[root_ref_] > 0);
+  reference_->eval(t, ctx_.qr, ctx_.qr_d, ctx_.qr_dd, root_ref_ >= 0 && sides[root_ref_] > 0);
   for (int i = 0; i < n_; ++i) {
     int held = 0;
     for (int l = 1; l <= arrival_levels_; ++l)
@@ -238,7 +238,7 @@ void ClosedLoop::root_values(double t, const double* x, const int* sides, double
     g[root_sat_ + 2 * i + 1] = tau_c_[i] + plant_.tau_max[i];
     if (root_coulomb_[i] >= 0) g[root_coulomb_[i]] = ctx_.qd[i];
   }
-  if (root_ref_ >= 0) g[root_ref_] = t - reference_.step_time();
+  if (root_ref_ >= 0) g[root_ref_] = t - reference_->step_time();
   for (int i = 0; i < n_ && arrival_levels_ > 0; ++i) {
     for (int l = 1; l <= arrival_levels_; ++l) {
       double d = controller_->arrival_distance(i, l);
@@ -277,7 +277,7 @@ bool ClosedLoop::arrive(int root, double t, double* x) {
   int i = 0, level = 0;
   if (!arrival_of(root, &i, &level)) return false;
   VecN qr, qr_d, qr_dd;
-  reference_.eval(t, qr, qr_d, qr_dd, root_ref_ >= 0 && t >= reference_.step_time());
+  reference_->eval(t, qr, qr_d, qr_dd, root_ref_ >= 0 && t >= reference_->step_time());
   if (level == arrival_levels_) {
     x[off_q_ + i] = qr[i];       // e1_i = 0
     x[off_qd_ + i] = qr_d[i];    // e1'_i = 0

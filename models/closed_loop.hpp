@@ -115,7 +115,7 @@ struct LoopOptions {
 
 class ClosedLoop final : public solver::HybridSystem {
  public:
-  ClosedLoop(const PlantParams& plant, const ReferenceParams& ref, const DisturbanceParams& dist,
+  ClosedLoop(const PlantParams& plant, std::unique_ptr<Reference> ref, Disturbance dist,
              std::unique_ptr<Controller> controller, const LoopOptions& opts = {});
 
   // --- solver::HybridSystem
@@ -164,7 +164,7 @@ class ClosedLoop final : public solver::HybridSystem {
   int n_;
   TwoLinkArm truth_, nominal_;
   TwoLinkArm::Trig trig_;  // of the q of the last evaluate_command()
-  Reference reference_;
+  std::unique_ptr<Reference> reference_;
   Disturbance disturbance_;
   std::unique_ptr<Controller> controller_;
   LoopOptions opts_;

@@ -38,29 +38,12 @@ struct PlantParams {
   VecN q0, qd0;                // initial state [rad, rad/s]
 };
 
-enum class ReferenceKind { PaperEq46, Constant, Step, Sinusoid };
-inline const std::vector<std::string> kReferenceKinds = {"paper_eq46", "constant", "step", "sinusoid"};
-struct ReferenceParams {
-  ReferenceKind kind = ReferenceKind::PaperEq46;
-  VecN value;                  // constant: q_r = value
-  VecN initial, final;         // step: q_r = initial for t < step_time, final after
-  double step_time = 1.0;
-  VecN offset, amplitude, omega, phase;  // sinusoid: offset + amplitude sin(omega t + phase)
-};
-
 struct SinusoidTerm {
   int joint = 0;               // 0-based joint index
   double amplitude = 0.0;      // [N m]
   double omega = 0.0;          // [rad/s]
   double phase = 0.0;          // [rad]
 };
-enum class DisturbanceKind { None, PaperEq47, Sinusoids };
-inline const std::vector<std::string> kDisturbanceKinds = {"none", "paper_eq47", "sinusoids"};
-struct DisturbanceParams {
-  DisturbanceKind kind = DisturbanceKind::PaperEq47;
-  std::vector<SinusoidTerm> terms;  // sinusoids: tau_d,j = sum of its terms
-};
-
 // The four controllers of the FNITSM family (models/controllers/cffop.cpp): CFFOP-FNITSMC
 // (eq 48), with the network (eq 50), with the network and the ASO (eq 49), and the AFNITSMC
 // baseline (the surface without p1 and an adaptive sign term; BASELINES.md).
@@ -115,11 +98,7 @@ struct AnftsmcParams {
 // The reaching laws of the approach-law study (MODEL.md §12): CFFOP (eq 44) and the
 // standard laws it is compared with.
 enum class ReachingLaw { Cffop, Exponential, PowerRate, FastPower, DoublePower, SuperTwisting };
-// The names scenarios write for each kind, in the enum's order (one list per kind: the
-// loader's choices, the schema and the reproduction read these).
-inline const std::vector<std::string> kReachingLaws = {"cffop", "exponential", "power_rate", "fast_power", "double_power",
-                                                       "super_twisting"};
-inline const char* to_string(ReachingLaw l) { return kReachingLaws.at(static_cast<std::size_t>(l)).c_str(); }
+// Each is declared once, with its name and keys (models/registry.hpp, builtin_reaching_laws()).
 // Delta(t) of the approach-law study: none (Figure 3) or 5 sin t + 0.5 sin(200 pi t) (Figure 4).
 enum class ApproachDisturbance { None, Figure4 };
 inline const std::vector<std::string> kApproachDisturbances = {"none", "figure4"};

@@ -32,6 +32,7 @@ const char* type_word(ParamSpec::Type t) {
     case ParamSpec::Type::Integer: return "an integer";
     case ParamSpec::Type::Vector: return "a vector";
     case ParamSpec::Type::Choice: return "a choice";
+    case ParamSpec::Type::Records: return "an array of tables";
   }
   return "?";
 }
@@ -82,6 +83,7 @@ std::string ParamSpec::type_name() const {
     case Type::Integer: return "int";
     case Type::Choice: return "string";
     case Type::Vector: return length > 0 ? fmt::format("array[{}]", length) : "array[n]";
+    case Type::Records: return "array of tables";
   }
   return "?";
 }
@@ -91,6 +93,8 @@ std::string ParamSpec::default_text() const {
   switch (def_kind) {
     case Default::Required: return "none; required";
     case Default::RepeatKey: return def_key + " × ones";
+    case Default::Scaled:
+      return def.at(0) == def.at(1) ? def_key : fmt::format("{} × {}", num(def.at(0) / def.at(1)), def_key);
     case Default::Repeat: return list({def.at(0), def.at(0)});
     case Default::TwoJoint: return list(def) + "; required if n != 2";
     case Default::Value:
@@ -108,6 +112,8 @@ std::string ParamSpec::range_doc() const {
     for (std::size_t i = 0; i < choices.size(); ++i) out += (i ? ", \"" : "\"") + choices[i] + "\"";
     return out;
   }
+  if (type == Type::Records) return "";
+  if (type == Type::Integer && joint_index) return "1..n (1-based)";
   if (type == Type::Integer) return fmt::format("{}..{}", num(bound.lo), num(bound.hi));
   std::string t = bound.text;
   if (!bound.above_key.empty()) t += (t.empty() ? "> " : ", > ") + bound.above_key;
@@ -154,6 +160,20 @@ ParamSpec choice(std::string key, std::string def, std::vector<std::string> opti
   return s;
 }
 
+ParamSpec joint_number(std::string key, std::string doc, std::string source) {
+  ParamSpec s = integer(std::move(key), 1, 1, kMaxJoints, std::move(doc), std::move(source));
+  s.joint_index = true;
+  s.required();
+  s.def_text = "none; required";
+  return s;
+}
+ParamSpec records(std::string key, std::vector<ParamSpec> fields, std::string doc, std::string source) {
+  ParamSpec s = base(std::move(key), ParamSpec::Type::Records, {}, std::move(doc), std::move(source));
+  s.def_kind = ParamSpec::Default::Required;
+  s.fields = std::move(fields);
+  return s;
+}
+
 // --- ParamValues -------------------------------------------------------------------------
 const ParamValues::Value& ParamValues::get(std::string_view key, ParamSpec::Type t) const {
   const auto it = values_.find(key);
@@ -166,6 +186,14 @@ double ParamValues::number(std::string_view key) const { return get(key, ParamSp
 long ParamValues::integer(std::string_view key) const { return get(key, ParamSpec::Type::Integer).i; }
 const VecN& ParamValues::vec(std::string_view key) const { return get(key, ParamSpec::Type::Vector).v; }
 const std::string& ParamValues::choice(std::string_view key) const { return get(key, ParamSpec::Type::Choice).s; }
+const std::vector<ParamValues>& ParamValues::records(std::string_view key) const {
+  return get(key, ParamSpec::Type::Records).r;
+}
+void ParamValues::set_records(std::string key, std::vector<ParamValues> v) {
+  Value& x = values_[std::move(key)];
+  x.type = ParamSpec::Type::Records;
+  x.r = std::move(v);
+}
 void ParamValues::set_number(std::string key, double v) {
   Value& x = values_[std::move(key)];
   x.type = ParamSpec::Type::Number;
@@ -249,6 +277,8 @@ void check_plugin_declaration(const ControllerInfo& info) {
     const std::string& k = p.key;
     if (earlier(k)) throw std::invalid_argument(fmt::format("its parameter {} is declared twice", k));
     if (p.doc.empty()) throw std::invalid_argument(fmt::format("its parameter {} has no doc line", k));
+    if (p.type == T::Records || p.joint_index || !p.fields.empty())
+      throw std::invalid_argument(fmt::format("its parameter {} is an array of tables or a joint number, which controllers cannot declare", k));
     const std::size_t want = p.type == T::Vector ? (p.def_kind == D::TwoJoint ? 2 : p.def_kind == D::Value ? p.def.size() : 1) : 1;
     if (p.def_kind != D::Required && p.def_kind != D::RepeatKey && p.type != T::Choice && p.def.size() != want)
       throw std::invalid_argument(fmt::format("its parameter {} has {} default values, not {}", k, p.def.size(), want));
@@ -285,6 +315,36 @@ void check_plugin_declaration(const ControllerInfo& info) {
     }
     seen.push_back(&p);
   }
+}
+
+// --- the other families ------------------------------------------------------------------
+const ComponentInfo* Family::find(std::string_view name) const {
+  for (const ComponentInfo* e : entries)
+    if (e->name == name) return e;
+  return nullptr;
+}
+
+std::vector<std::string> Family::names() const {
+  std::vector<std::string> n;
+  for (const ComponentInfo* e : entries) n.push_back(e->name);
+  return n;
+}
+
+std::string Family::choices_text() const {
+  std::string t;
+  for (const ComponentInfo* e : entries) {
+    t += (t.empty() ? "\"" : ", \"") + e->name + "\"";
+    if (show_joints && e->joints) t += fmt::format(" (n = {})", e->joints);
+  }
+  return t;
+}
+
+std::vector<const ParamSpec*> Family::params() const {
+  std::vector<const ParamSpec*> out;
+  for (const ComponentInfo* e : entries)
+    for (const auto& p : e->params)
+      if (std::none_of(out.begin(), out.end(), [&](const ParamSpec* q) { return q->key == p.key; })) out.push_back(&p);
+  return out;
 }
 
 std::unique_ptr<Controller> ControllerConfig::make(int joints, const LoopOptions& opts) const {

@@ -20,6 +20,7 @@
 
 #include "models/closed_loop.hpp"
 #include "models/params.hpp"
+#include "models/signals.hpp"
 
 namespace settle::models {
 
@@ -43,11 +44,15 @@ Bound greater_than_key(std::string key);  // > the value of key
 
 // One parameter as a scenario writes it.
 struct ParamSpec {
-  enum class Type { Number, Integer, Vector, Choice };
+  // Records: an array of tables ([[disturbance.terms]]), each with the keys of `fields`.
+  enum class Type { Number, Integer, Vector, Choice, Records };
   // How the default is formed. Value: `def` (a vector of fixed length, or a number); Repeat:
   // def[0] for every joint; TwoJoint: `def` for two joints, required otherwise; RepeatKey:
-  // the value of `def_key` (a number read before) for every joint; Required: none.
-  enum class Default { Value, Repeat, TwoJoint, RepeatKey, Required };
+  // the value of `def_key` (a number read before) for every joint; Scaled: the number
+  // (def[0] × def_key) / def[1], def_key a number read before (the paper's +20 % is 12/10,
+  // so that decimal inputs give the nearest double: 1.2 × 1.5 = 1.7999999999999998,
+  // (12 × 1.5)/10 = 1.8); Required: none (Records: none means no records).
+  enum class Default { Value, Repeat, TwoJoint, RepeatKey, Scaled, Required };
 
   std::string key;                  // full dotted key, e.g. "controller.a3"
   Type type = Type::Number;
@@ -64,6 +69,8 @@ struct ParamSpec {
   std::string def_text;             // the default as the docs say it ("" = derived)
   std::string range_text;           // the range as the docs say it ("" = bound.text)
   bool tunable = false;             // a gain `settle tune` and the reproduction's gain tables list
+  bool joint_index = false;         // Integer: a 1-based joint number, 1..n
+  std::vector<ParamSpec> fields;    // Records: the keys of each record (keys relative to it)
 
   // Chained setters for declarations that read as one line each.
   ParamSpec& defaults(std::string text) { def_text = std::move(text); return *this; }
@@ -71,6 +78,13 @@ struct ParamSpec {
   ParamSpec& in(std::string u) { unit = std::move(u); return *this; }
   ParamSpec& tune() { tunable = true; return *this; }
   ParamSpec& repeat_of(std::string key) { def_kind = Default::RepeatKey; def_key = std::move(key); return *this; }
+  ParamSpec& scaled_from(std::string key, double num, double den) {
+    def_kind = Default::Scaled;
+    def_key = std::move(key);
+    def = {num, den};
+    return *this;
+  }
+  ParamSpec& required() { def_kind = Default::Required; def.clear(); return *this; }
 
   // The docs' words: "double", "int", "string", "array[n]", "array[3]".
   std::string type_name() const;
@@ -87,6 +101,10 @@ ParamSpec two_joint(std::string key, double a, double b, Bound bound, std::strin
 ParamSpec fixed(std::string key, std::vector<double> def, Bound b, std::string doc, std::string source);
 ParamSpec choice(std::string key, std::string def, std::vector<std::string> options, std::string doc,
                  std::string source);
+// A 1-based joint number, required.
+ParamSpec joint_number(std::string key, std::string doc, std::string source);
+// An array of tables, each with the keys of `fields` (their keys are the record's own: "joint").
+ParamSpec records(std::string key, std::vector<ParamSpec> fields, std::string doc, std::string source);
 
 // The values of a component's parameters as the loader read them (defaults filled in).
 // Reading a key the component did not declare is a programming error (std::logic_error).
@@ -96,12 +114,14 @@ class ParamValues {
   long integer(std::string_view key) const;
   const VecN& vec(std::string_view key) const;
   const std::string& choice(std::string_view key) const;
+  const std::vector<ParamValues>& records(std::string_view key) const;
   bool has(std::string_view key) const { return values_.find(key) != values_.end(); }
 
   void set_number(std::string key, double v);
   void set_integer(std::string key, long v);
   void set_vec(std::string key, VecN v);
   void set_choice(std::string key, std::string v);
+  void set_records(std::string key, std::vector<ParamValues> v);
 
  private:
   struct Value {
@@ -110,6 +130,7 @@ class ParamValues {
     long i = 0;
     VecN v;
     std::string s;
+    std::vector<ParamValues> r;
   };
   const Value& get(std::string_view key, ParamSpec::Type t) const;
   std::map<std::string, Value, std::less<>> values_;
@@ -162,12 +183,102 @@ struct ControllerConfig {
   std::string name() const { return info ? info->report_name() : "none"; }
 };
 
+// --- the other families ------------------------------------------------------------------
+// Plant models, references, disturbances and reaching laws. An entry is declared once: its
+// name (the value of its family's kind key), doc line, source, the joint count it is defined
+// for, its parameters and its factory. The loader, the schema and docs/scenario_keys.md read
+// these declarations; a new reference is one entry in models/signals.cpp.
+struct ComponentInfo {
+  std::string name;
+  std::string doc;                 // one line
+  std::string source;
+  int joints = 0;                  // the one joint count it is defined for; 0 = any
+  std::vector<ParamSpec> params;   // the keys it reads, in reading order
+};
+
+// A family: its kind key and the default entry. `every_key`: every entry's keys are read,
+// defaults filled in (the reaching laws, like the controllers); otherwise the chosen entry's
+// keys are read and another entry's only when given (checked, kept, unused).
+struct Family {
+  std::string kind_key;            // "reference.kind"
+  std::string def;                 // the default entry's name
+  bool every_key = false;
+  bool show_joints = true;         // the choices say "(n = 2)" of an entry for one joint count
+  std::string doc, source;         // the kind key's row
+  std::vector<const ComponentInfo*> entries;
+  const ComponentInfo* find(std::string_view name) const;
+  // "\"paper_eq46\" (n = 2), \"constant\", ...": the kind key's range as the docs say it.
+  std::string choices_text() const;
+  std::vector<std::string> names() const;
+  // Every entry's parameters, each key once (the first declaration), in order.
+  std::vector<const ParamSpec*> params() const;
+};
+
+// q_r(t) (MODEL.md §2): eq 46 and the others.
+struct ReferenceInfo : ComponentInfo {
+  std::function<std::unique_ptr<Reference>(const ParamValues& p, int joints)> make;
+};
+// tau_d(t) (MODEL.md §1): every built-in disturbance is a sum of sinusoid terms.
+struct DisturbanceInfo : ComponentInfo {
+  std::function<std::vector<SinusoidTerm>(const ParamValues& p, int joints)> terms;
+};
+// The reaching law u(s) of the scalar approach-law system (MODEL.md §12).
+struct ReachingLawInfo : ComponentInfo {
+  ReachingLaw law = ReachingLaw::Cffop;
+};
+// What plant.model names: a closed-loop arm, or the scalar approach-law system. `tables` are
+// the scenario tables it reads besides [scenario], [solver] and plant.model; a key of another
+// model's table is refused. Exactly one of arm and approach is set.
+struct PlantModelInfo : ComponentInfo {
+  std::vector<std::string> tables;
+  std::function<void(const ParamValues& p, int joints, PlantParams& out)> arm;
+  std::function<void(const ParamValues& p, ApproachParams& out)> approach;
+};
+
+template <class Info>
+Family make_family(const std::vector<Info>& infos, std::string kind_key, std::string def, bool every_key, std::string doc,
+                   std::string source) {
+  Family f;
+  f.kind_key = std::move(kind_key);
+  f.def = std::move(def);
+  f.every_key = every_key;
+  f.doc = std::move(doc);
+  f.source = std::move(source);
+  for (const auto& i : infos) f.entries.push_back(&i);
+  return f;
+}
+
+const std::vector<ReferenceInfo>& builtin_references();
+const std::vector<DisturbanceInfo>& builtin_disturbances();
+const std::vector<ReachingLawInfo>& builtin_reaching_laws();
+const std::vector<PlantModelInfo>& builtin_plant_models();
+const Family& reference_family();
+const Family& disturbance_family();
+const Family& reaching_law_family();    // approach.law
+const Family& plant_model_family();     // plant.model (its params: the plant's keys)
+// The name of a reaching law ("cffop", ...).
+const std::string& reaching_law_name(ReachingLaw law);
+
+// A chosen entry and the values read for it.
+template <class Info>
+struct ComponentConfig {
+  const Info* info = nullptr;      // owned by the registry: lives to exit
+  ParamValues params;
+  std::string name() const { return info ? info->name : ""; }
+};
+struct ReferenceConfig : ComponentConfig<ReferenceInfo> {
+  std::unique_ptr<Reference> make(int joints) const;
+};
+struct DisturbanceConfig : ComponentConfig<DisturbanceInfo> {
+  std::vector<SinusoidTerm> terms(int joints) const;
+};
+
 // --- plugins -----------------------------------------------------------------------------
 // A plugin is a shared library built against the installed settle package (examples/) with
 // exactly one SETTLE_PLUGIN(function) line, `function` returning its ControllerInfo. The ABI
 // version changes whenever ControllerInfo, ParamSpec, ParamValues, Controller or LoopContext
 // change; a library built for another version is refused when it is loaded.
-constexpr int kPluginAbi = 1;
+constexpr int kPluginAbi = 2;
 
 }  // namespace settle::models
 

@@ -86,9 +86,9 @@ py::dict scenario_dict(const data::Scenario& sc) {
   py::dict d;
   d["name"] = sc.name;
   d["description"] = sc.description;
-  d["model"] = data::to_string(sc.model);
+  d["model"] = sc.model_name();
   d["controller"] = sc.controller_name();
-  d["joints"] = sc.model == data::Model::TwoLink ? sc.plant.joints : 1;
+  d["joints"] = sc.model == data::Model::Arm ? sc.plant.joints : 1;
   d["source_path"] = sc.source_path;
   d["resolved_toml"] = sc.resolved_toml;
   return d;

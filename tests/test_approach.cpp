@@ -6,6 +6,7 @@
 #include <functional>
 
 #include "models/approach_law.hpp"
+#include "models/registry.hpp"
 #include "solver/hybrid.hpp"
 
 using namespace settle::models;
@@ -235,7 +236,7 @@ TEST(ReachingLaws, ClosedFormsMatchIndependentQuadrature) {
     for (const auto& p : law_settings(law)) {
       ASSERT_TRUE(has_exact_reaching_time(p));
       const double T = approach_reaching_time(p), Tq = independent_time(p);
-      EXPECT_NEAR(T, Tq, 1e-12 * Tq) << to_string(law) << " rho1 " << p.rho1;
+      EXPECT_NEAR(T, Tq, 1e-12 * Tq) << reaching_law_name(law) << " rho1 " << p.rho1;
     }
   }
   ApproachParams sta;
@@ -274,19 +275,19 @@ TEST(ReachingLaws, SimulatedReachingTimeEqualsQuadratureAndStaysAtZero) {
         const settle::solver::Event* slide = nullptr;
         for (const auto& e : sum.events)
           if (e.root == sys.root_sign()) slide = &e;
-        ASSERT_NE(slide, nullptr) << to_string(law);
-        EXPECT_EQ(slide->side, 0) << to_string(law);
+        ASSERT_NE(slide, nullptr) << reaching_law_name(law);
+        EXPECT_EQ(slide->side, 0) << reaching_law_name(law);
         const double tol = law == ReachingLaw::Exponential ? 1e-9 : 1e-6;
-        EXPECT_NEAR(slide->t, T, tol * T) << to_string(law) << " u_max " << u_max << " rho1 " << p.rho1;
+        EXPECT_NEAR(slide->t, T, tol * T) << reaching_law_name(law) << " u_max " << u_max << " rho1 " << p.rho1;
         EXPECT_EQ(sum.stats.sliding_entries, 1);
-        EXPECT_LT(std::abs(sum.x_end[0]), 1e-14) << to_string(law);
-        EXPECT_LT(sum.stats.steps, 5000) << to_string(law) << ": no crawl along s = 0";
+        EXPECT_LT(std::abs(sum.x_end[0]), 1e-14) << reaching_law_name(law);
+        EXPECT_LT(sum.stats.steps, 5000) << reaching_law_name(law) << ": no crawl along s = 0";
         // The band and the exact tail.
         p.band = 1e-6;
         ApproachLawSystem banded(p);
         const auto b = integrate_tight(banded, T + 2.0, 1e-12, 1e-16);
         ASSERT_EQ(b.status, settle::solver::Status::Terminated) << b.message;
-        EXPECT_NEAR(b.t_end + law_travel_time(p, p.band, 0.0), T, 1e-8 * T) << to_string(law);
+        EXPECT_NEAR(b.t_end + law_travel_time(p, p.band, 0.0), T, 1e-8 * T) << reaching_law_name(law);
       }
     }
   }

@@ -87,10 +87,9 @@ TEST(Arm, EnergyConservedWithZeroTorqueAndNoFriction) {
   pp.tau_max = vec2(30, 30);
   pp.q0 = vec2(0.5, 1.5);
   pp.qd0 = vec2(1.0, -0.5);
-  ReferenceParams rp;
-  DisturbanceParams dp;
-  dp.kind = DisturbanceKind::None;
-  ClosedLoop loop(pp, rp, dp, find_builtin_controller("none")->make({}, 2, {}));
+  ReferenceConfig rp;
+  rp.info = &builtin_references().front();  // eq 46
+  ClosedLoop loop(pp, rp.make(2), Disturbance({}, 2), find_builtin_controller("none")->make({}, 2, {}));
   settle::solver::Options o;
   o.t_final = 10.0;
   o.rtol = 1e-12;

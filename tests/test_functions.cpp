@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "models/functions.hpp"
+#include "models/registry.hpp"
 #include "models/signals.hpp"
 
 using namespace settle::models;
@@ -58,8 +59,10 @@ TEST(Functions, XiPaperFormJumpsContinuousFormDoesNot) {
 }
 
 TEST(Signals, PaperReferenceStartsAtRestAndDerivativesAreExact) {
-  ReferenceParams rp;  // eq 46
-  Reference r(rp, 2);
+  ReferenceConfig rp;
+  rp.info = static_cast<const ReferenceInfo*>(reference_family().find("paper_eq46"));
+  const auto ref = rp.make(2);
+  const Reference& r = *ref;
   VecN q, qd, qdd;
   r.eval(0.0, q, qd, qdd, false);
   EXPECT_NEAR(q[0], 0.2, 1e-15);
@@ -79,8 +82,9 @@ TEST(Signals, PaperReferenceStartsAtRestAndDerivativesAreExact) {
 }
 
 TEST(Signals, PaperDisturbanceIsEq47) {
-  DisturbanceParams dp;  // eq 47
-  Disturbance d(dp, 2);
+  DisturbanceConfig dp;
+  dp.info = static_cast<const DisturbanceInfo*>(disturbance_family().find("paper_eq47"));
+  Disturbance d(dp.terms(2), 2);
   VecN tau;
   for (double t : {0.0, 0.123, 2.5, 9.99}) {
     d.eval(t, tau);

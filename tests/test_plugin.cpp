@@ -167,13 +167,26 @@ TEST_P(BadPlugin, OneLineAndItsExitCode) {
 
 INSTANTIATE_TEST_SUITE_P(
     Each, BadPlugin,
-    ::testing::Values(BadCase{"abi", 2, "built for plugin ABI 999, this settle has ABI 1"},
+    ::testing::Values(BadCase{"abi", 2, "built for plugin ABI 999, this settle has ABI"},
                       BadCase{"not_a_plugin", 2, "not a settle plugin"},
                       BadCase{"declare_throws", 2, "invalid plugin declaration: the declaration failed on purpose"},
                       BadCase{"name", 2, "invalid plugin declaration: its name \"cffop_fnitsmc\" is a built-in controller.kind or key"},
                       BadCase{"factory_throws", 2, "controller.bad.gain is not usable here"},
                       BadCase{"command_throws", 3, "the model threw at t = "}),
     [](const auto& info) { return std::string(info.param.lib); });
+
+TEST(Plugin, ACommandThatThrowsIsASolverFailureInEveryMode) {
+  // Found in review: a sampled-data run computes the control at each sample outside the
+  // integrator's callbacks, where the exception escaped the solver as "simulation failed".
+  const Scratch s("bad_modes", bad("command_throws"), "[controller]\nkind = \"plugin\"\nplugin = \"libcomputed_torque.so\"\n");
+  for (const char* mode : {"continuous", "sampled", "rk4", "euler"}) {
+    const auto r = sh(bin() + " simulate --plugin " + s.lib() + " " + s.scenario() + " --set 'solver.mode=\"" + mode +
+                      "\"' --t-final 1 -o " + (s.dir / "o.h5").string());
+    EXPECT_EQ(r.code, 3) << mode << ": " << r.text;
+    EXPECT_NE(r.text.find("the model threw at t = "), std::string::npos) << mode << ": " << r.text;
+    EXPECT_NE(r.text.find("failed on purpose"), std::string::npos) << mode << ": " << r.text;
+  }
+}
 
 TEST(Plugin, AMissingLibraryIsOneLine) {
   const auto r = sh(bin() + " simulate --set 'controller.kind=\"plugin\"' --set 'controller.plugin=\"/nonexistent/libx.so\"' " +

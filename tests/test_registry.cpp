@@ -2,6 +2,7 @@
 // scenario schema, docs/scenario_keys.md, verify/report.schema.json, the loader and tune.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <fmt/core.h>
 
 #include <cmath>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "data/scenario.hpp"
+#include "models/approach_law.hpp"
 #include "models/controllers/fnitsm.hpp"
 #include "models/registry.hpp"
 
@@ -160,6 +162,139 @@ TEST(Registry, TypedParametersComeFromTheDeclaredValues) {
   EXPECT_EQ(c.gamma_W[0], 100.0);
   EXPECT_THROW(sc.controller.params.number("controller.p1"), std::logic_error);    // a vector, not a number
   EXPECT_THROW(sc.controller.params.number("controller.nope"), std::logic_error);  // not declared
+}
+
+const std::vector<const models::Family*>& families() {
+  static const std::vector<const models::Family*> f = {&models::plant_model_family(), &models::reference_family(),
+                                                       &models::disturbance_family(), &models::reaching_law_family()};
+  return f;
+}
+
+TEST(Registry, EveryFamilyIsItsDeclarations) {
+  // The kind row of each family is its entries, and every key an entry declares is a schema
+  // row; a key several entries read (approach.rho1) is declared alike by each.
+  std::map<std::string, const data::KeyDoc*> rows;
+  const auto all = data::schema_rows();
+  for (const auto& r : all) rows[r.key] = &r;
+  for (const models::Family* f : families()) {
+    ASSERT_TRUE(rows.count(f->kind_key)) << f->kind_key;
+    EXPECT_EQ(rows[f->kind_key]->range, f->choices_text()) << f->kind_key;
+    EXPECT_EQ(rows[f->kind_key]->def, "\"" + f->def + "\"") << f->kind_key;
+    ASSERT_NE(f->find(f->def), nullptr) << f->kind_key;
+    std::map<std::string, const models::ParamSpec*> first;
+    for (const models::ComponentInfo* e : f->entries) {
+      EXPECT_FALSE(e->doc.empty()) << e->name;
+      for (const auto& p : e->params) {
+        EXPECT_TRUE(rows.count(p.key)) << e->name << " " << p.key;
+        for (const auto& field : p.fields) EXPECT_TRUE(rows.count(p.key + "." + field.key)) << p.key << "." << field.key;
+        auto [it, inserted] = first.emplace(p.key, &p);
+        if (inserted) continue;
+        EXPECT_EQ(p.doc, it->second->doc) << e->name << " " << p.key;
+        EXPECT_EQ(p.default_text(), it->second->default_text()) << e->name << " " << p.key;
+        EXPECT_EQ(p.range_doc(), it->second->range_doc()) << e->name << " " << p.key;
+        EXPECT_EQ(p.def, it->second->def) << e->name << " " << p.key;
+      }
+    }
+  }
+  // The report schema's plant models are the registry's.
+  const auto schema = nlohmann::json::parse(slurp(source("verify/report.schema.json")));
+  EXPECT_EQ(schema["properties"]["input"]["properties"]["model"]["enum"].get<std::vector<std::string>>(),
+            models::plant_model_family().names());
+}
+
+// A value of each declared type, for a key without a default.
+std::string sample_value(const models::ParamSpec& p, int k) {
+  switch (p.type) {
+    case models::ParamSpec::Type::Vector: return fmt::format("[{}, {}]", 0.3 + 0.1 * k, 0.7 - 0.1 * k);
+    case models::ParamSpec::Type::Records: return "[{joint = 2, amplitude = 1.5, omega = 3.0}]";
+    default: return fmt::format("{}", 0.5 + 0.25 * k);
+  }
+}
+
+TEST(Registry, EveryReferenceAndDisturbanceRunsFromItsDeclaredKeys) {
+  // Each entry is chosen by name with its required keys given, and its factory builds it;
+  // leaving out any one required key names the key and the entry that needs it.
+  for (const models::Family* f : {&models::reference_family(), &models::disturbance_family()}) {
+    for (const models::ComponentInfo* e : f->entries) {
+      std::vector<std::string> given = {f->kind_key + "=\"" + e->name + "\""};
+      std::vector<std::string> required;
+      int k = 0;
+      for (const auto& p : e->params)
+        if (p.def_kind == models::ParamSpec::Default::Required) {
+          given.push_back(p.key + "=" + sample_value(p, k++));
+          required.push_back(p.key);
+        }
+      const data::Scenario sc = data::parse_scenario("", "x.toml", given);
+      if (f == &models::reference_family()) {
+        EXPECT_EQ(sc.reference.name(), e->name);
+        const auto r = sc.reference.make(2);
+        for (double t : {0.0, 0.4, 2.5}) {
+          models::VecN q, qd, qdd;
+          r->eval(t, q, qd, qdd, t > 1.0);
+          ASSERT_EQ(q.size(), 2) << e->name;
+          EXPECT_TRUE(q.allFinite() && qd.allFinite() && qdd.allFinite()) << e->name;
+        }
+        EXPECT_EQ(r->has_step(), e->name == "step") << e->name;
+      } else {
+        EXPECT_EQ(sc.disturbance.name(), e->name);
+        EXPECT_NO_THROW(models::Disturbance(sc.disturbance.terms(2), 2)) << e->name;
+      }
+      for (std::size_t i = 0; i < required.size(); ++i) {
+        std::vector<std::string> less = given;
+        less.erase(less.begin() + static_cast<long>(i) + 1);
+        try {
+          data::parse_scenario("", "x.toml", less);
+          ADD_FAILURE() << e->name << " ran without " << required[i];
+        } catch (const data::InputError& err) {
+          const std::string m = err.what();
+          EXPECT_NE(m.find(required[i]), std::string::npos) << m;
+          EXPECT_NE(m.find("required by " + f->kind_key + " = \"" + e->name + "\""), std::string::npos) << m;
+        }
+      }
+    }
+  }
+  // The values reach the factory: the sinusoid is offset + amplitude sin(omega t + phase).
+  const auto sc = data::parse_scenario("", "x.toml",
+                                       {"reference.kind=\"sinusoid\"", "reference.offset=[1, 2]", "reference.amplitude=[0.5, 0.25]",
+                                        "reference.omega=[3, 4]", "reference.phase=[0.1, 0.2]"});
+  models::VecN q, qd, qdd;
+  sc.reference.make(2)->eval(0.7, q, qd, qdd, false);
+  EXPECT_DOUBLE_EQ(q[1], 2 + 0.25 * std::sin(4 * 0.7 + 0.2));
+  EXPECT_DOUBLE_EQ(qd[0], 0.5 * 3 * std::cos(3 * 0.7 + 0.1));
+  EXPECT_DOUBLE_EQ(qdd[1], -0.25 * 16 * std::sin(4 * 0.7 + 0.2));
+}
+
+TEST(Registry, ReachingLawsReadOnlyTheKeysTheyDeclare) {
+  // A law's declared keys are the ones its u(s) reads: changing any other key of the family
+  // leaves u(s) unchanged at every s, and changing a declared gain or power changes it.
+  const models::Family& f = models::reaching_law_family();
+  auto u_of = [](const std::vector<std::string>& set) {
+    std::vector<std::string> all = {"plant.model=\"approach_law\""};
+    all.insert(all.end(), set.begin(), set.end());
+    // The run sets the super-twisting hold level from atol; the system alone needs one.
+    if (std::none_of(set.begin(), set.end(), [](const std::string& x) { return x.rfind("approach.sta_hold", 0) == 0; }))
+      all.push_back("approach.sta_hold=1e-6");
+    const data::Scenario sc = data::parse_scenario("", "x.toml", all);
+    const models::ApproachLawSystem sys(sc.approach);
+    std::vector<double> u;
+    for (double s : {0.05, 0.3, 0.9, 2.0})
+      for (bool outer : {false, true}) u.push_back(sys.law(s, 0.2, outer, 1.0));
+    return u;
+  };
+  for (const models::ComponentInfo* e : f.entries) {
+    const std::string law = "approach.law=\"" + e->name + "\"";
+    const auto base = u_of({law});
+    for (const models::ParamSpec* p : f.params()) {
+      if (p->type != models::ParamSpec::Type::Number) continue;
+      const bool mine = std::any_of(e->params.begin(), e->params.end(), [&](const auto& q) { return q.key == p->key; });
+      const double v = p->def.at(0) * 1.37 + 0.11;
+      const auto moved = u_of({law, fmt::format("{}={}", p->key, v)});
+      if (!mine) EXPECT_EQ(moved, base) << e->name << " reads " << p->key << ", which it does not declare";
+      // v(0), the hold level and k2 (of v' = −k2 sign(s)) act on the run, not on u(s).
+      else if (p->key != "approach.v0" && p->key != "approach.sta_hold" && p->key != "approach.k2")
+        EXPECT_NE(moved, base) << e->name << " declares " << p->key << " but u(s) does not read it";
+    }
+  }
 }
 
 TEST(Registry, PluginDeclarationsAreChecked) {

@@ -34,7 +34,7 @@ std::string figure3(const std::vector<reproduce::Outcome>& all) {
 
 TEST(ReproduceLibrary, TwentySevenExperimentsFromTheRegistryLists) {
   const auto e = reproduce::experiments(false);
-  EXPECT_EQ(e.size(), 2 * models::kReachingLaws.size() + 5 * 3);
+  EXPECT_EQ(e.size(), 2 * models::builtin_reaching_laws().size() + 5 * 3);
   std::set<std::string> ids;
   for (const auto& x : e) EXPECT_TRUE(ids.insert(x.id).second) << x.id;
   for (const auto& x : reproduce::experiments(true))
@@ -45,7 +45,7 @@ TEST(ReproduceLibrary, TwentySevenExperimentsFromTheRegistryLists) {
 TEST(ReproduceLibrary, Figure3IsDecidedByTheReachingTimes) {
   std::vector<reproduce::Outcome> all;
   double t = 2.0;
-  for (const auto& l : models::kReachingLaws) all.push_back(law("fig3", l, l == "cffop" ? 1.0 : (t += 0.1)));
+  for (const auto& l : models::reaching_law_family().names()) all.push_back(law("fig3", l, l == "cffop" ? 1.0 : (t += 0.1)));
   EXPECT_EQ(figure3(all), "supported");  // CFFOP reaches s = 0 first
   all[1].t_reach = 0.5;                   // another law is faster
   EXPECT_EQ(figure3(all), "not supported");
@@ -63,7 +63,7 @@ TEST(ReproduceLibrary, OutcomesReadVerifysTypedFindings) {
   // extract() takes settling and chattering from Report::findings, not from JSON details:
   // the latest joint decides, a joint that never settles makes it inf, NaN fractions are skipped.
   settle::verify::Report r;
-  r.located.scenario.model = settle::data::Model::TwoLink;
+  r.located.scenario.model = settle::data::Model::Arm;
   r.findings.settled_e1 = {0.7, 1.3};
   r.findings.settled_s = {0.4, std::numeric_limits<double>::infinity()};
   r.findings.hf_fraction = {std::numeric_limits<double>::quiet_NaN(), 0.02, 0.01};

@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "data/scenario.hpp"
@@ -88,25 +89,25 @@ void ExpectSameScenario(const Scenario& a, const Scenario& b) {
   ExpectVecEq(a.plant.tau_max, b.plant.tau_max, "tau_max");
   ExpectVecEq(a.plant.q0, b.plant.q0, "q0");
   ExpectVecEq(a.plant.qd0, b.plant.qd0, "qd0");
-  // reference
-  const auto &ra = a.reference, &rb = b.reference;
-  EXPECT_EQ(ra.kind, rb.kind);
-  ExpectVecEq(ra.value, rb.value, "reference.value");
-  ExpectVecEq(ra.initial, rb.initial, "reference.initial");
-  ExpectVecEq(ra.final, rb.final, "reference.final");
-  EXPECT_EQ(ra.step_time, rb.step_time);
-  ExpectVecEq(ra.offset, rb.offset, "reference.offset");
-  ExpectVecEq(ra.amplitude, rb.amplitude, "reference.amplitude");
-  ExpectVecEq(ra.omega, rb.omega, "reference.omega");
-  ExpectVecEq(ra.phase, rb.phase, "reference.phase");
-  // disturbance
-  EXPECT_EQ(a.disturbance.kind, b.disturbance.kind);
-  ASSERT_EQ(a.disturbance.terms.size(), b.disturbance.terms.size());
-  for (std::size_t i = 0; i < a.disturbance.terms.size(); ++i) {
-    EXPECT_EQ(a.disturbance.terms[i].joint, b.disturbance.terms[i].joint);
-    EXPECT_EQ(a.disturbance.terms[i].amplitude, b.disturbance.terms[i].amplitude);
-    EXPECT_EQ(a.disturbance.terms[i].omega, b.disturbance.terms[i].omega);
-    EXPECT_EQ(a.disturbance.terms[i].phase, b.disturbance.terms[i].phase);
+  // reference, disturbance: the entry and every value read for it
+  for (auto [fa, fb, fam] : {std::tuple{&a.reference.params, &b.reference.params, &models::reference_family()},
+                             std::tuple{&a.disturbance.params, &b.disturbance.params, &models::disturbance_family()}}) {
+    for (const models::ParamSpec* p : fam->params()) {
+      ASSERT_EQ(fa->has(p->key), fb->has(p->key)) << p->key;
+      if (!fa->has(p->key)) continue;
+      if (p->type == models::ParamSpec::Type::Vector) ExpectVecEq(fa->vec(p->key), fb->vec(p->key), p->key.c_str());
+      else if (p->type == models::ParamSpec::Type::Number) EXPECT_EQ(fa->number(p->key), fb->number(p->key)) << p->key;
+    }
+  }
+  EXPECT_EQ(a.reference.name(), b.reference.name());
+  EXPECT_EQ(a.disturbance.name(), b.disturbance.name());
+  const auto ta = a.disturbance.terms(a.plant.joints), tb = b.disturbance.terms(b.plant.joints);
+  ASSERT_EQ(ta.size(), tb.size());
+  for (std::size_t i = 0; i < ta.size(); ++i) {
+    EXPECT_EQ(ta[i].joint, tb[i].joint);
+    EXPECT_EQ(ta[i].amplitude, tb[i].amplitude);
+    EXPECT_EQ(ta[i].omega, tb[i].omega);
+    EXPECT_EQ(ta[i].phase, tb[i].phase);
   }
   // controller
   EXPECT_EQ(a.controller.name(), b.controller.name());
@@ -189,9 +190,9 @@ TEST(ShippedScenarios, Case1) {
   EXPECT_EQ(s.name, "paper_case1");
   EXPECT_EQ(s.source_path, shipped("paper_case1"));
   EXPECT_EQ(s.controller.name(), "cffop_fnitsmc");
-  EXPECT_EQ(s.reference.kind, models::ReferenceKind::PaperEq46);
-  EXPECT_EQ(s.disturbance.kind, models::DisturbanceKind::PaperEq47);
-  EXPECT_TRUE(s.disturbance.terms.empty());
+  EXPECT_EQ(s.reference.name(), "paper_eq46");
+  EXPECT_EQ(s.disturbance.name(), "paper_eq47");
+  EXPECT_TRUE(s.disturbance.params.records("disturbance.terms").empty());
   EXPECT_EQ(s.plant.joints, 2);
   EXPECT_VEC(fn(s).p1, 2.0, 2.0);
   EXPECT_VEC(s.plant.q0, 0.5, 1.5);
@@ -245,7 +246,7 @@ TEST(ShippedScenarios, Case2WithAso) {
   EXPECT_VEC(fn(s).zeta_init, 0.005, 0.005);
   EXPECT_EQ(fn(s).alpha1, 0.8);
   EXPECT_EQ(fn(s).beta1, 1.5);
-  EXPECT_EQ(s.disturbance.kind, models::DisturbanceKind::PaperEq47);
+  EXPECT_EQ(s.disturbance.name(), "paper_eq47");
 }
 
 TEST(ShippedScenarios, Case2WithoutAsoDiffersOnlyInController) {
@@ -302,8 +303,8 @@ TEST(Defaults, EmptyFileGivesTable1) {
   EXPECT_VEC(s.plant.qd0, 0.0, 0.0);
   EXPECT_VEC(s.plant.tau_max, 30.0, 30.0);
   EXPECT_VEC(s.plant.friction.coulomb, 0.0, 0.0);
-  EXPECT_EQ(s.reference.kind, models::ReferenceKind::PaperEq46);
-  EXPECT_EQ(s.disturbance.kind, models::DisturbanceKind::PaperEq47);
+  EXPECT_EQ(s.reference.name(), "paper_eq46");
+  EXPECT_EQ(s.disturbance.name(), "paper_eq47");
   EXPECT_EQ(s.controller.name(), "cffop_fnitsmc");
   EXPECT_VEC(fn(s).p1, 2.0, 2.0);
   EXPECT_VEC(fn(s).r1, 3.0, 3.0);
@@ -436,8 +437,8 @@ TEST(Errors, RequiredByKind) {
             "amplitude, omega, phase, required by disturbance.kind = \"sinusoids\" (got nothing)");
   // Keys of other kinds are allowed (and unused).
   const Scenario s = parse_scenario("[reference]\nkind = \"constant\"\nvalue = [1, 2]\namplitude = [0, 0]\n", "x.toml");
-  EXPECT_EQ(s.reference.kind, models::ReferenceKind::Constant);
-  EXPECT_VEC(s.reference.value, 1.0, 2.0);
+  EXPECT_EQ(s.reference.name(), "constant");
+  EXPECT_VEC(s.reference.params.vec("reference.value"), 1.0, 2.0);
 }
 
 TEST(Errors, DisturbanceTerms) {
@@ -445,12 +446,12 @@ TEST(Errors, DisturbanceTerms) {
   const Scenario s = parse_scenario(head + "joint = 2\namplitude = 1.5\nomega = 3\n"
                                            "[[disturbance.terms]]\njoint = 1\namplitude = 2\nomega = 1\nphase = 0.5\n",
                                     "x.toml");
-  ASSERT_EQ(s.disturbance.terms.size(), 2u);
-  EXPECT_EQ(s.disturbance.terms[0].joint, 1);  // 1-based in the file, 0-based in memory
-  EXPECT_EQ(s.disturbance.terms[0].amplitude, 1.5);
-  EXPECT_EQ(s.disturbance.terms[0].phase, 0.0);
-  EXPECT_EQ(s.disturbance.terms[1].joint, 0);
-  EXPECT_EQ(s.disturbance.terms[1].phase, 0.5);
+  ASSERT_EQ(s.disturbance.terms(2).size(), 2u);
+  EXPECT_EQ(s.disturbance.terms(2)[0].joint, 1);  // 1-based in the file, 0-based in memory
+  EXPECT_EQ(s.disturbance.terms(2)[0].amplitude, 1.5);
+  EXPECT_EQ(s.disturbance.terms(2)[0].phase, 0.0);
+  EXPECT_EQ(s.disturbance.terms(2)[1].joint, 0);
+  EXPECT_EQ(s.disturbance.terms(2)[1].phase, 0.5);
   ExpectRoundTrip(s);
   EXPECT_EQ(parse_error(head + "joint = 3\namplitude = 1\nomega = 1\n"),
             "x.toml:4: disturbance.terms[1].joint: expected an integer in 1..2 (got 3)");
@@ -489,9 +490,9 @@ TEST(Overrides, AppliedBeforeValidation) {
   // A whole array of terms.
   const Scenario d = parse_scenario("", "x.toml", {"disturbance.kind=\"sinusoids\"",
                                                    "disturbance.terms=[{joint=2, amplitude=1, omega=4}]"});
-  ASSERT_EQ(d.disturbance.terms.size(), 1u);
-  EXPECT_EQ(d.disturbance.terms[0].joint, 1);
-  EXPECT_EQ(d.disturbance.terms[0].omega, 4.0);
+  ASSERT_EQ(d.disturbance.terms(2).size(), 1u);
+  EXPECT_EQ(d.disturbance.terms(2)[0].joint, 1);
+  EXPECT_EQ(d.disturbance.terms(2)[0].omega, 4.0);
   ExpectRoundTrip(s);
 }
 

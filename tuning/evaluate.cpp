@@ -68,7 +68,7 @@ Signals signals_of(const Spec& spec, const data::RunResult& run) {
 const std::vector<double>& metric(const Spec& spec, const data::Metrics& m, const std::string& name) {
   if (name == "iae") return m.iae;
   if (name == "itae") return m.itae;
-  return spec.isv_of == "tau_c" && spec.base.model == data::Model::TwoLink ? m.isv_c : m.isv_m;
+  return spec.isv_of == "tau_c" && spec.base.model == data::Model::Arm ? m.isv_c : m.isv_m;
 }
 
 double part_value(const Spec& spec, const data::Metrics& m, const Part& p) {
@@ -87,7 +87,7 @@ double settling_time(const Spec& spec, const data::RunResult& run, const Signals
   const int n = sig.e ? sig.e->width() : 0;
   if (!sig.e || tr.size() == 0) return 2 * tf;
   double worst = tr.t.front();
-  if (spec.base.model == data::Model::TwoLink) {
+  if (spec.base.model == data::Model::Arm) {
     const verify::View v = verify::make_view(run);
     for (int i = 0; i < n; ++i) {
       const auto t = verify::settled_after(v, "threshold_e1", i, std::abs(sig.e->data[static_cast<std::size_t>(i)]) <= band);
@@ -114,7 +114,7 @@ CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& 
     return out;
   }
   std::vector<models::Threshold> thresholds;
-  if (sc.model == data::Model::TwoLink)
+  if (sc.model == data::Model::Arm)
     for (const auto& k : spec.constraints)
       if (k.kind == Constraint::Kind::SettlingTime)
         for (int i = 0; i < sc.plant.joints; ++i) thresholds.push_back({"e1", i, k.band});

@@ -1,7 +1,11 @@
 // settle/tuning: tune.h5 writer and reader (history.hpp; layout in docs/tuning.md).
 #include "tuning/history.hpp"
 
+#include "data/process.hpp"
+
 #include <cmath>
+
+#include <fmt/format.h>
 
 #include "data/h5base.hpp"
 #include "data/run.hpp"
@@ -318,5 +322,16 @@ void write_record(const std::string& path, const Spec& spec, const Evaluator& ev
 }
 
 Record read_record(const std::string& path) { return Reader(path).read(); }
+
+std::vector<std::string> plot_record(const std::string& path, const std::string& prefix, std::string* error) {
+  std::string log;
+  const int rc = data::run_capture({data::python3(), data::tool_script("SETTLE_TUNE_PLOT_SCRIPT", "plot_tune.py"), path, prefix}, &log);
+  error->clear();
+  if (rc != 0) {
+    *error = data::last_line(log);
+    if (error->empty()) *error = fmt::format("plot_tune.py exited with {}", rc);
+  }
+  return data::written_figures(log);
+}
 
 }  // namespace settle::tuning

@@ -45,4 +45,9 @@ void write_record(const std::string& path, const Spec& spec, const Evaluator& ev
 // Throws data::InputError for a file that is not a settle tuning record (or is damaged).
 Record read_record(const std::string& path);
 
+// The figures of a tuning run (tools/plot_tune.py): the convergence, or the Pareto front, drawn
+// from the record at `path` to files starting `prefix`. Returns the PNGs written (each with
+// an SVG beside it); `error` gets the script's last line when it fails.
+std::vector<std::string> plot_record(const std::string& path, const std::string& prefix, std::string* error);
+
 }  // namespace settle::tuning

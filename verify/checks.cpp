@@ -44,7 +44,7 @@ const CheckInfo& check_info(const std::string& id) {
 }
 
 Setup::Setup(const data::Scenario& s, const Tolerances& t) : sc(s), tol(t) {
-  arm = sc.model == data::Model::TwoLink;
+  arm = sc.model == data::Model::Arm;
   if (!arm) return;
   n = sc.plant.joints;
   const models::Capabilities& caps = sc.controller.caps();
@@ -202,7 +202,7 @@ CheckResult check_switching(const Setup& S, const View& v) {
                                      S.controller()));
   if (!S.arm && S.sc.approach.law != models::ReachingLaw::Cffop)
     return na(id, title, fmt::format("the {} law has no Ξ branch (its sign(s), where it has one, is a Filippov switch by design)",
-                                     models::to_string(S.sc.approach.law)));
+                                     models::reaching_law_name(S.sc.approach.law)));
   CheckResult c;
   c.id = id;
   c.title = title;
@@ -501,14 +501,14 @@ CheckResult check_theorem2(const Setup& S, const Sim* reach, double band) {
   c.title = title;
   const auto& A = S.sc.approach;
   if (!models::has_exact_reaching_time(A))
-    return na(id, title, fmt::format("the {} law has no closed-form reaching time", models::to_string(A.law)));
+    return na(id, title, fmt::format("the {} law has no closed-form reaching time", models::reaching_law_name(A.law)));
   if (A.disturbance != models::ApproachDisturbance::None)
     return na(id, title, "the exact reaching time holds for Δ = 0; this scenario has a disturbance");
   if (!(std::abs(A.s0) > band))
     return na(id, title, fmt::format("|s(0)| = {} is already inside the band {}: there is no reaching time to measure", g6(std::abs(A.s0)), g6(band)));
   const double T = models::approach_reaching_time(A);
   const double rel = S.tol["approach.rel"];
-  c.inputs = {{"law", models::to_string(A.law)}, {"s0", A.s0}, {"rho1", A.rho1}, {"rho2", A.rho2}, {"eps", A.eps}, {"alpha", A.alpha}, {"beta", A.beta},
+  c.inputs = {{"law", models::reaching_law_name(A.law)}, {"s0", A.s0}, {"rho1", A.rho1}, {"rho2", A.rho2}, {"eps", A.eps}, {"alpha", A.alpha}, {"beta", A.beta},
               {"u_max", A.u_max}, {"band", band}, {"rel", rel}};
   c.bound = q(T, "T = " + fmt::format("{:.12g}", T) + " s (exact)");
   if (!reach || !reach->ok() || reach->run.summary.status != solver::Status::Terminated) {

@@ -110,7 +110,7 @@ json to_json(const Report& r, const std::vector<std::pair<std::string, std::stri
   j["input"] = {{"kind", input_kind(r)},
                 {"path", r.input.path},
                 {"scenario", sc.name},
-                {"model", data::to_string(sc.model)},
+                {"model", sc.model_name()},
                 {"controller", sc.controller_name()},
                 {"mode", solver::to_string(sc.solver.mode)},
                 {"method", solver::to_string(sc.solver.integrator())},

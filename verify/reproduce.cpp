@@ -17,6 +17,10 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
+
+#include "data/process.hpp"
+#include "data/run.hpp"
 #include "models/approach_law.hpp"
 #include "models/registry.hpp"
 #include "solver/hybrid.hpp"
@@ -29,14 +33,17 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 
-const std::vector<std::string>& kLaws = settle::models::kReachingLaws;
+const std::vector<std::string>& laws() {
+  static const std::vector<std::string> l = settle::models::reaching_law_family().names();
+  return l;
+}
 const char* kModes[] = {"continuous", "sampled", "rk4"};
 
 
 std::vector<Experiment> experiments(bool quick) {
   std::vector<Experiment> out;
   for (const char* fig : {"fig3", "fig4"}) {
-    for (const std::string& law : kLaws) {
+    for (const std::string& law : laws()) {
       out.push_back({fmt::format("approach/{}/{}", fig, law), fig, law,
                      fmt::format("approach_{}.toml", fig),
                      {fmt::format("approach.law=\"{}\"", law)}, "continuous"});
@@ -341,7 +348,7 @@ std::vector<Verdict> verdicts(const std::vector<Outcome>& all, bool quick) {
   std::vector<Verdict> out;
   auto law_values = [&](const char* fig, double Outcome::*field) {
     std::vector<std::pair<std::string, double>> v;
-    for (const std::string& law : kLaws)
+    for (const std::string& law : laws())
       if (const auto* o = find(all, fig, law)) v.emplace_back(law, o->*field);
     return v;
   };
@@ -619,6 +626,113 @@ std::string index_html(const IndexPage& p) {
   if (!fig_note.empty()) h << "<p class=\"na\">" << esc(fig_note) << "</p>\n";
   h << "<p class=\"na\">Written by <code>settle reproduce" << (p.quick ? " --quick" : "") << "</code>. Every number on this page is computed from the runs in this directory.</p>\n</body></html>\n";
   return h.str();
+}
+
+}  // namespace settle::reproduce
+
+// --- the reproduction's directory --------------------------------------------------------
+namespace settle::reproduce {
+
+Directory open_directory(const std::string& given) {
+  std::error_code ec;
+  // Normalised (a trailing slash, "x/./y"), and never ".", ".." or "/": the directory is
+  // replaced as a whole.
+  fs::path out = fs::absolute(given, ec).lexically_normal();
+  if (!ec && out.filename().empty() && out.has_parent_path() && out != out.root_path()) out = out.parent_path();
+  if (ec || out.filename().empty() || out.filename() == "." || out.filename() == ".." || out == out.root_path())
+    throw data::InputError(fmt::format("--out {}: expected a directory name (not ., .. or /)", given));
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
+    throw data::InputError(fmt::format("--out {}: exists and is not a directory", given));
+  // An existing directory is replaced only when it is empty or an earlier reproduction.
+  if (fs::is_directory(out, ec) && !fs::is_empty(out, ec) && !fs::exists(out / "manifest.json", ec))
+    throw data::InputError(fmt::format(
+        "--out {}: exists and is not a settle reproduction (no manifest.json); choose another directory", given));
+  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
+  fs::create_directories(parent, ec);
+  if (ec || access(parent.c_str(), W_OK) != 0)
+    throw data::InputError(fmt::format("--out {}: cannot write its parent directory {}", out.string(), parent.string()));
+  const fs::path tmp = parent / fmt::format(".{}.partial-{}", out.filename().string(), getpid());
+  fs::remove_all(tmp, ec);
+  fs::create_directories(tmp, ec);
+  if (ec) throw std::runtime_error(fmt::format("cannot create {}: {}", tmp.string(), ec.message()));
+  return {out.string(), parent.string(), tmp.string()};
+}
+
+void abandon(const Directory& d) {
+  std::error_code ec;
+  fs::remove_all(d.partial, ec);
+}
+
+void publish(const Directory& d) {
+  std::error_code ec;
+  const fs::path out(d.out);
+  const fs::path old = fs::path(d.parent) / fmt::format(".{}.old-{}", out.filename().string(), getpid());
+  const bool had = fs::exists(out, ec);
+  if (had) fs::rename(out, old, ec);
+  if (ec) throw std::runtime_error(fmt::format("cannot replace {}: {}", d.out, ec.message()));
+  fs::rename(d.partial, out, ec);
+  if (ec) {
+    std::error_code e2;
+    if (had) fs::rename(old, out, e2);
+    throw std::runtime_error(fmt::format("cannot move the reproduction into {}: {}", d.out, ec.message()));
+  }
+  if (had) fs::remove_all(old, ec);
+}
+
+nlohmann::json manifest(const std::vector<Outcome>& all, bool quick) {
+  json manifest = {{"quick", quick}, {"experiments", json::array()}};
+  for (const auto& o : all) {
+    json j = {{"id", o.e.id}, {"group", o.e.group}, {"label", o.e.label}, {"mode", o.e.mode}, {"ran", o.ran()},
+              {"status", o.status}, {"complete", complete(o)},
+              {"run", o.e.id + "/run.h5"}, {"report", o.e.id + "/report.html"}};
+    if (o.ran()) {
+      j["iae"] = o.iae;
+      j["itae"] = o.itae;
+      j["isv_tau_m"] = o.isv_m;
+      j["isv_tau_c"] = o.isv_c;
+      j["checks"] = o.checks;
+      auto put = [&](const char* k, double v) { j[k] = std::isfinite(v) ? json(v) : json(nullptr); };
+      put("t_reach", o.t_reach);
+      put("settle_e1", o.settle_e1);
+    }
+    manifest["experiments"].push_back(j);
+  }
+  return manifest;
+}
+
+std::vector<std::pair<std::string, std::string>> write_tables_and_figures(const std::string& dir, const std::vector<Table>& tables,
+                                                                           const nlohmann::json& manifest, bool figures,
+                                                                           std::string* note, bool* failed) {
+  const fs::path d(dir);
+  auto write = [](const fs::path& p, const std::string& text) {
+    fs::create_directories(p.parent_path());
+    data::write_file_atomic(p.string(), text);
+  };
+  for (const auto& t : tables) {
+    write(d / "tables" / (t.name + ".csv"), to_csv(t));
+    write(d / "tables" / (t.name + ".md"), to_markdown(t));
+  }
+  write(d / "manifest.json", manifest.dump(1) + "\n");
+  std::vector<std::pair<std::string, std::string>> figs;
+  note->clear();
+  *failed = false;
+  if (!figures) {
+    *note = "Figures were not requested (--no-figures).";
+    return figs;
+  }
+  std::string cap;
+  const int rc = data::run_capture({data::python3(), data::tool_script("SETTLE_REPRODUCE_SCRIPT", "reproduce_figs.py"),
+                                    (d / "manifest.json").string(), (d / "figures").string()},
+                                   &cap);
+  if (rc != 0) {
+    *note = fmt::format("The paper figures were not rendered: reproduce_figs.py exited with {} ({}).", rc, data::last_line(cap));
+    *failed = true;
+  }
+  for (const auto& png : data::written_figures(cap)) {
+    const fs::path p(png);
+    figs.emplace_back(p.stem().string(), "figures/" + p.filename().string());
+  }
+  return figs;
 }
 
 }  // namespace settle::reproduce

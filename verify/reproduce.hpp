@@ -108,4 +108,32 @@ struct IndexPage {
 };
 std::string index_html(const IndexPage& p);
 
+// --- the reproduction's directory ----------------------------------------------------------
+// Everything goes into a fresh directory beside the output that replaces it only when
+// complete: an interrupted or failed reproduction leaves the previous one untouched.
+struct Directory {
+  std::string out;      // the output directory, absolute and normalised
+  std::string parent;   // its parent
+  std::string partial;  // the directory written, beside it
+};
+// Checks `given` (never ., .. or /; an existing directory is replaced only when it is empty or
+// an earlier reproduction) and creates the partial directory. Throws data::InputError for a
+// bad --out (the message names it), std::runtime_error when it cannot be created.
+Directory open_directory(const std::string& given);
+// Removes the partial directory.
+void abandon(const Directory& d);
+// Moves the partial directory into place, the old one going only once the new one is in.
+// Throws std::runtime_error (the partial directory is left for abandon()).
+void publish(const Directory& d);
+
+// The manifest the figure script reads: every experiment, its status and its measures.
+nlohmann::json manifest(const std::vector<Outcome>& all, bool quick);
+// Writes the tables (CSV, Markdown) and the manifest into dir, and with `figures` renders the
+// paper's figures from the runs (tools/reproduce_figs.py) into dir/figures. Returns the figures
+// (name, file relative to dir); `note` says why there are none ("" = rendered). Throws
+// std::runtime_error when a file cannot be written.
+std::vector<std::pair<std::string, std::string>> write_tables_and_figures(const std::string& dir, const std::vector<Table>& tables,
+                                                                           const nlohmann::json& manifest, bool figures,
+                                                                           std::string* note, bool* failed);
+
 }  // namespace settle::reproduce

@@ -111,4 +111,22 @@ void write_reports(const Report& r, const std::string& dir,
                    const std::vector<std::pair<std::string, std::string>>& figures,
                    const std::string& figure_note);
 
+// --- outputs.cpp: the files of a verification ----------------------------------------------
+// Creates the report directory (and its parents): "" when it can be written, else why not.
+std::string prepare_report_dir(const std::string& dir);
+// The run file the figures are drawn from: a scenario's run is written to dir/run.h5 (complete
+// or not at all); a saved run is its own file. Throws std::runtime_error.
+std::string write_run(const Input& input, const Report& r, const std::string& dir);
+struct Outputs {
+  std::vector<std::pair<std::string, std::string>> figures;  // (name, caption) of each figure written
+  std::string figure_note;                                   // why there are none, or fewer ("" = all)
+  bool figures_failed = false;                               // the figure script failed (a warning)
+  bool stopped = false;                                      // `stop` said stop: no report written
+};
+// Renders the figures from the run file (Python, tools/plot_run.py) when `figures`, then
+// writes report.json, report.md and report.html into dir. `stop` is asked between the two.
+// Throws std::runtime_error when a file cannot be written.
+Outputs write_outputs(const Report& r, const std::string& dir, const std::string& run_file, bool figures,
+                      const std::function<bool()>& stop = {});
+
 }  // namespace settle::verify
