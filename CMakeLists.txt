@@ -36,6 +36,8 @@ endif()
 
 find_package(SUNDIALS REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(orocos_kdl REQUIRED)   # liborocos-kdl-dev: no imported target, the library orocos-kdl
+find_package(urdfdom REQUIRED)      # liburdfdom-dev (urdfdom::urdfdom_model; console_bridge with it)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
@@ -78,11 +80,14 @@ add_library(settle_models STATIC
   models/signals.cpp
   models/registry.cpp
   models/plants.cpp
+  models/urdf_arm.cpp
   models/closed_loop.cpp
   models/approach_law.cpp
   ${SETTLE_CONTROLLERS})
 target_include_directories(settle_models PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<INSTALL_INTERFACE:${SETTLE_INCLUDE_INSTALL}/settle>)
 target_link_libraries(settle_models PUBLIC settle_solver Eigen3::Eigen fmt::fmt)
+# Any serial arm from URDF (models/urdf_arm.cpp): urdfdom parses, Orocos KDL gives the dynamics.
+target_link_libraries(settle_models PRIVATE orocos-kdl urdfdom::urdfdom_model console_bridge)
 
 # data/: scenario schema, loader and validator, HDF5 writer and reader.
 add_library(settle_data STATIC

@@ -27,8 +27,8 @@ std::string path(const std::string& n) {
   return std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/" + n + ".toml";
 }
 
-void BM_Rhs(benchmark::State& st) {
-  const auto sc = data::load_scenario(path("paper_case2_aso"));
+void BM_Rhs(benchmark::State& st, const char* scenario) {
+  const auto sc = data::load_scenario(path(scenario));
   const auto owned = data::closed_loop(sc, {});
   models::ClosedLoop& loop = *owned;
   std::vector<double> x(loop.num_states()), xd(loop.num_states()), g(loop.roots().size());
@@ -42,8 +42,15 @@ void BM_Rhs(benchmark::State& st) {
     t += 1e-9;
   }
   st.counters["states"] = static_cast<double>(loop.num_states());
+  st.counters["joints"] = loop.joints();
 }
-BENCHMARK(BM_Rhs)->Name("BM_Rhs/Case2");
+BENCHMARK_CAPTURE(BM_Rhs, Case2, "paper_case2_aso");
+// The right-hand side by arm (issue 15): the closed-form two-link arm, the same arm from its
+// URDF through KDL, the planar 3-joint arm and the 6-joint UR5 (nominal and true model each).
+BENCHMARK_CAPTURE(BM_Rhs, Case1, "paper_case1");
+BENCHMARK_CAPTURE(BM_Rhs, Case1Urdf, "paper_case1_urdf");
+BENCHMARK_CAPTURE(BM_Rhs, Planar3, "planar3");
+BENCHMARK_CAPTURE(BM_Rhs, Ur5, "ur5");
 
 void BM_Run(benchmark::State& st, const char* scenario, const char* mode,
             const char* extra = nullptr) {
@@ -71,6 +78,8 @@ BENCHMARK_CAPTURE(BM_Run, Case2/rk4, "paper_case2_aso", "rk4")->Unit(benchmark::
 BENCHMARK_CAPTURE(BM_Run, Case2/continuous_atol1e-8, "paper_case2_aso", "continuous", "solver.atol=1e-8")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Run, Case2/continuous_bdf, "paper_case2_aso", "continuous", "solver.method=\"bdf\"")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Run, Case2noASO/continuous, "paper_case2_no_aso", "continuous")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Run, Case1Urdf/continuous, "paper_case1_urdf", "continuous")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Run, Planar3/continuous, "planar3", "continuous")->Unit(benchmark::kMillisecond);
 
 // Peak RSS [MiB] of one streamed run of Case 2 over t_final seconds, in a child process.
 double peak_rss_of_run(double t_final) {

@@ -151,7 +151,15 @@ const std::vector<KeyInfo>& schema() {
         if (g->kind_key == r.key) f = g;
       if (f) out.push_back(kind_row(*f));
       else out.push_back(r);
-      if (r.key == "plant.joints") own("two_link");
+      if (r.key == "plant.joints") {
+        // Every arm model's keys, each once (a key two models read is declared alike).
+        std::vector<const models::ParamSpec*> ps;
+        for (const auto& m : models::builtin_plant_models())
+          if (m.arm)
+            for (const auto& p : m.params)
+              if (std::none_of(ps.begin(), ps.end(), [&](const models::ParamSpec* q) { return q->key == p.key; })) ps.push_back(&p);
+        specs(ps);
+      }
       if (f && f != &models::plant_model_family()) specs(f->params());
       if (r.key == "approach.law") own("approach_law");
       if (r.key == "controller.plugin") specs(models::builtin_controller_params());
@@ -579,6 +587,11 @@ class Loader {
           case D::Repeat: def = rep(len, p.def.at(0)); break;
           case D::TwoJoint: if (len == 2) def = vec2(p.def.at(0), p.def.at(1)); break;
           case D::RepeatKey: def = rep(len, out.number(p.def_key)); break;
+          case D::FromModel: {
+            const auto it = file_defaults_.find(key);
+            if (it != file_defaults_.end()) def = it->second;
+            break;
+          }
           case D::Scaled: case D::Required: break;
         }
         out.set_vec(key, vec(key, def, p.bound, no_default, p.length));
@@ -587,6 +600,23 @@ class Loader {
       case T::Records:
         out.set_records(key, read_records(p, no_default, chosen && none));
         break;
+      case T::Text: {
+        const toml::node* n = find(key);
+        if (!n && none) fail(no_default.at, key, "a string, " + no_default.reason, "nothing");
+        std::string v = str(key, p.def_choice);
+        if (p.file_path) {
+          if (v.empty()) fail(n, key, "a file name", "an empty string");
+          // Relative to the scenario file, recorded absolute in the resolved scenario.
+          std::error_code ec;
+          std::filesystem::path f(v);
+          if (f.is_relative() && std::filesystem::is_regular_file(path_, ec))
+            f = std::filesystem::path(path_).parent_path() / f;
+          v = std::filesystem::absolute(f, ec).lexically_normal().string();
+          put(key, v);
+        }
+        out.set_text(key, v);
+        break;
+      }
     }
   }
 
@@ -755,6 +785,7 @@ class Loader {
   toml::table resolved_;
   int n_ = 2;
   const models::ControllerInfo* plugin_ = nullptr;
+  std::map<std::string, VecN, std::less<>> file_defaults_;  // the plant model file's (FromModel keys)
   std::vector<std::string> leaves_ = leaf_keys();
   std::set<std::string> tables_ = table_keys();
 };
@@ -797,20 +828,59 @@ void Loader::read_approach(Scenario& sc) {
 void Loader::read_arm(Scenario& sc) {
   sc.model = Model::Arm;
   const models::PlantModelInfo& model = *sc.plant_model;
-  const long joints = integer("plant.joints", model.joints ? model.joints : 2, 1, models::kMaxJoints);
-  if (model.joints && joints != model.joints)
-    fail(find("plant.joints"), "plant.joints", fmt::format("{} for plant.model = \"{}\"", model.joints, model.name),
+  const Why need_model{find("plant.model"), fmt::format("required by plant.model = \"{}\"", model.name)};
+  // A key only another arm model reads (plant.true.mass_scale for two_link) is a mistake.
+  for (const auto& other : models::builtin_plant_models()) {
+    if (&other == &model || !other.arm) continue;
+    for (const auto& p : other.params) {
+      const bool mine = std::any_of(model.params.begin(), model.params.end(), [&](const auto& q) { return q.key == p.key; });
+      if (const toml::node* n = find(p.key); n && !mine)
+        fail_at(where(n), p.key, fmt::format("not used by plant.model = \"{}\" (a key of plant.model = \"{}\")", model.name, other.name));
+    }
+  }
+  models::ParamValues v;
+  // A model read from a file: its file keys first, then the file says n and the defaults.
+  std::optional<models::PlantFile> file;
+  const models::ParamSpec* file_key = nullptr;
+  if (model.load) {
+    for (const auto& p : model.params)
+      if (p.type == models::ParamSpec::Type::Text) {
+        read_param(p, need_model, v);
+        if (p.file_path && !file_key) file_key = &p;
+      }
+    try {
+      file = model.load(v);
+    } catch (const std::invalid_argument& e) {
+      fail_at(where(find(file_key ? file_key->key : "plant.model")), file_key ? file_key->key : "plant.model", e.what());
+    }
+    file_defaults_ = file->defaults;
+  }
+  const int declared = file ? file->joints : model.joints;
+  const long joints = integer("plant.joints", declared ? declared : 2, 1, models::kMaxJoints);
+  if (declared && joints != declared)
+    fail(find("plant.joints"), "plant.joints",
+         file ? fmt::format("{} for this URDF chain ({} movable joints)", declared, declared)
+              : fmt::format("{} for plant.model = \"{}\"", declared, model.name),
          fmt::format("{}", joints));
   n_ = static_cast<int>(joints);
   const Why no_default{find("plant.joints"), fmt::format("required: no default for plant.joints = {}", n_)};
 
   {
-    models::ParamValues v;
     std::vector<const models::ParamSpec*> specs;
-    for (const auto& p : model.params) specs.push_back(&p);
-    for (const auto* p : specs) read_param(*p, no_default, v);
+    for (const auto& p : model.params)
+      if (p.type != models::ParamSpec::Type::Text || !model.load) specs.push_back(&p);
+    for (const auto* p : specs) read_param(*p, p->def_kind == models::ParamSpec::Default::Required ? need_model : no_default, v);
     check_bounds(specs, v);
-    model.arm(v, n_, sc.plant);
+    try {
+      model.arm(v, n_, sc.plant);
+    } catch (const std::invalid_argument& e) {
+      // "KEY: what" names the key; anything else is the file's.
+      const std::string m = e.what();
+      const std::string key = m.substr(0, m.find(": "));
+      if (m.rfind("plant.", 0) == 0 && m.find(": ") != std::string::npos)
+        fail_at(where(find(key)), key, m.substr(key.size() + 2));
+      fail_at(where(find(file_key ? file_key->key : "plant.model")), file_key ? file_key->key : "plant.model", m);
+    }
   }
   // --- reference (MODEL.md §2) and disturbance (MODEL.md §1, eq 47) ---------------------
   sc.reference.info = static_cast<const models::ReferenceInfo*>(read_family(models::reference_family(), no_default, sc.reference.params));
@@ -830,7 +900,18 @@ void Loader::read_arm(Scenario& sc) {
       put("controller.plugin", plugin_->plugin);
       for (const auto& s : plugin_->params) specs.push_back(&s);
     }
-    read_params(specs, no_default, sc.controller.params);
+    // Another controller's key without a default for this n (a two-joint default) is read
+    // only when given: a 3-joint scenario does not need the network gains of a controller
+    // it does not run.
+    const auto& own = sc.controller.info ? sc.controller.info->params : std::vector<models::ParamSpec>{};
+    std::vector<const models::ParamSpec*> read;
+    for (const models::ParamSpec* p : specs) {
+      const bool mine = std::any_of(own.begin(), own.end(), [&](const models::ParamSpec& q) { return q.key == p->key; });
+      const bool no_default_here = p->def_kind == models::ParamSpec::Default::Required ||
+                                   (p->def_kind == models::ParamSpec::Default::TwoJoint && n_ != 2);
+      if (mine || !no_default_here || find(p->key)) read.push_back(p);
+    }
+    read_params(read, no_default, sc.controller.params);
   }
 }
 

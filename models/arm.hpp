@@ -1,6 +1,8 @@
 // settle/models: rigid-arm dynamics M(q) q'' + C(q, q') q' + G(q) (MODEL.md §1, eq 6).
 #pragma once
 
+#include <memory>
+
 #include "models/params.hpp"
 
 namespace settle::models {
@@ -14,6 +16,21 @@ class RobotModel {
   virtual void coriolis(const VecN& q, const VecN& qd, MatN& C) const = 0;
   virtual void gravity(const VecN& q, VecN& G) const = 0;
   virtual double potential(const VecN& q) const = 0;  // G = dP/dq
+  // C(q, q') q' (what the dynamics need; a model may give only this product).
+  virtual void coriolis_qd(const VecN& q, const VecN& qd, VecN& c) const {
+    MatN C;
+    coriolis(q, qd, C);
+    c.noalias() = C * qd;
+  }
+  // C(q, q') q' + G(q) (one recursive Newton-Euler pass for a model that has one).
+  virtual void bias(const VecN& q, const VecN& qd, VecN& h) const {
+    VecN G;
+    coriolis_qd(q, qd, h);
+    gravity(q, G);
+    h += G;
+  }
+  // An independent copy (a model may hold evaluation workspace: one per closed loop).
+  virtual std::unique_ptr<RobotModel> clone() const = 0;
 };
 
 // The two-link arm of Section 5.
@@ -34,6 +51,7 @@ class TwoLinkArm final : public RobotModel {
   void coriolis(const Trig& k, const VecN& qd, MatN& C) const;
   void gravity(const Trig& k, VecN& G) const;
   double potential(const VecN& q) const override;
+  std::unique_ptr<RobotModel> clone() const override { return std::make_unique<TwoLinkArm>(*this); }
   const ArmParams& params() const { return p_; }
 
  private:

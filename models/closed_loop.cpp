@@ -21,7 +21,15 @@ ClosedLoop::ClosedLoop(const PlantParams& plant, std::unique_ptr<Reference> ref,
       disturbance_(std::move(dist)),
       controller_(std::move(controller)),
       opts_(opts) {
-  if (n_ != truth_.joints()) throw std::invalid_argument("the two-link arm has 2 joints");
+  if (plant.truth_model) {
+    // Any arm: each loop evaluates its own copies (a model may hold workspace).
+    truth_any_ = plant.truth_model->clone();
+    nominal_any_ = (plant.nominal_model ? plant.nominal_model : plant.truth_model)->clone();
+    if (truth_any_->joints() != n_ || nominal_any_->joints() != n_)
+      throw std::invalid_argument("the arm models' joint count is not plant.joints");
+  } else if (n_ != truth_.joints()) {
+    throw std::invalid_argument("the two-link arm has 2 joints");
+  }
   if (!controller_) throw std::invalid_argument("closed loop without a controller");
   if (!reference_) throw std::invalid_argument("closed loop without a reference");
   auto need = [&](const VecN& v, const char* what) {
@@ -129,6 +137,17 @@ void ClosedLoop::plant_acceleration(double t, const VecN& qd, const VecN& tau_m,
                                     VecN& qdd) const {
   MatN M, C;
   VecN G, tau_d, rhs(n_);
+  if (truth_any_) {
+    VecN h;  // C q' + G
+    truth_any_->mass(ctx_.q, M);
+    truth_any_->bias(ctx_.q, qd, h);
+    disturbance_.eval(t, tau_d);
+    for (int i = 0; i < n_; ++i)
+      rhs[i] = tau_m[i] - h[i] - plant_.friction.viscous[i] * qd[i] -
+               plant_.friction.coulomb[i] * coulomb_sign(i, sides) - tau_d[i];
+    qdd = M.llt().solve(rhs);  // eq 6
+    return;
+  }
   truth_.mass(trig_, M);
   truth_.coriolis(trig_, qd, C);
   truth_.gravity(trig_, G);
@@ -183,11 +202,17 @@ void ClosedLoop::evaluate_command(double t, const double* x, const int* sides) {
       if (sides[root_arrival_ + i * arrival_levels_ + l - 1] < 0) held = l;
     ctx_.arrived[static_cast<std::size_t>(i)] = held;
   }
-  trig_ = TwoLinkArm::trig(ctx_.q);  // shared by the nominal and the true arm (same q)
-  nominal_.mass(trig_, ctx_.M_hat);
-  nominal_.coriolis(trig_, ctx_.qd, C_);
-  nominal_.gravity(trig_, G_);
-  ctx_.N_hat.noalias() = C_ * ctx_.qd;
+  if (nominal_any_) {
+    nominal_any_->mass(ctx_.q, ctx_.M_hat);
+    nominal_any_->bias(ctx_.q, ctx_.qd, ctx_.N_hat);  // C-hat q' + G-hat
+    G_.setZero(n_);
+  } else {
+    trig_ = TwoLinkArm::trig(ctx_.q);  // shared by the nominal and the true arm (same q)
+    nominal_.mass(trig_, ctx_.M_hat);
+    nominal_.coriolis(trig_, ctx_.qd, C_);
+    nominal_.gravity(trig_, G_);
+    ctx_.N_hat.noalias() = C_ * ctx_.qd;
+  }
   for (int i = 0; i < n_; ++i) {
     ctx_.N_hat[i] += G_[i] + plant_.friction_nominal.viscous[i] * ctx_.qd[i] +
                      plant_.friction_nominal.coulomb[i] * coulomb_sign(i, sides);
@@ -359,8 +384,9 @@ double ClosedLoop::energy(const double* x) const {
   const VecN q = Eigen::Map<const Eigen::VectorXd>(x + off_q_, n_);
   const VecN qd = Eigen::Map<const Eigen::VectorXd>(x + off_qd_, n_);
   MatN M;
-  truth_.mass(q, M);
-  return 0.5 * qd.dot(M * qd) + truth_.potential(q);
+  const RobotModel& arm = truth_any_ ? *truth_any_ : static_cast<const RobotModel&>(truth_);
+  arm.mass(q, M);
+  return 0.5 * qd.dot(M * qd) + arm.potential(q);
 }
 
 std::vector<std::string> ClosedLoop::quadrature_names() const {

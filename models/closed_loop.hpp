@@ -163,6 +163,7 @@ class ClosedLoop final : public solver::HybridSystem {
   PlantParams plant_;
   int n_;
   TwoLinkArm truth_, nominal_;
+  std::unique_ptr<RobotModel> truth_any_, nominal_any_;  // any arm (PlantParams::truth_model); else the two-link arm
   TwoLinkArm::Trig trig_;  // of the q of the last evaluate_command()
   std::unique_ptr<Reference> reference_;
   Disturbance disturbance_;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -28,8 +29,13 @@ struct FrictionParams {
   VecN coulomb;   // f_c, per joint [N m]
 };
 
+class RobotModel;
+
 struct PlantParams {
   int joints = 2;
+  // Any arm (plant.model = "urdf"): the controllers' model and the true plant, each cloned by
+  // the closed loop. Unset: the two-link arm of `nominal` and `truth`.
+  std::shared_ptr<const RobotModel> nominal_model, truth_model;
   ArmParams nominal;           // used by every controller (hat parameters)
   ArmParams truth;             // used by the plant only
   FrictionParams friction;     // true friction (the plant)

@@ -2,12 +2,34 @@
 // system, each declared once (models/registry.hpp): its keys and how its parameters are built.
 #include <fmt/core.h>
 
+#include <Eigen/Eigenvalues>
+
 #include "models/registry.hpp"
+#include "models/urdf_arm.hpp"
 
 namespace settle::models {
 namespace {
 
 const char* const kModel1 = "MODEL.md §1";
+// Keys every arm model reads, with their defaults as the docs say them for each model.
+const char* const kTauMaxDoc = "actuator limits τ_max [N m], τ_m = sat(τ_c)";
+const char* const kTauMaxDefault = "[30, 30] (two_link); the URDF's <limit effort> (urdf)";
+const char* const kQ0Default = "[0.2, 2.0] = q_d(0) (assumed) (two_link); zeros (urdf)";
+ParamSpec qd0() {
+  return per_joint("plant.qd0", 0.0, any_finite(), "initial joint velocities q̇(0) [rad/s]", "MODEL.md §2").defaults("zeros");
+}
+// The friction keys: zeros (assumed) for the two-link arm, the URDF's <dynamics> for urdf.
+std::vector<ParamSpec> frictions() {
+  const char* def = "zeros (assumed) (two_link); the URDF's <dynamics> (urdf)";
+  return {
+      from_model("plant.friction.viscous", at_least(0), def, "true viscous friction f_d [N m s/rad] (plant)", kModel1),
+      from_model("plant.friction.coulomb", at_least(0), def, "true Coulomb friction f_c [N m] (plant)", kModel1),
+      from_model("plant.friction_nominal.viscous", at_least(0), def, "viscous friction in the controllers' model N̂ [N m s/rad]",
+                 "MODEL.md §3"),
+      from_model("plant.friction_nominal.coulomb", at_least(0), def, "Coulomb friction in the controllers' model N̂ [N m]",
+                 "MODEL.md §3"),
+  };
+}
 
 // The two-link arm's mass, length and inertia of one link, nominal and true.
 void link_params(std::vector<ParamSpec>& out, const char* sym, const char* what, const char* unit, double def1, double def2,
@@ -45,21 +67,26 @@ std::vector<ParamSpec> two_link_params() {
     for (auto* v : {&m, &l, &J}) p.push_back((*v)[i]);
   for (int i = 2; i < 4; ++i)
     for (auto* v : {&m, &l, &J}) p.push_back((*v)[i]);
-  p.push_back(per_joint("plant.tau_max", 30.0, greater(0), "actuator limits τ_max [N m], τ_m = sat(τ_c)", "MODEL.md §1, eq 3, 11"));
-  p.push_back(two_joint("plant.q0", 0.2, 2.0, any_finite(), "initial joint angles q(0) [rad]", "MODEL.md §2")
-                  .defaults("[0.2, 2.0] = q_d(0) (assumed); required if n != 2"));
-  p.push_back(per_joint("plant.qd0", 0.0, any_finite(), "initial joint velocities q̇(0) [rad/s]", "MODEL.md §2").defaults("zeros"));
-  p.push_back(per_joint("plant.friction.viscous", 0.0, at_least(0), "true viscous friction f_d [N m s/rad] (plant)", kModel1)
-                  .defaults("zeros (assumed)"));
-  p.push_back(per_joint("plant.friction.coulomb", 0.0, at_least(0), "true Coulomb friction f_c [N m] (plant)", kModel1)
-                  .defaults("zeros (assumed)"));
-  p.push_back(per_joint("plant.friction_nominal.viscous", 0.0, at_least(0),
-                        "viscous friction in the controllers' model N̂ [N m s/rad]", "MODEL.md §3")
-                  .defaults("zeros (assumed)"));
-  p.push_back(per_joint("plant.friction_nominal.coulomb", 0.0, at_least(0), "Coulomb friction in the controllers' model N̂ [N m]",
-                        "MODEL.md §3")
-                  .defaults("zeros (assumed)"));
+  p.push_back(per_joint("plant.tau_max", 30.0, greater(0), kTauMaxDoc, "MODEL.md §1, eq 3, 11").defaults(kTauMaxDefault));
+  p.push_back(two_joint("plant.q0", 0.2, 2.0, any_finite(), "initial joint angles q(0) [rad]", "MODEL.md §2").defaults(kQ0Default));
+  p.push_back(qd0());
+  for (const auto& f : frictions()) {
+    ParamSpec x = per_joint(f.key, 0.0, at_least(0), f.doc, f.source);
+    x.def_text = f.def_text;
+    p.push_back(x);
+  }
   return p;
+}
+
+// The keys every arm model reads: limits, the initial state and the friction.
+void arm_common(const ParamValues& v, PlantParams& P) {
+  P.tau_max = v.vec("plant.tau_max");
+  P.q0 = v.vec("plant.q0");
+  P.qd0 = v.vec("plant.qd0");
+  P.friction.viscous = v.vec("plant.friction.viscous");
+  P.friction.coulomb = v.vec("plant.friction.coulomb");
+  P.friction_nominal.viscous = v.vec("plant.friction_nominal.viscous");
+  P.friction_nominal.coulomb = v.vec("plant.friction_nominal.coulomb");
 }
 
 void build_two_link(const ParamValues& v, int joints, PlantParams& P) {
@@ -76,13 +103,82 @@ void build_two_link(const ParamValues& v, int joints, PlantParams& P) {
   };
   arm("nominal", P.nominal);
   arm("true", P.truth);
-  P.tau_max = v.vec("plant.tau_max");
-  P.q0 = v.vec("plant.q0");
-  P.qd0 = v.vec("plant.qd0");
-  P.friction.viscous = v.vec("plant.friction.viscous");
-  P.friction.coulomb = v.vec("plant.friction.coulomb");
-  P.friction_nominal.viscous = v.vec("plant.friction_nominal.viscous");
-  P.friction_nominal.coulomb = v.vec("plant.friction_nominal.coulomb");
+  arm_common(v, P);
+}
+
+const char* const kUrdf = "issue 15";
+
+std::vector<ParamSpec> urdf_params() {
+  std::vector<ParamSpec> p = {
+      text("plant.urdf", "", true, "the arm's URDF file (urdfdom); joints revolute, continuous, prismatic or fixed", kUrdf),
+      text("plant.base_link", "", false, "the URDF link the chain starts from (fixed in the world)", kUrdf),
+      text("plant.tip_link", "", false, "the URDF link the chain ends at (the payload's frame)", kUrdf),
+      fixed("plant.gravity", {0.0, 0.0, -9.81}, any_finite(), "gravity in the base link's frame [m/s^2]", kUrdf),
+      per_joint("plant.armature", 0.0, at_least(0),
+                "rotor inertia on M's diagonal [kg m^2] (URDF has none; the paper's J1, J2 are this)", kUrdf)
+          .defaults("zeros"),
+      per_joint("plant.true.armature_scale", 1.0, greater(0), "true rotor inertia = scale × plant.armature (plant only)", kUrdf)
+          .defaults("ones"),
+      per_joint("plant.true.mass_scale", 1.0, greater(0),
+                "true mass = scale × the URDF's, per joint: the links it moves up to the next joint (plant only)", kUrdf)
+          .defaults("ones"),
+      per_joint("plant.true.inertia_scale", 1.0, greater(0),
+                "true rotational inertia about the COM = scale × the URDF's, per joint as mass_scale (plant only)", kUrdf)
+          .defaults("ones"),
+      number("plant.true.payload.mass", 0.0, at_least(0), "a rigid payload fixed in the tip link [kg] (plant only)", kUrdf),
+      fixed("plant.true.payload.com", {0.0, 0.0, 0.0}, any_finite(), "the payload's centre of mass in the tip link's frame [m]", kUrdf),
+      fixed("plant.true.payload.inertia", {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}, any_finite(),
+            "the payload's inertia about its COM, tip frame: ixx iyy izz ixy ixz iyz [kg m^2]", kUrdf),
+      from_model("plant.tau_max", greater(0), kTauMaxDefault, kTauMaxDoc, "MODEL.md §1, eq 3, 11"),
+      per_joint("plant.q0", 0.0, any_finite(), "initial joint angles q(0) [rad]", "MODEL.md §2").defaults(kQ0Default),
+      qd0(),
+  };
+  for (const auto& f : frictions()) p.push_back(f);
+  return p;
+}
+
+UrdfSpec urdf_spec(const ParamValues& v) {
+  UrdfSpec s;
+  s.path = v.text("plant.urdf");
+  s.base = v.text("plant.base_link");
+  s.tip = v.text("plant.tip_link");
+  return s;
+}
+
+PlantFile load_urdf(const ParamValues& v) {
+  const UrdfSpec s = urdf_spec(v);
+  const UrdfJoints j = read_urdf_joints(s.path, s.base, s.tip);
+  PlantFile f;
+  f.joints = j.joints;
+  f.defaults["plant.tau_max"] = j.effort;
+  f.defaults["plant.friction.viscous"] = f.defaults["plant.friction_nominal.viscous"] = j.damping;
+  f.defaults["plant.friction.coulomb"] = f.defaults["plant.friction_nominal.coulomb"] = j.friction;
+  return f;
+}
+
+void build_urdf(const ParamValues& v, int joints, PlantParams& P) {
+  UrdfSpec s = urdf_spec(v);
+  const VecN& g = v.vec("plant.gravity");
+  s.gravity = {g[0], g[1], g[2]};
+  s.armature = v.vec("plant.armature");
+  P.joints = joints;
+  P.nominal_model = std::make_shared<UrdfArm>(s);
+  UrdfTruth t;
+  t.mass_scale = v.vec("plant.true.mass_scale");
+  t.inertia_scale = v.vec("plant.true.inertia_scale");
+  t.payload_mass = v.number("plant.true.payload.mass");
+  const VecN& c = v.vec("plant.true.payload.com");
+  const VecN& I = v.vec("plant.true.payload.inertia");
+  t.payload_com = {c[0], c[1], c[2]};
+  for (int i = 0; i < 6; ++i) t.payload_inertia[static_cast<std::size_t>(i)] = I[i];
+  Eigen::Matrix3d Ip;
+  Ip << I[0], I[3], I[4], I[3], I[1], I[5], I[4], I[5], I[2];
+  if (Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(Ip).eigenvalues().minCoeff() < -1e-12 * std::max(1.0, Ip.cwiseAbs().maxCoeff()))
+    throw std::invalid_argument("plant.true.payload.inertia: expected a positive semi-definite inertia (ixx iyy izz ixy ixz iyz)");
+  s.truth = &t;
+  s.armature = (v.vec("plant.armature").array() * v.vec("plant.true.armature_scale").array()).matrix();
+  P.truth_model = std::make_shared<UrdfArm>(s);
+  arm_common(v, P);
 }
 
 const char* const kLaw = "MODEL.md §11, §12, eq 44";
@@ -170,6 +266,14 @@ const std::vector<PlantModelInfo>& builtin_plant_models() {
     arm.tables = {"plant", "reference", "disturbance", "controller"};
     arm.params = two_link_params();
     arm.arm = [](const ParamValues& v, int n, PlantParams& out) { build_two_link(v, n, out); };
+    PlantModelInfo urdf;
+    urdf.name = "urdf";
+    urdf.doc = "any serial arm from a URDF file (urdfdom, Orocos KDL)";
+    urdf.source = kUrdf;
+    urdf.tables = arm.tables;
+    urdf.params = urdf_params();
+    urdf.load = load_urdf;
+    urdf.arm = build_urdf;
     PlantModelInfo ap;
     ap.name = "approach_law";
     ap.doc = "the scalar approach-law system s' = sat(u(s)) + Δ(t)";
@@ -184,7 +288,7 @@ const std::vector<PlantModelInfo>& builtin_plant_models() {
                "MODEL.md §11"),
     };
     ap.approach = [](const ParamValues& v, ApproachParams& out) { build_approach(v, out); };
-    return std::vector<PlantModelInfo>{std::move(arm), std::move(ap)};
+    return std::vector<PlantModelInfo>{std::move(arm), std::move(ap), std::move(urdf)};
   }();
   return all;
 }

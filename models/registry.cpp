@@ -33,6 +33,7 @@ const char* type_word(ParamSpec::Type t) {
     case ParamSpec::Type::Vector: return "a vector";
     case ParamSpec::Type::Choice: return "a choice";
     case ParamSpec::Type::Records: return "an array of tables";
+    case ParamSpec::Type::Text: return "a string";
   }
   return "?";
 }
@@ -84,6 +85,7 @@ std::string ParamSpec::type_name() const {
     case Type::Choice: return "string";
     case Type::Vector: return length > 0 ? fmt::format("array[{}]", length) : "array[n]";
     case Type::Records: return "array of tables";
+    case Type::Text: return "string";
   }
   return "?";
 }
@@ -92,6 +94,7 @@ std::string ParamSpec::default_text() const {
   if (!def_text.empty()) return def_text;
   switch (def_kind) {
     case Default::Required: return "none; required";
+    case Default::FromModel: return "from the model's file";
     case Default::RepeatKey: return def_key + " × ones";
     case Default::Scaled:
       return def.at(0) == def.at(1) ? def_key : fmt::format("{} × {}", num(def.at(0) / def.at(1)), def_key);
@@ -113,6 +116,7 @@ std::string ParamSpec::range_doc() const {
     return out;
   }
   if (type == Type::Records) return "";
+  if (type == Type::Text) return file_path ? "a file, relative to the scenario" : "";
   if (type == Type::Integer && joint_index) return "1..n (1-based)";
   if (type == Type::Integer) return fmt::format("{}..{}", num(bound.lo), num(bound.hi));
   std::string t = bound.text;
@@ -160,6 +164,20 @@ ParamSpec choice(std::string key, std::string def, std::vector<std::string> opti
   return s;
 }
 
+ParamSpec text(std::string key, std::string def, bool path, std::string doc, std::string source) {
+  ParamSpec s = base(std::move(key), ParamSpec::Type::Text, {}, std::move(doc), std::move(source));
+  s.def_choice = std::move(def);
+  s.file_path = path;
+  if (s.def_choice.empty()) s.required();
+  else s.def_text = "\"" + s.def_choice + "\"";
+  return s;
+}
+ParamSpec from_model(std::string key, Bound b, std::string def_text, std::string doc, std::string source) {
+  ParamSpec s = base(std::move(key), ParamSpec::Type::Vector, std::move(b), std::move(doc), std::move(source));
+  s.def_kind = ParamSpec::Default::FromModel;
+  s.def_text = std::move(def_text);
+  return s;
+}
 ParamSpec joint_number(std::string key, std::string doc, std::string source) {
   ParamSpec s = integer(std::move(key), 1, 1, kMaxJoints, std::move(doc), std::move(source));
   s.joint_index = true;
@@ -188,6 +206,12 @@ const VecN& ParamValues::vec(std::string_view key) const { return get(key, Param
 const std::string& ParamValues::choice(std::string_view key) const { return get(key, ParamSpec::Type::Choice).s; }
 const std::vector<ParamValues>& ParamValues::records(std::string_view key) const {
   return get(key, ParamSpec::Type::Records).r;
+}
+const std::string& ParamValues::text(std::string_view key) const { return get(key, ParamSpec::Type::Text).s; }
+void ParamValues::set_text(std::string key, std::string v) {
+  Value& x = values_[std::move(key)];
+  x.type = ParamSpec::Type::Text;
+  x.s = std::move(v);
 }
 void ParamValues::set_records(std::string key, std::vector<ParamValues> v) {
   Value& x = values_[std::move(key)];
@@ -277,8 +301,9 @@ void check_plugin_declaration(const ControllerInfo& info) {
     const std::string& k = p.key;
     if (earlier(k)) throw std::invalid_argument(fmt::format("its parameter {} is declared twice", k));
     if (p.doc.empty()) throw std::invalid_argument(fmt::format("its parameter {} has no doc line", k));
-    if (p.type == T::Records || p.joint_index || !p.fields.empty())
-      throw std::invalid_argument(fmt::format("its parameter {} is an array of tables or a joint number, which controllers cannot declare", k));
+    if (p.type == T::Records || p.type == T::Text || p.joint_index || !p.fields.empty() || p.def_kind == D::FromModel)
+      throw std::invalid_argument(
+          fmt::format("its parameter {} is an array of tables, a string, a joint number or a plant file's default, which controllers cannot declare", k));
     const std::size_t want = p.type == T::Vector ? (p.def_kind == D::TwoJoint ? 2 : p.def_kind == D::Value ? p.def.size() : 1) : 1;
     if (p.def_kind != D::Required && p.def_kind != D::RepeatKey && p.type != T::Choice && p.def.size() != want)
       throw std::invalid_argument(fmt::format("its parameter {} has {} default values, not {}", k, p.def.size(), want));

@@ -45,14 +45,16 @@ Bound greater_than_key(std::string key);  // > the value of key
 // One parameter as a scenario writes it.
 struct ParamSpec {
   // Records: an array of tables ([[disturbance.terms]]), each with the keys of `fields`.
-  enum class Type { Number, Integer, Vector, Choice, Records };
+  // Text: a string (file_path: a file, relative to the scenario; the loader resolves it).
+  enum class Type { Number, Integer, Vector, Choice, Records, Text };
   // How the default is formed. Value: `def` (a vector of fixed length, or a number); Repeat:
   // def[0] for every joint; TwoJoint: `def` for two joints, required otherwise; RepeatKey:
   // the value of `def_key` (a number read before) for every joint; Scaled: the number
   // (def[0] × def_key) / def[1], def_key a number read before (the paper's +20 % is 12/10,
   // so that decimal inputs give the nearest double: 1.2 × 1.5 = 1.7999999999999998,
-  // (12 × 1.5)/10 = 1.8); Required: none (Records: none means no records).
-  enum class Default { Value, Repeat, TwoJoint, RepeatKey, Scaled, Required };
+  // (12 × 1.5)/10 = 1.8); FromModel: what the plant model's file says (PlantModelInfo::load);
+  // Required: none (Records: none means no records).
+  enum class Default { Value, Repeat, TwoJoint, RepeatKey, Scaled, FromModel, Required };
 
   std::string key;                  // full dotted key, e.g. "controller.a3"
   Type type = Type::Number;
@@ -70,6 +72,7 @@ struct ParamSpec {
   std::string range_text;           // the range as the docs say it ("" = bound.text)
   bool tunable = false;             // a gain `settle tune` and the reproduction's gain tables list
   bool joint_index = false;         // Integer: a 1-based joint number, 1..n
+  bool file_path = false;           // Text: a file, relative to the scenario
   std::vector<ParamSpec> fields;    // Records: the keys of each record (keys relative to it)
 
   // Chained setters for declarations that read as one line each.
@@ -101,6 +104,10 @@ ParamSpec two_joint(std::string key, double a, double b, Bound bound, std::strin
 ParamSpec fixed(std::string key, std::vector<double> def, Bound b, std::string doc, std::string source);
 ParamSpec choice(std::string key, std::string def, std::vector<std::string> options, std::string doc,
                  std::string source);
+// A string; a file path (relative to the scenario) when `path`. Required when def is empty.
+ParamSpec text(std::string key, std::string def, bool path, std::string doc, std::string source);
+// A per-joint vector whose default the plant model's file gives (PlantModelInfo::load).
+ParamSpec from_model(std::string key, Bound b, std::string def_text, std::string doc, std::string source);
 // A 1-based joint number, required.
 ParamSpec joint_number(std::string key, std::string doc, std::string source);
 // An array of tables, each with the keys of `fields` (their keys are the record's own: "joint").
@@ -115,6 +122,7 @@ class ParamValues {
   const VecN& vec(std::string_view key) const;
   const std::string& choice(std::string_view key) const;
   const std::vector<ParamValues>& records(std::string_view key) const;
+  const std::string& text(std::string_view key) const;
   bool has(std::string_view key) const { return values_.find(key) != values_.end(); }
 
   void set_number(std::string key, double v);
@@ -122,6 +130,7 @@ class ParamValues {
   void set_vec(std::string key, VecN v);
   void set_choice(std::string key, std::string v);
   void set_records(std::string key, std::vector<ParamValues> v);
+  void set_text(std::string key, std::string v);
 
  private:
   struct Value {
@@ -229,8 +238,17 @@ struct ReachingLawInfo : ComponentInfo {
 // What plant.model names: a closed-loop arm, or the scalar approach-law system. `tables` are
 // the scenario tables it reads besides [scenario], [solver] and plant.model; a key of another
 // model's table is refused. Exactly one of arm and approach is set.
+// What a plant model's file says (load): its joint count and the defaults of its FromModel keys.
+struct PlantFile {
+  int joints = 0;
+  std::map<std::string, VecN, std::less<>> defaults;
+};
 struct PlantModelInfo : ComponentInfo {
   std::vector<std::string> tables;
+  // A model read from a file (urdf): its Text keys are read first, then load() says the joint
+  // count and the FromModel defaults; it throws std::invalid_argument naming the file and the
+  // element. Unset: joints is the declared count (or plant.joints).
+  std::function<PlantFile(const ParamValues& text_keys)> load;
   std::function<void(const ParamValues& p, int joints, PlantParams& out)> arm;
   std::function<void(const ParamValues& p, ApproachParams& out)> approach;
 };

@@ -80,6 +80,29 @@ class Sinusoid final : public Reference {
   VecN offset_, amplitude_, omega_, phase_;
 };
 
+// A point-to-point move from `from` at t0 to `to` at t0 + T along the quintic (minimum-jerk)
+// profile s(τ) = 10τ³ − 15τ⁴ + 6τ⁵, τ = (t − t0)/T: rest to rest with zero acceleration at
+// both ends, so q_r, q_r' and q_r'' are continuous (no event), exact.
+class Quintic final : public Reference {
+ public:
+  Quintic(VecN from, VecN to, double t0, double T) : from_(std::move(from)), to_(std::move(to)), t0_(t0), T_(T) {}
+  void eval(double t, VecN& qr, VecN& qr_d, VecN& qr_dd, bool) const override {
+    const double tau = std::clamp((t - t0_) / T_, 0.0, 1.0);
+    const double t2 = tau * tau, t3 = t2 * tau;
+    const double s = t3 * (10.0 - 15.0 * tau + 6.0 * t2);
+    const double ds = 30.0 * t2 * (1.0 - 2.0 * tau + t2) / T_;     // 30τ²(1 − τ)² / T
+    const double dds = 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2) / (T_ * T_);  // 60τ(1 − τ)(1 − 2τ) / T²
+    const VecN d = to_ - from_;
+    qr = from_ + s * d;
+    qr_d = ds * d;
+    qr_dd = dds * d;
+  }
+
+ private:
+  VecN from_, to_;
+  double t0_, T_;
+};
+
 // A key the chosen kind requires: no default.
 ParamSpec required_by(ParamSpec p, const char* kind) {
   p.required();
@@ -141,6 +164,15 @@ const std::vector<ReferenceInfo>& builtin_references() {
                 [](const ParamValues& p, int) {
                   return std::make_unique<Sinusoid>(p.vec("reference.offset"), p.vec("reference.amplitude"),
                                                     p.vec("reference.omega"), p.vec("reference.phase"));
+                }),
+      reference("quintic", "rest-to-rest move from `from` to `to` along 10τ³ − 15τ⁴ + 6τ⁵ (minimum jerk)", "issue 15", 0,
+                {ref_vec("reference.from", "quintic", "quintic move: start position [rad]"),
+                 ref_vec("reference.to", "quintic", "quintic move: end position [rad]"),
+                 number("reference.start", 0.0, at_least(0), "quintic move: start time t0 [s]", "-"),
+                 required_by(number("reference.duration", 1.0, greater(0), "quintic move: duration T [s]", "-"), "quintic")},
+                [](const ParamValues& p, int) {
+                  return std::make_unique<Quintic>(p.vec("reference.from"), p.vec("reference.to"), p.number("reference.start"),
+                                                   p.number("reference.duration"));
                 }),
   };
   return all;

@@ -22,6 +22,7 @@ settle_test(test_bad_input SOURCES test_bad_input.cpp test_golden.cpp LIBS settl
 settle_test(test_sliding SOURCES test_sliding.cpp LIBS settle_data)
 settle_test(test_verify SOURCES test_verify.cpp test_reproduce.cpp LIBS nlohmann_json::nlohmann_json settle_solver)
 settle_test(test_tuning SOURCES test_tuning.cpp LIBS settle_tuning)
+settle_test(test_urdf SOURCES test_urdf.cpp LIBS settle_data)
 
 # Controller plugins: the example of examples/computed_torque, built here as it would be
 # against the installed package, and plugins that fail in each documented way.

@@ -192,7 +192,9 @@ TEST(Registry, EveryFamilyIsItsDeclarations) {
         EXPECT_EQ(p.doc, it->second->doc) << e->name << " " << p.key;
         EXPECT_EQ(p.default_text(), it->second->default_text()) << e->name << " " << p.key;
         EXPECT_EQ(p.range_doc(), it->second->range_doc()) << e->name << " " << p.key;
-        EXPECT_EQ(p.def, it->second->def) << e->name << " " << p.key;
+        // Arm models share keys whose defaults differ by model (tau_max: [30, 30] for
+        // two_link, the URDF's effort limits for urdf); their docs text says both.
+        if (f != &models::plant_model_family()) EXPECT_EQ(p.def, it->second->def) << e->name << " " << p.key;
       }
     }
   }
@@ -262,6 +264,33 @@ TEST(Registry, EveryReferenceAndDisturbanceRunsFromItsDeclaredKeys) {
   EXPECT_DOUBLE_EQ(q[1], 2 + 0.25 * std::sin(4 * 0.7 + 0.2));
   EXPECT_DOUBLE_EQ(qd[0], 0.5 * 3 * std::cos(3 * 0.7 + 0.1));
   EXPECT_DOUBLE_EQ(qdd[1], -0.25 * 16 * std::sin(4 * 0.7 + 0.2));
+}
+
+TEST(Registry, QuinticMoveIsRestToRestWithExactDerivatives) {
+  const auto sc = data::parse_scenario("", "x.toml",
+                                       {"reference.kind=\"quintic\"", "reference.from=[0.2, -1]", "reference.to=[1.4, 0.5]",
+                                        "reference.start=0.5", "reference.duration=2"});
+  const auto r = sc.reference.make(2);
+  models::VecN q, qd, qdd;
+  for (double t : {0.0, 0.5, 2.5, 4.0}) {
+    r->eval(t, q, qd, qdd, false);
+    EXPECT_DOUBLE_EQ(q[1], t <= 0.5 ? -1.0 : 0.5) << t;
+    EXPECT_EQ(qd.norm(), 0.0) << t;
+    EXPECT_EQ(qdd.norm(), 0.0) << t;
+  }
+  r->eval(1.5, q, qd, qdd, false);  // the midpoint: half way, at the peak speed 15/8 (to − from)/T
+  EXPECT_NEAR(q[0], 0.8, 1e-15);
+  EXPECT_NEAR(qd[0], 15.0 / 8.0 * 1.2 / 2.0, 1e-14);
+  EXPECT_NEAR(qdd[0], 0.0, 1e-14);
+  for (double t : {0.7, 1.1, 1.9, 2.3}) {  // the derivatives against central differences
+    const double h = 1e-5;
+    models::VecN a, ad, add, b, bd, bdd;
+    r->eval(t - h, a, ad, add, false);
+    r->eval(t + h, b, bd, bdd, false);
+    r->eval(t, q, qd, qdd, false);
+    EXPECT_NEAR((b[1] - a[1]) / (2 * h), qd[1], 1e-9) << t;
+    EXPECT_NEAR((bd[1] - ad[1]) / (2 * h), qdd[1], 1e-8) << t;
+  }
 }
 
 TEST(Registry, ReachingLawsReadOnlyTheKeysTheyDeclare) {
