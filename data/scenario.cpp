@@ -749,7 +749,7 @@ class Loader {
       if (const toml::node* n = find(k)) {
         std::string other;
         for (const auto& m : models::builtin_plant_models())
-          if (std::find(m.tables.begin(), m.tables.end(), table) != m.tables.end()) other = m.name;
+          if (other.empty() && std::find(m.tables.begin(), m.tables.end(), table) != m.tables.end()) other = m.name;
         fail_at(where(n->source()), k,
                 fmt::format("not used by plant.model = \"{}\" (it reads only {} and [solver]{})", model.name, reads,
                             other.empty() ? "" : fmt::format("; [{}] needs plant.model = \"{}\"", table, other)));

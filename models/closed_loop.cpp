@@ -84,6 +84,16 @@ ClosedLoop::ClosedLoop(const PlantParams& plant, std::unique_ptr<Reference> ref,
     r.plant = true;
     root_ref_ = roots_.add(r);
   }
+  root_limit_.assign(n_, -1);
+  for (int i = 0; i < n_ && plant_.q_lower.size() == n_ && plant_.q_upper.size() == n_; ++i) {
+    if (!std::isfinite(plant_.q_lower[i]) && !std::isfinite(plant_.q_upper[i])) continue;
+    // Monitored between samples too: the position is the plant's.
+    solver::RootSpec up{"q_upper", i, "q - q_max (joint position limit)"}, lo{"q_lower", i, "q - q_min (joint position limit)"};
+    up.plant = lo.plant = true;
+    up.terminal = lo.terminal = plant_.stop_at_limits;
+    root_limit_[i] = roots_.add(up);
+    roots_.add(lo);
+  }
   controller_->declare(states_, signals_, roots_);
   arrival_levels_ = opts_.arrival_level > 0 ? controller_->arrival_levels() : 0;
   if (arrival_levels_ > 0) {
@@ -264,6 +274,12 @@ void ClosedLoop::root_values(double t, const double* x, const int* sides, double
     if (root_coulomb_[i] >= 0) g[root_coulomb_[i]] = ctx_.qd[i];
   }
   if (root_ref_ >= 0) g[root_ref_] = t - reference_->step_time();
+  for (int i = 0; i < n_; ++i)
+    if (root_limit_[i] >= 0) {
+      // An infinite side never crosses (its g keeps one sign).
+      g[root_limit_[i]] = std::isfinite(plant_.q_upper[i]) ? ctx_.q[i] - plant_.q_upper[i] : -1.0;
+      g[root_limit_[i] + 1] = std::isfinite(plant_.q_lower[i]) ? ctx_.q[i] - plant_.q_lower[i] : 1.0;
+    }
   for (int i = 0; i < n_ && arrival_levels_ > 0; ++i) {
     for (int l = 1; l <= arrival_levels_; ++l) {
       double d = controller_->arrival_distance(i, l);

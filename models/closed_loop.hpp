@@ -177,6 +177,7 @@ class ClosedLoop final : public solver::HybridSystem {
       sig_qdd_ = 0, sig_energy_ = 0;
   int root_sat_ = 0;                 // 2 per joint: upper, lower
   int root_ref_ = -1;                // step reference: t - step_time
+  std::vector<int> root_limit_;      // per joint: its q_upper root (q_lower follows), -1 when unlimited
   std::vector<int> root_coulomb_;    // per joint, -1 when no Coulomb friction
   int root_thr_ = -1;                // first threshold root
   int root_arrival_ = -1;            // first arrival root (joint-major, one per level), -1 when none

@@ -42,6 +42,10 @@ struct PlantParams {
   FrictionParams friction_nominal;  // the controllers' friction model (N-hat); assumed zero
   VecN tau_max;                // actuator limits [N m] (eq 3, 11)
   VecN q0, qd0;                // initial state [rad, rad/s]
+  // Joint position limits (a URDF's <limit lower upper>; empty or infinite = none): located
+  // as events "q_upper" / "q_lower", and the run stops at one when stop_at_limits.
+  VecN q_lower, q_upper;
+  bool stop_at_limits = false;
 };
 
 struct SinusoidTerm {

@@ -131,6 +131,8 @@ std::vector<ParamSpec> urdf_params() {
             "the payload's inertia about its COM, tip frame: ixx iyy izz ixy ixz iyz [kg m^2]", kUrdf),
       from_model("plant.tau_max", greater(0), kTauMaxDefault, kTauMaxDoc, "MODEL.md §1, eq 3, 11"),
       per_joint("plant.q0", 0.0, any_finite(), "initial joint angles q(0) [rad]", "MODEL.md §2").defaults(kQ0Default),
+      choice("plant.position_limits", "record", {"record", "stop"},
+             "the URDF's joint position limits: located as events q_upper / q_lower, or stop the run at the first", kUrdf),
       qd0(),
   };
   for (const auto& f : frictions()) p.push_back(f);
@@ -175,6 +177,10 @@ void build_urdf(const ParamValues& v, int joints, PlantParams& P) {
   Ip << I[0], I[3], I[4], I[3], I[1], I[5], I[4], I[5], I[2];
   if (Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(Ip).eigenvalues().minCoeff() < -1e-12 * std::max(1.0, Ip.cwiseAbs().maxCoeff()))
     throw std::invalid_argument("plant.true.payload.inertia: expected a positive semi-definite inertia (ixx iyy izz ixy ixz iyz)");
+  const UrdfJoints joints_of_file = read_urdf_joints(s.path, s.base, s.tip);
+  P.q_lower = joints_of_file.lower;
+  P.q_upper = joints_of_file.upper;
+  P.stop_at_limits = v.choice("plant.position_limits") == "stop";
   s.truth = &t;
   s.armature = (v.vec("plant.armature").array() * v.vec("plant.true.armature_scale").array()).matrix();
   P.truth_model = std::make_shared<UrdfArm>(s);

@@ -310,6 +310,41 @@ TEST(Urdf, EnergyIsConservedWithZeroTorqueAndNoFriction) {
   }
 }
 
+TEST(Urdf, JointPositionLimitsAreLocatedEventsThatMayStopTheRun) {
+  // The planar arm falls from rest under gravity with no torque; joint 1 with <limit
+  // lower="-0.2"> crosses it: an event q_lower at q1 = -0.2, and with "stop" the run ends there.
+  const fs::path dir = fs::temp_directory_path() / "settle_urdf_limits";
+  fs::create_directories(dir);
+  std::string text = settle_test::slurp(urdf("planar3.urdf"));
+  const std::string from = "<limit lower=\"-3.14159\" upper=\"3.14159\" effort=\"60\"";
+  ASSERT_NE(text.find(from), std::string::npos);
+  text.replace(text.find(from), from.size(), "<limit lower=\"-0.2\" upper=\"3.14159\" effort=\"60\"");
+  std::ofstream((dir / "limited.urdf").string()) << text;
+  for (const char* mode : {"record", "stop"}) {
+    const data::Scenario sc = data::parse_scenario(
+        "", "x.toml",
+        {"plant.model=\"urdf\"", "plant.urdf=\"" + (dir / "limited.urdf").string() + "\"", "plant.base_link=\"base\"",
+         "plant.tip_link=\"tool0\"", std::string("plant.position_limits=\"") + mode + "\"", "reference.kind=\"constant\"",
+         "reference.value=[0, 0, 0]", "disturbance.kind=\"none\"", "controller.kind=\"none\"", "solver.t_final=2",
+         "solver.rtol=1e-10", "solver.atol=1e-12", "solver.output_rate=0"});
+    const auto run = data::simulate(sc);
+    const data::EventRow* hit = nullptr;
+    for (const auto& e : run.events)
+      if (e.kind == "q_lower" && e.component == 0 && !hit) hit = &e;
+    ASSERT_NE(hit, nullptr) << mode;
+    EXPECT_EQ(hit->direction, -1);
+    if (std::string(mode) == "stop") {
+      EXPECT_EQ(run.summary.status, solver::Status::Terminated);
+      EXPECT_NEAR(run.summary.t_end, hit->t, 1e-12);
+      EXPECT_NEAR(run.summary.x_end[0], -0.2, 1e-9);
+    } else {
+      EXPECT_EQ(run.summary.status, solver::Status::Ok);
+      EXPECT_EQ(run.summary.t_end, 2.0);
+    }
+  }
+  fs::remove_all(dir);
+}
+
 // --- bad input: one line naming the file and the element, exit 2, nothing written --------
 struct BadUrdf {
   const char* name;
