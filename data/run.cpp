@@ -65,6 +65,16 @@ std::vector<Channel> channels_of(const models::Layout& layout) {
   return out;
 }
 
+// A row into the sink. A failure of the sink (a full disk under -o) is not the model's: it
+// passes the solver's model-exception handlers as it was thrown (solver::NotTheModel).
+void write_row(RowSink& sink, double t, int kind, const double* x, const double* sig) {
+  try {
+    sink.row(t, static_cast<std::int8_t>(kind), x, sig);
+  } catch (const std::exception& e) {
+    throw solver::NotTheModel(e.what(), std::current_exception());
+  }
+}
+
 // Records every output row: the states as integrated and every declared signal, and the
 // peak |tau_c| over the rows.
 class TrajectoryRecorder final : public solver::Observer {
@@ -89,7 +99,7 @@ class TrajectoryRecorder final : public solver::Observer {
       for (std::size_t i = 0; i < sig_.size(); ++i) sig_[i] += w * vsig_[i];
     }
     // The layout's blocks are contiguous in x and in the signal vector, in declaration order.
-    sink_.row(t, static_cast<std::int8_t>(kind), x, sig_.data());
+    write_row(sink_, t, kind, x, sig_.data());
     if (tau_c_ >= 0)
       for (std::size_t i = 0; i < peak_.size(); ++i) peak_[i] = std::max(peak_[i], std::abs(sig_[tau_c_ + i]));
   }
@@ -132,7 +142,7 @@ class ApproachRecorder final : public solver::Observer {
       sign += w * (sys_.held(sides) ? sys_.delta_rate(t) / sys_.params().k2 : sys_.sign_value(sides));
     }
     const double sig[5] = {sdot, u, sys_.delta(t), u_sq, sign};
-    sink_.row(t, static_cast<std::int8_t>(kind), x, sig);  // x: s (and super-twisting's v)
+    write_row(sink_, t, kind, x, sig);  // x: s (and super-twisting's v)
   }
 
  private:

@@ -808,6 +808,10 @@ Scenario Loader::run() {
   if (sc.plant_model->approach) read_approach(sc);
   else read_arm(sc);
   read_solver(sc);
+  // The fixed-step modes locate no event, so they cannot stop at a position limit.
+  if (sc.plant.stop_at_limits && (sc.solver.mode == solver::Mode::RK4 || sc.solver.mode == solver::Mode::Euler))
+    fail(find("plant.position_limits"), "plant.position_limits",
+         "\"record\" with a fixed-step solver.mode (rk4 and euler locate no event to stop at)", quote("stop"));
 
   std::ostringstream os;
   os << "# settle: fully resolved scenario (every key, defaults filled in, overrides applied)\n"
@@ -851,7 +855,12 @@ void Loader::read_arm(Scenario& sc) {
     try {
       file = model.load(v);
     } catch (const std::invalid_argument& e) {
-      fail_at(where(find(file_key ? file_key->key : "plant.model")), file_key ? file_key->key : "plant.model", e.what());
+      // A message that names a key of the model ("(plant.tip_link)") is placed at that key.
+      std::string key = file_key ? file_key->key : "plant.model";
+      const std::string m = e.what();
+      for (const auto& p : model.params)
+        if (m.find("(" + p.key + ")") != std::string::npos && find(p.key)) key = p.key;
+      fail_at(where(find(key)), key, m);
     }
     file_defaults_ = file->defaults;
   }

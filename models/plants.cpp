@@ -180,6 +180,14 @@ void build_urdf(const ParamValues& v, int joints, PlantParams& P) {
   const UrdfJoints joints_of_file = read_urdf_joints(s.path, s.base, s.tip);
   P.q_lower = joints_of_file.lower;
   P.q_upper = joints_of_file.upper;
+  // A start outside a joint's range would make its limit root fire on the way back in.
+  const VecN& q0 = v.vec("plant.q0");
+  for (int i = 0; i < joints; ++i)
+    if (q0[i] < P.q_lower[i] || q0[i] > P.q_upper[i])
+      throw std::invalid_argument(fmt::format("plant.q0: expected every element within the URDF's limits of its joint "
+                                              "(got {} at element {}; joint \"{}\" has [{}, {}])",
+                                              q0[i], i + 1, joints_of_file.names[static_cast<std::size_t>(i)], P.q_lower[i],
+                                              P.q_upper[i]));
   P.stop_at_limits = v.choice("plant.position_limits") == "stop";
   s.truth = &t;
   s.armature = (v.vec("plant.armature").array() * v.vec("plant.true.armature_scale").array()).matrix();

@@ -16,6 +16,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <mutex>
@@ -40,6 +41,13 @@ class KeepFirstError final : public console_bridge::OutputHandler {
 };
 
 urdf::ModelInterfaceSharedPtr parse(const std::string& path) {
+  // A device or a FIFO would be read forever: a regular file of at most 16 MiB only.
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+    bad(path, "cannot read the URDF file (not a regular file)");
+  if (const auto bytes = std::filesystem::file_size(path, ec); !ec && bytes > (16u << 20))
+    bad(path, "cannot read the URDF file (larger than 16 MiB)");
   std::ifstream in(path, std::ios::binary);
   if (!in) bad(path, fmt::format("cannot read the URDF file ({})", std::strerror(errno)));
   std::ostringstream ss;
@@ -114,6 +122,8 @@ KDL::Chain build(const UrdfSpec& spec, UrdfJoints* out) {
         bad(path, fmt::format("joint \"{}\": type \"{}\" is not supported (revolute, continuous, prismatic, fixed)", j->name,
                               type_name(j->type)));
     }
+    if (j->mimic)
+      bad(path, fmt::format("joint \"{}\": <mimic> is not supported (each movable joint is a degree of freedom)", j->name));
     if (j->type != urdf::Joint::FIXED) {
       ++k;
       const double n = std::sqrt(j->axis.x * j->axis.x + j->axis.y * j->axis.y + j->axis.z * j->axis.z);

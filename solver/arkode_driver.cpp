@@ -61,7 +61,7 @@ class ArkodeDriver final : public Driver {
     static_cast<ArkodeDriver*>(ud)->error_message(code == ARK_WARNING, function, msg);
   }
   void check(int flag, const char* call) {
-    if (flag < 0) throw std::runtime_error(std::string(call) + " failed: " + flag_name(flag));
+    if (flag < 0) throw NotTheModel(std::string(call) + " failed: " + flag_name(flag));
   }
   bool implicit() const { return opts_.method == Method::DIRK45; }
 

@@ -53,7 +53,7 @@ class CvodesDriver final : public Driver {
     static_cast<CvodesDriver*>(ud)->error_message(code == CV_WARNING, function, msg);
   }
   void check(int flag, const char* call) {
-    if (flag < 0) throw std::runtime_error(std::string(call) + " failed: " + flag_name(flag));
+    if (flag < 0) throw NotTheModel(std::string(call) + " failed: " + flag_name(flag));
   }
 
   const char* integrator_name() const override { return "CVODES"; }

@@ -99,12 +99,13 @@ Summary Driver::run() {
     throw std::runtime_error("this system does not support sampled-data mode");
 
   const double t0 = opts_.t0, tf = opts_.t_final;
-  rec_.start(t0);
   double t = t0;
-  // The model's own calls outside the integrator's callbacks (the samples of sampled-data mode,
-  // the event handling, the output rows) end the run as a solver failure too, never as an
-  // exception out of the solver: the same one line as guarded()'s.
+  bool model_threw = false;
+  // The model's own calls outside the integrator's callbacks (the first evaluation at t0, the
+  // samples of sampled-data mode, the event handling, the output rows) end the run as a solver
+  // failure too, never as an exception out of the solver: the same one line as guarded()'s.
   try {
+    rec_.start(t0);
     rec_.emit(t, 3);
     long k_sample = 0;
     auto sample_time = [&](long k) { return t0 + static_cast<double>(k) * opts_.step; };
@@ -200,22 +201,20 @@ Summary Driver::run() {
         }
       }
     }
+  } catch (const NotTheModel& e) {
+    e.rethrow();  // SUNDIALS' or the row sink's: not a run of the model that failed
   } catch (...) {
     if (model_error_.empty()) model_error_ = model_exception_message(t);
     rec_.summary.status = Status::SolverFailure;
     rec_.summary.message = model_error_;
+    model_threw = true;
   }
   if (integrated_) accumulate_stats();
   if (sampled) {
     sys_.set_held(true);
     if (rec_.summary.status == Status::Ok) sys_.sample_commit(rec_.x.data());  // z at t_f
   }
-  try {
-    rec_.finish(t);  // the last row evaluates the model at t once more
-  } catch (...) {
-    rec_.summary.status = Status::SolverFailure;
-    rec_.summary.message = model_exception_message(t);
-  }
+  finish_guarded(rec_, t, model_threw);
   rec_.summary.stats.wall_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (warnings_ > 0 && rec_.summary.message.empty() && !last_warning_.empty())
@@ -223,6 +222,24 @@ Summary Driver::run() {
                            " warning(s), last: " + last_warning_;
   if (sampled) sys_.set_held(false);
   return std::move(rec_.summary);
+}
+
+void finish_guarded(Recorder& rec, double t, bool model_threw) {
+  try {
+    rec.finish(t, !model_threw);  // the last row evaluates the model at t once more
+  } catch (const NotTheModel& e) {
+    e.rethrow();
+  } catch (...) {
+    const std::string m = model_exception_message(t);
+    // A run that already stopped keeps its status (an interrupt, a limit, a failure); the
+    // exception is added to its message.
+    if (rec.summary.status == Status::Ok) {
+      rec.summary.status = Status::SolverFailure;
+      rec.summary.message = m;
+    } else if (rec.summary.message.find(m) == std::string::npos) {
+      rec.summary.message += "; " + m;
+    }
+  }
 }
 
 std::string model_exception_message(double t) {

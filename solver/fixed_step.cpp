@@ -35,8 +35,6 @@ class FixedStep {
   Summary run() {
     const auto wall0 = std::chrono::steady_clock::now();
     const double t0 = opts_.t0, tf = opts_.t_final, h = opts_.step;
-    rec_.start(t0);
-    rec_.emit(t0, 3);
     const std::size_t na = nx_ + nq_;
     std::vector<double> xa(na), k1(na), k2(na), k3(na), k4(na), tmp(na);
     auto pack = [&] {
@@ -47,11 +45,15 @@ class FixedStep {
       std::copy(xa.begin(), xa.begin() + nx_, rec_.x.begin());
       std::copy(xa.begin() + nx_, xa.end(), rec_.q.begin());
     };
-    pack();
     const long nsteps = static_cast<long>(std::ceil((tf - t0) / h - 1e-9));
     double t = t0;
-    // The model's exceptions end the run as a solver failure (model_exception_message).
+    bool model_threw = false;
+    // The model's exceptions end the run as a solver failure (model_exception_message), from
+    // its first evaluation at t0 on.
     try {
+      rec_.start(t0);
+      rec_.emit(t0, 3);
+      pack();
       for (long k = 0; k < nsteps && rec_.summary.status == Status::Ok; ++k) {
         const double tk = t0 + static_cast<double>(k) * h;
         const double hk = std::min(h, tf - tk);
@@ -105,16 +107,14 @@ class FixedStep {
           rec_.summary.message = "step limit reached at t = " + std::to_string(t);
         }
       }
+    } catch (const NotTheModel& e) {
+      e.rethrow();  // SUNDIALS' or the row sink's: not a run of the model that failed
     } catch (...) {
       rec_.summary.status = Status::SolverFailure;
       rec_.summary.message = model_exception_message(t);
+      model_threw = true;
     }
-    try {
-      rec_.finish(t);  // the last row evaluates the model at t once more
-    } catch (...) {
-      rec_.summary.status = Status::SolverFailure;
-      rec_.summary.message = model_exception_message(t);
-    }
+    finish_guarded(rec_, t, model_threw);
     rec_.summary.stats.wall_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     return std::move(rec_.summary);

@@ -34,6 +34,9 @@
 // Euler/RK4 loop.
 #pragma once
 
+#include <exception>
+#include <stdexcept>
+
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -221,6 +224,22 @@ struct Options {
   // The integrator a run of these options uses: hold_method in sampled-data mode, else method
   // (the fixed-step modes use none).
   Method integrator() const { return mode == Mode::Sampled ? hold_method : method; }
+};
+
+// An error that is not the model's: a SUNDIALS call that failed, or the observer's (the row
+// sink: a full disk). The drivers' model-exception handlers let it pass, as it was thrown
+// (`inner`, when set, is the observer's own exception).
+class NotTheModel : public std::runtime_error {
+ public:
+  explicit NotTheModel(const std::string& what, std::exception_ptr inner = nullptr)
+      : std::runtime_error(what), inner_(std::move(inner)) {}
+  [[noreturn]] void rethrow() const {
+    if (inner_) std::rethrow_exception(inner_);
+    throw *this;
+  }
+
+ private:
+  std::exception_ptr inner_;
 };
 
 enum class Status { Ok, Terminated, SolverFailure, Zeno, EventLimit, StepLimit, WallLimit,

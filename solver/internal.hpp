@@ -3,6 +3,9 @@
 // (re-detection, jumps, Zeno guard), the sliding field and output rows.
 #pragma once
 
+#include <exception>
+#include <stdexcept>
+
 #include <deque>
 #include <vector>
 
@@ -51,7 +54,7 @@ class Recorder {
   double next_output_time() const;
   void emit_output(double t);  // a uniform output row at t (advances the output clock)
   void emit(double t, int kind);
-  void finish(double t);
+  void finish(double t, bool row = true);  // row: emit the end row (not after the model threw)
 
  private:
   // --- modes -------------------------------------------------------------------------------
@@ -167,5 +170,10 @@ Summary integrate_fixed_step(HybridSystem& sys, const Options& opts, Observer* o
 // exception never crosses the integrator's C frames, nor leaves the solver: it ends the run as
 // a solver failure with this message.
 std::string model_exception_message(double t);
+// rec.finish(t), with the model's exceptions as model_exception_message says (a run that
+// already stopped keeps its status); errors that are not the model's pass. After the model
+// threw (`model_threw`) no end row is emitted: it would evaluate the model where it failed
+// (and, at a first sample that never completed, read a held input that does not exist).
+void finish_guarded(Recorder& rec, double t, bool model_threw);
 
 }  // namespace settle::solver

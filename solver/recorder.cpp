@@ -807,12 +807,12 @@ void Recorder::emit(double t, int kind) {
   obs_->on_row(t, x.data(), q.data(), view(sides, vs_, w), kind);
 }
 
-void Recorder::finish(double t) {
+void Recorder::finish(double t, bool row) {
   summary.t_end = t;
   summary.x_end = x;
   summary.quad_end = q;
   summary.sides_end = sides;
-  emit(t, 4);
+  if (row) emit(t, 4);
 }
 
 Summary integrate(HybridSystem& sys, const Options& opts, Observer* observer) {

@@ -28,7 +28,7 @@ settle_test(test_urdf SOURCES test_urdf.cpp LIBS settle_data)
 # against the installed package, and plugins that fail in each documented way.
 settle_add_plugin(computed_torque ${CMAKE_SOURCE_DIR}/examples/computed_torque/computed_torque.cpp)
 set(SETTLE_BAD_PLUGINS "")
-foreach(bad ABI NOT_A_PLUGIN DECLARE_THROWS NAME FACTORY_THROWS COMMAND_THROWS)
+foreach(bad ABI NOT_A_PLUGIN DECLARE_THROWS NAME FACTORY_THROWS COMMAND_THROWS COMMAND_THROWS_AT_START)
   string(TOLOWER ${bad} low)
   settle_add_plugin(bad_${low} plugins/bad_plugins.cpp)
   target_compile_definitions(bad_${low} PRIVATE BAD_${bad})

@@ -178,13 +178,17 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(Plugin, ACommandThatThrowsIsASolverFailureInEveryMode) {
   // Found in review: a sampled-data run computes the control at each sample outside the
   // integrator's callbacks, where the exception escaped the solver as "simulation failed".
-  const Scratch s("bad_modes", bad("command_throws"), "[controller]\nkind = \"plugin\"\nplugin = \"libcomputed_torque.so\"\n");
-  for (const char* mode : {"continuous", "sampled", "rk4", "euler"}) {
-    const auto r = sh(bin() + " simulate --plugin " + s.lib() + " " + s.scenario() + " --set 'solver.mode=\"" + mode +
-                      "\"' --t-final 1 -o " + (s.dir / "o.h5").string());
-    EXPECT_EQ(r.code, 3) << mode << ": " << r.text;
-    EXPECT_NE(r.text.find("the model threw at t = "), std::string::npos) << mode << ": " << r.text;
-    EXPECT_NE(r.text.find("failed on purpose"), std::string::npos) << mode << ": " << r.text;
+  // Found in review too: an exception at the first evaluation (t0) escaped the same way, and a
+  // std::invalid_argument from it was reported as bad input (exit 2).
+  for (const char* lib : {"command_throws", "command_throws_at_start"}) {
+    const Scratch s(std::string("bad_modes_") + lib, bad(lib), "[controller]\nkind = \"plugin\"\nplugin = \"libcomputed_torque.so\"\n");
+    for (const char* mode : {"continuous", "sampled", "rk4", "euler"}) {
+      const auto r = sh(bin() + " simulate --plugin " + s.lib() + " " + s.scenario() + " --set 'solver.mode=\"" + mode +
+                        "\"' --t-final 1 -o " + (s.dir / "o.h5").string());
+      EXPECT_EQ(r.code, 3) << lib << " " << mode << ": " << r.text;
+      EXPECT_NE(r.text.find("the model threw at t = "), std::string::npos) << lib << " " << mode << ": " << r.text;
+      EXPECT_NE(r.text.find("failed on purpose"), std::string::npos) << lib << " " << mode << ": " << r.text;
+    }
   }
 }
 

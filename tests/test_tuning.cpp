@@ -56,11 +56,24 @@ double rho_opt() { return golden(J, 0.1, 20.0); }
 // s(t) of the exponential law before it reaches 0.
 double s_at(double r, double t) { return (kS0 + kRho2 / r) * std::exp(-r * t) - kRho2 / r; }
 
+fs::path scratch_dir() { return fs::temp_directory_path() / ("settle_tune_" + std::to_string(::getpid())); }
+
 fs::path scratch(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("settle_tune_" + std::to_string(::getpid()));
+  const fs::path d = scratch_dir();
   fs::create_directories(d);
   return d / name;
 }
+
+// Each test process removes its scratch directory when it ends (ctest runs every test in its
+// own process: they were left behind in /tmp, one per test and run).
+class RemoveScratch final : public ::testing::Environment {
+ public:
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(scratch_dir(), ec);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kRemoveScratch = ::testing::AddGlobalTestEnvironment(new RemoveScratch);
 
 std::string write_file(const std::string& name, const std::string& text) {
   const fs::path p = scratch(name);

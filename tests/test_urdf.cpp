@@ -366,6 +366,8 @@ TEST(Urdf, BadInputIsOneLineAndWritesNothing) {
       {"inertia", "iyy=\"0.02\" iyz=\"0\" izz=\"0.02\"", "iyy=\"-0.02\" iyz=\"0\" izz=\"0.02\"",
        "link \"link2\": <inertia> is not positive semi-definite"},
       {"effort", "effort=\"40\"", "effort=\"0\"", "joint \"joint2\": no <limit effort> > 0"},
+      {"mimic", "effort=\"40\" velocity=\"10\"/>", "effort=\"40\" velocity=\"10\"/><mimic joint=\"joint1\"/>",
+       "joint \"joint2\": <mimic> is not supported"},
   };
   for (const auto& c : cases) {
     const fs::path f = dir / (std::string(c.name) + ".urdf");
@@ -394,7 +396,12 @@ TEST(Urdf, BadInputIsOneLineAndWritesNothing) {
   const std::string rest = "[reference]\nkind = \"constant\"\nvalue = [0, 0, 0]\n[disturbance]\nkind = \"none\"\n";
   const std::vector<std::pair<std::string, std::string>> scenario_cases = {
       {"base_link = \"nope\"\ntip_link = \"tool0\"\n", "no link \"nope\" (plant.base_link)"},
+      {"base_link = \"base\"\ntip_link = \"hand\"\n", ":5: plant.tip_link: "},  // placed at the key at fault
       {"base_link = \"base\"\ntip_link = \"hand\"\n", "no link \"hand\" (plant.tip_link)"},
+      {"base_link = \"base\"\ntip_link = \"tool0\"\nq0 = [0, 4, 0]\n",
+       "plant.q0: expected every element within the URDF's limits of its joint (got 4 at element 2"},
+      {"base_link = \"base\"\ntip_link = \"tool0\"\nposition_limits = \"stop\"\n" + rest + "[solver]\nmode = \"rk4\"\n",
+       "plant.position_limits: expected \"record\" with a fixed-step solver.mode"},
       {"base_link = \"link2\"\ntip_link = \"link1\"\n", "link \"link1\" is not below link \"link2\": no chain between them"},
       {"base_link = \"base\"\ntip_link = \"tool0\"\njoints = 2\n", "plant.joints: expected 3 for this URDF chain (3 movable joints) (got 2)"},
       {"base_link = \"base\"\ntip_link = \"tool0\"\n[plant.true]\nmass_scale = [1, 0, 1]\n",
@@ -408,6 +415,12 @@ TEST(Urdf, BadInputIsOneLineAndWritesNothing) {
       {"base_link = \"base\"\ntip_link = \"tool0\"\n" + rest + "[controller]\np1 = [2, 2]\n",
        "controller.p1: expected an array of 3 numbers (got array of 2 elements)"},
   };
+  {  // a device is not read (it would be read forever)
+    std::ofstream(dir / "dev.toml") << "[plant]\nmodel = \"urdf\"\nurdf = \"/dev/zero\"\nbase_link = \"base\"\ntip_link = \"tool0\"\n";
+    const auto r = settle_test::sh(settle_test::bin() + " simulate " + (dir / "dev.toml").string());
+    EXPECT_EQ(r.code, 2) << r.text;
+    EXPECT_NE(r.text.find("/dev/zero: cannot read the URDF file (not a regular file)"), std::string::npos) << r.text;
+  }
   int k = 0;
   for (const auto& [body, fragment] : scenario_cases) {
     const fs::path scen = dir / ("s" + std::to_string(k++) + ".toml");

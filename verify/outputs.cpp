@@ -55,9 +55,15 @@ Outputs write_outputs(const Report& r, const std::string& dir, const std::string
     const std::string python = data::python3();
     const std::string script = data::tool_script("SETTLE_PLOT_SCRIPT", "plot_run.py");
     const fs::path plot_json = fs::path(dir) / ".plot_input.json";
-    data::write_file_atomic(plot_json.string(), nlohmann::json{{"plot", r.plot}}.dump() + "\n");
     std::string out;
-    const int rc = data::run_capture({python, script, run_file, dir, "--report", plot_json.string()}, &out);
+    int rc = 0;
+    try {
+      data::write_file_atomic(plot_json.string(), nlohmann::json{{"plot", r.plot}}.dump() + "\n");
+      rc = data::run_capture({python, script, run_file, dir, "--report", plot_json.string()}, &out);
+    } catch (const std::exception& e) {  // the figures' input: without it, no figures, still the reports
+      rc = -1;
+      out = e.what();
+    }
     std::error_code ec;
     fs::remove(plot_json, ec);
     if (rc != 0) {

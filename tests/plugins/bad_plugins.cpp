@@ -14,7 +14,12 @@ class Throws final : public Controller {
   void declare(Layout&, Layout&, RootTable&) override {}
   void initial_state(double*) const override {}
   void command(const LoopContext& c, const double*, const int*, VecN& tau_c) override {
+#ifdef BAD_COMMAND_THROWS_AT_START
+    // Found in review: the first evaluation at t0 ran outside the solver's handlers.
+    if (c.t >= 0.0) throw std::invalid_argument("the plugin's command failed on purpose");
+#else
     if (c.t > 0.25) throw std::runtime_error("the plugin's command failed on purpose");
+#endif
     tau_c.setZero(c.n);
   }
   void derivatives(const LoopContext&, const double*, const int*, const VecN&, const VecN&, double*) override {}
