@@ -699,7 +699,9 @@ class Loader {
         if (!t) fail(&e, tkey, "a table with keys " + names, describe(e));
         // Unknown keys inside a record, the first in the file.
         const toml::key* bad = nullptr;
-        for (auto&& [k, v] : *t) {
+        for (auto&& kv : *t) {
+          // Not a structured binding: clang 14 (the fuzz build) cannot capture one in a lambda.
+          const toml::key& k = kv.first;
           if (std::any_of(p.fields.begin(), p.fields.end(), [&](const models::ParamSpec& f) { return f.key == k.str(); })) continue;
           if (!bad || k.source().begin.line < bad->source().begin.line) bad = &k;
         }
