@@ -139,11 +139,13 @@ const std::vector<KeyInfo>& schema() {
         }
       }
     };
-    auto own = [&](const std::string& model) {
-      std::vector<const models::ParamSpec*> ps;
-      for (const auto& p : static_cast<const models::ComponentInfo*>(models::plant_model_family().find(model))->params)
-        ps.push_back(&p);
-      specs(ps);
+    // Every arm model's keys (a key two models read is declared alike), or the approach-law
+    // system's.
+    auto models_of = [&](bool arm) {
+      std::vector<const std::vector<models::ParamSpec>*> lists;
+      for (const auto& m : models::builtin_plant_models())
+        if (static_cast<bool>(m.arm) == arm) lists.push_back(&m.params);
+      specs(models::params_once(lists));
     };
     for (const auto& r : rows) {
       const models::Family* f = nullptr;
@@ -151,17 +153,9 @@ const std::vector<KeyInfo>& schema() {
         if (g->kind_key == r.key) f = g;
       if (f) out.push_back(kind_row(*f));
       else out.push_back(r);
-      if (r.key == "plant.joints") {
-        // Every arm model's keys, each once (a key two models read is declared alike).
-        std::vector<const models::ParamSpec*> ps;
-        for (const auto& m : models::builtin_plant_models())
-          if (m.arm)
-            for (const auto& p : m.params)
-              if (std::none_of(ps.begin(), ps.end(), [&](const models::ParamSpec* q) { return q->key == p.key; })) ps.push_back(&p);
-        specs(ps);
-      }
+      if (r.key == "plant.joints") models_of(true);
       if (f && f != &models::plant_model_family()) specs(f->params());
-      if (r.key == "approach.law") own("approach_law");
+      if (r.key == "approach.law") models_of(false);
       if (r.key == "controller.plugin") specs(models::builtin_controller_params());
     }
     return out;
@@ -635,14 +629,12 @@ class Loader {
     }
   }
 
-  // Every declared parameter of a controller, in order, then the bounds between them.
-  void read_params(const std::vector<const models::ParamSpec*>& specs, const Why& no_default_n,
+  // Declared parameters, in order, then the bounds between them. A key without any default
+  // is required for `required`'s reason, one without a default for this n for no_default_n's.
+  void read_params(const std::vector<const models::ParamSpec*>& specs, const Why& no_default_n, const Why& required,
                    models::ParamValues& out) {
-    for (const models::ParamSpec* p : specs) {
-      // A key without a default is required whatever plant.joints is (a plugin's).
-      const Why required{find("controller.kind"), "required by controller.kind = \"plugin\" (no default)"};
+    for (const models::ParamSpec* p : specs)
       read_param(*p, p->def_kind == models::ParamSpec::Default::Required ? required : no_default_n, out);
-    }
     check_bounds(specs, out);
   }
 
@@ -827,7 +819,7 @@ void Loader::read_approach(Scenario& sc) {
   const Why none{};
   models::ParamValues v;
   read_family(models::reaching_law_family(), none, v);
-  for (const auto& p : sc.plant_model->params) read_param(p, none, v);
+  read_params(models::params_once({&sc.plant_model->params}), none, none, v);
   sc.plant_model->approach(v, sc.approach);
 }
 
@@ -877,11 +869,10 @@ void Loader::read_arm(Scenario& sc) {
   const Why no_default{find("plant.joints"), fmt::format("required: no default for plant.joints = {}", n_)};
 
   {
-    std::vector<const models::ParamSpec*> specs;
-    for (const auto& p : model.params)
-      if (p.type != models::ParamSpec::Type::Text || !model.load) specs.push_back(&p);
-    for (const auto* p : specs) read_param(*p, p->def_kind == models::ParamSpec::Default::Required ? need_model : no_default, v);
-    check_bounds(specs, v);
+    std::vector<const models::ParamSpec*> specs = models::params_once({&model.params});
+    if (model.load)  // its file keys are read already
+      std::erase_if(specs, [](const models::ParamSpec* p) { return p->type == models::ParamSpec::Type::Text; });
+    read_params(specs, no_default, need_model, v);
     try {
       model.arm(v, n_, sc.plant);
     } catch (const std::invalid_argument& e) {
@@ -922,7 +913,9 @@ void Loader::read_arm(Scenario& sc) {
                                    (p->def_kind == models::ParamSpec::Default::TwoJoint && n_ != 2);
       if (mine || !no_default_here || find(p->key)) read.push_back(p);
     }
-    read_params(read, no_default, sc.controller.params);
+    // A key without a default is required whatever plant.joints is (a plugin's).
+    read_params(read, no_default, Why{find("controller.kind"), "required by controller.kind = \"plugin\" (no default)"},
+                sc.controller.params);
   }
 }
 

@@ -164,7 +164,8 @@ void build_urdf(const ParamValues& v, int joints, PlantParams& P) {
   s.gravity = {g[0], g[1], g[2]};
   s.armature = v.vec("plant.armature");
   P.joints = joints;
-  P.nominal_model = std::make_shared<UrdfArm>(s);
+  const auto nominal = std::make_shared<UrdfArm>(s);
+  P.nominal_model = nominal;
   UrdfTruth t;
   t.mass_scale = v.vec("plant.true.mass_scale");
   t.inertia_scale = v.vec("plant.true.inertia_scale");
@@ -177,7 +178,7 @@ void build_urdf(const ParamValues& v, int joints, PlantParams& P) {
   Ip << I[0], I[3], I[4], I[3], I[1], I[5], I[4], I[5], I[2];
   if (Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(Ip).eigenvalues().minCoeff() < -1e-12 * std::max(1.0, Ip.cwiseAbs().maxCoeff()))
     throw std::invalid_argument("plant.true.payload.inertia: expected a positive semi-definite inertia (ixx iyy izz ixy ixz iyz)");
-  const UrdfJoints joints_of_file = read_urdf_joints(s.path, s.base, s.tip);
+  const UrdfJoints& joints_of_file = nominal->joint_info();
   P.q_lower = joints_of_file.lower;
   P.q_upper = joints_of_file.upper;
   // A start outside a joint's range would make its limit root fire on the way back in.

@@ -262,12 +262,18 @@ const ControllerInfo* find_builtin_controller(std::string_view name) {
   return nullptr;
 }
 
-std::vector<const ParamSpec*> builtin_controller_params() {
+std::vector<const ParamSpec*> params_once(const std::vector<const std::vector<ParamSpec>*>& lists) {
   std::vector<const ParamSpec*> out;
-  for (const auto& c : builtin_controllers())
-    for (const auto& p : c.params)
+  for (const auto* list : lists)
+    for (const auto& p : *list)
       if (std::none_of(out.begin(), out.end(), [&](const ParamSpec* q) { return q->key == p.key; })) out.push_back(&p);
   return out;
+}
+
+std::vector<const ParamSpec*> builtin_controller_params() {
+  std::vector<const std::vector<ParamSpec>*> lists;
+  for (const auto& c : builtin_controllers()) lists.push_back(&c.params);
+  return params_once(lists);
 }
 
 void check_plugin_declaration(const ControllerInfo& info) {
@@ -365,11 +371,9 @@ std::string Family::choices_text() const {
 }
 
 std::vector<const ParamSpec*> Family::params() const {
-  std::vector<const ParamSpec*> out;
-  for (const ComponentInfo* e : entries)
-    for (const auto& p : e->params)
-      if (std::none_of(out.begin(), out.end(), [&](const ParamSpec* q) { return q->key == p.key; })) out.push_back(&p);
-  return out;
+  std::vector<const std::vector<ParamSpec>*> lists;
+  for (const ComponentInfo* e : entries) lists.push_back(&e->params);
+  return params_once(lists);
 }
 
 std::unique_ptr<Controller> ControllerConfig::make(int joints, const LoopOptions& opts) const {

@@ -171,6 +171,10 @@ struct ControllerInfo {
   std::vector<std::string> tunable_keys() const;
 };
 
+// The parameters of several declarations, each key once (its first declaration), in order: the
+// rows of a family whose entries share keys. A single list gives its parameters' addresses.
+std::vector<const ParamSpec*> params_once(const std::vector<const std::vector<ParamSpec>*>& lists);
+
 // The built-in controllers, in the order of controller.kind's choices.
 const std::vector<ControllerInfo>& builtin_controllers();
 // A built-in controller by name, or nullptr.

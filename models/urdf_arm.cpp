@@ -201,6 +201,7 @@ UrdfJoints read_urdf_joints(const std::string& path, const std::string& base, co
 
 struct UrdfArm::Impl {
   KDL::Chain chain;
+  UrdfJoints info;
   int n = 0;
   VecN armature;
   KDL::Vector grav;
@@ -227,7 +228,7 @@ struct UrdfArm::Impl {
 };
 
 UrdfArm::UrdfArm(const UrdfSpec& spec) : impl_(std::make_unique<Impl>()) {
-  UrdfJoints info;
+  UrdfJoints& info = impl_->info;
   impl_->chain = build(spec, &info);
   impl_->grav = KDL::Vector(spec.gravity[0], spec.gravity[1], spec.gravity[2]);
   impl_->armature = spec.armature.size() ? spec.armature : VecN::Zero(info.joints);
@@ -244,6 +245,7 @@ UrdfArm::UrdfArm(const UrdfSpec& spec) : impl_(std::make_unique<Impl>()) {
 
 UrdfArm::UrdfArm(const UrdfArm& o) : impl_(std::make_unique<Impl>()) {
   impl_->chain = o.impl_->chain;
+  impl_->info = o.impl_->info;
   impl_->grav = o.impl_->grav;
   impl_->armature = o.impl_->armature;
   impl_->start();
@@ -252,6 +254,8 @@ UrdfArm::UrdfArm(const UrdfArm& o) : impl_(std::make_unique<Impl>()) {
 UrdfArm::~UrdfArm() = default;
 
 int UrdfArm::joints() const { return impl_->n; }
+
+const UrdfJoints& UrdfArm::joint_info() const { return impl_->info; }
 
 void UrdfArm::mass(const VecN& q, MatN& M) const {
   impl_->set_q(q);

@@ -60,6 +60,8 @@ class UrdfArm final : public RobotModel {
   void bias(const VecN& q, const VecN& qd, VecN& h) const override;  // one RNE pass with q'' = 0
   double potential(const VecN& q) const override;
   std::unique_ptr<RobotModel> clone() const override;
+  // What the file says of the chain's joints (as read_urdf_joints, without reading it again).
+  const UrdfJoints& joint_info() const;
 
  private:
   struct Impl;
