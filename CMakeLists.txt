@@ -70,7 +70,7 @@ target_include_directories(settle_solver PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE
 target_link_libraries(settle_solver PUBLIC
   SUNDIALS::cvodes_shared SUNDIALS::arkode_shared SUNDIALS::nvecserial_shared
   SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
-  SUNDIALS::sunnonlinsolfixedpoint_shared Eigen3::Eigen)
+  SUNDIALS::sunnonlinsolfixedpoint_shared SUNDIALS::sunlinsolspgmr_shared Eigen3::Eigen)
 
 # models/: plant, references, disturbances, controllers, closed loops.
 # Every controller is one file of models/controllers/ and one line of its list.hpp.

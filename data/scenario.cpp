@@ -67,6 +67,12 @@ std::vector<std::string> method_names() {
   return names;
 }
 
+std::vector<std::string> linear_solver_names() {
+  std::vector<std::string> names;
+  for (const auto& m : solver::linear_solvers()) names.emplace_back(m.name);
+  return names;
+}
+
 // A schema row from a declared parameter.
 KeyInfo row_of(const models::ParamSpec& p) {
   return {p.key, p.type_name(), p.default_text(), p.range_doc(), p.doc, p.source};
@@ -112,6 +118,7 @@ const std::vector<KeyInfo>& schema() {
       {"solver.mode", "string", "\"continuous\"", "\"continuous\", \"sampled\", \"rk4\", \"euler\"", "integration mode", "SOLVER.md"},
       {"solver.method", "string", "\"bdf\"", quoted_list(method_names()), "integrator: CVODES linear multistep (bdf, adams) or ARKODE Runge-Kutta (explicit bs23, dp45, verner56; implicit dirk45); docs/performance.md says which is fastest where", "SOLVER.md item 5"},
       {"solver.hold_method", "string", "\"dp45\"", quoted_list(method_names()), "sampled-data mode: the integrator of the plant between samples (the held input makes it smooth; solver.method is then unused)", "SOLVER.md \"Sampled-data\""},
+      {"solver.linear_solver", "string", "\"auto\"", quoted_list(linear_solver_names()), "the Newton systems of bdf and dirk45: a difference-quotient Jacobian with dense LU, or matrix-free GMRES; auto takes dense up to 24 states, GMRES above (measured: docs/performance.md)", "issue 15 item 6"},
       {"solver.rtol", "double", "1e-8", "> 0", "relative tolerance (states and quadratures)", "SOLVER.md"},
       {"solver.atol", "double", "1e-10", "> 0", "absolute tolerance (states and quadratures)", "SOLVER.md"},
       {"solver.t_final", "double", "10 (assumed)", ">= 1e-9", "simulation horizon t_f [s]", "MODEL.md §2"},
@@ -936,6 +943,10 @@ void Loader::read_solver(Scenario& sc) {
       const std::string hm = methods[choice("solver.hold_method", "dp45", methods)];
       if (!solver::parse_method(hm, &S.hold_method))
         fail(find("solver.hold_method"), "solver.hold_method", "a method known to the solver", quote(hm));
+      const std::vector<std::string> solvers = linear_solver_names();
+      const std::string ls = solvers[choice("solver.linear_solver", "auto", solvers)];
+      if (!solver::parse_linear_solver(ls, &S.linear_solver))
+        fail(find("solver.linear_solver"), "solver.linear_solver", "a linear solver known to the solver", quote(ls));
     }
     S.rtol = number("solver.rtol", d.rtol, gt(0));
     S.atol = number("solver.atol", d.atol, gt(0));

@@ -1,5 +1,5 @@
 // settle/solver: the ARKODE backend: one-step Runge-Kutta methods (ARKStep), explicit tables
-// of orders 3 to 8 and a diagonally implicit one with a dense Newton solve, with ARKODE's root
+// of orders 3 to 8 and a diagonally implicit one with a Newton solve (dense or GMRES), with ARKODE's root
 // finding and dense output.
 //
 // A one-step method keeps no history, so a restart at an event or a sample costs nothing but
@@ -11,8 +11,6 @@
 #include <arkode/arkode_ls.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_dense.h>
-#include <sunmatrix/sunmatrix_dense.h>
 
 #include <algorithm>
 #include <cmath>
@@ -104,9 +102,7 @@ class ArkodeDriver final : public Driver {
       case Method::Verner56: check(ARKStepSetTableNum(mem_, ARKODE_DIRK_NONE, ARKODE_VERNER_8_5_6), "ARKStepSetTableNum"); break;
       case Method::DIRK45: {
         check(ARKStepSetTableNum(mem_, ARKODE_ARK548L2SA_DIRK_8_4_5, ARKODE_ERK_NONE), "ARKStepSetTableNum");
-        A_ = SUNDenseMatrix(n, n, ctx_);
-        ls_ = SUNLinSol_Dense(y_, A_, ctx_);
-        if (!A_ || !ls_) throw std::runtime_error("dense linear solver creation failed");
+        ls_ = make_linear_solver(opts_.linear_solver_for(nx_ + nq_), y_, ctx_, &A_);
         check(ARKStepSetLinearSolver(mem_, ls_, A_), "ARKStepSetLinearSolver");
         break;  // no Jacobian function: ARKODE's difference quotients of the same field
       }

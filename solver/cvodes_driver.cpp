@@ -1,10 +1,8 @@
-// settle/solver: the CVODES backend (BDF + Newton with a dense Jacobian, Adams + fixed point),
+// settle/solver: the CVODES backend (BDF + Newton, dense or GMRES, Adams + fixed point),
 // with CVODES' own quadratures.
 #include <cvodes/cvodes.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_dense.h>
-#include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <algorithm>
@@ -79,11 +77,10 @@ class CvodesDriver final : public Driver {
     check(CVodeSStolerances(mem_, opts_.rtol, opts_.atol), "CVodeSStolerances");
     if (opts_.max_step > 0) check(CVodeSetMaxStep(mem_, opts_.max_step), "CVodeSetMaxStep");
     if (opts_.method == Method::BDF) {
-      A_ = SUNDenseMatrix(static_cast<sunindextype>(nx_), static_cast<sunindextype>(nx_), ctx_);
-      ls_ = SUNLinSol_Dense(y_, A_, ctx_);
-      if (!A_ || !ls_) throw std::runtime_error("dense linear solver creation failed");
+      ls_ = make_linear_solver(opts_.linear_solver_for(nx_), y_, ctx_, &A_);
       check(CVodeSetLinearSolver(mem_, ls_, A_), "CVodeSetLinearSolver");
-      // No Jacobian function: CVODES' difference quotients of the same right-hand side.
+      // No Jacobian function: CVODES' difference quotients of the same right-hand side (the
+      // whole Jacobian for dense, Jacobian-vector products for GMRES).
     } else {
       nls_ = SUNNonlinSol_FixedPoint(y_, 0, ctx_);
       if (!nls_) throw std::runtime_error("fixed-point nonlinear solver creation failed");

@@ -1,6 +1,11 @@
 // settle/solver: the continuous and sampled-data loop shared by the CVODES and ARKODE backends.
 #include "solver/driver.hpp"
 
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunlinsol/sunlinsol_spgmr.h>
+#include <sunmatrix/sunmatrix_dense.h>
+#include <nvector/nvector_serial.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -8,6 +13,21 @@
 #include <stdexcept>
 
 namespace settle::solver {
+
+SUNLinearSolver make_linear_solver(LinearSolver which, N_Vector y, SUNContext ctx, SUNMatrix* A) {
+  *A = nullptr;
+  SUNLinearSolver ls = nullptr;
+  if (which == LinearSolver::Gmres) {
+    // Krylov dimension 0: SUNDIALS' default of 5, restarted; no preconditioner.
+    ls = SUNLinSol_SPGMR(y, SUN_PREC_NONE, 0, ctx);
+  } else {
+    const sunindextype n = N_VGetLength(y);
+    *A = SUNDenseMatrix(n, n, ctx);
+    if (*A) ls = SUNLinSol_Dense(y, *A, ctx);
+  }
+  if (!ls) throw NotTheModel(std::string(to_string(which)) + " linear solver creation failed");
+  return ls;
+}
 
 Driver::Driver(HybridSystem& sys, const Options& opts, Observer* obs)
     : sys_(sys), opts_(opts), rec_(sys, opts, obs) {}
@@ -204,9 +224,7 @@ Summary Driver::run() {
   } catch (const NotTheModel& e) {
     e.rethrow();  // SUNDIALS' or the row sink's: not a run of the model that failed
   } catch (...) {
-    if (model_error_.empty()) model_error_ = model_exception_message(t);
-    rec_.summary.status = Status::SolverFailure;
-    rec_.summary.message = model_error_;
+    fail_with_model_exception(rec_, t, model_error_);
     model_threw = true;
   }
   if (integrated_) accumulate_stats();
@@ -222,6 +240,11 @@ Summary Driver::run() {
                            " warning(s), last: " + last_warning_;
   if (sampled) sys_.set_held(false);
   return std::move(rec_.summary);
+}
+
+void fail_with_model_exception(Recorder& rec, double t, const std::string& known) {
+  rec.summary.status = Status::SolverFailure;
+  rec.summary.message = known.empty() ? model_exception_message(t) : known;
 }
 
 void finish_guarded(Recorder& rec, double t, bool model_threw) {

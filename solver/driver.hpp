@@ -9,9 +9,18 @@
 #include <string>
 #include <vector>
 
+#include <sundials/sundials_linearsolver.h>
+#include <sundials/sundials_matrix.h>
+#include <sundials/sundials_nvector.h>
+
 #include "solver/internal.hpp"
 
 namespace settle::solver {
+
+// The linear solver of an implicit method's Newton systems for `which` (decided: not Auto): a
+// dense matrix (into *A) and its LU, or matrix-free GMRES (*A stays null). Throws NotTheModel
+// when SUNDIALS cannot create it.
+SUNLinearSolver make_linear_solver(LinearSolver which, N_Vector y, SUNContext ctx, SUNMatrix* A);
 
 class Driver {
  public:

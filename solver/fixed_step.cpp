@@ -110,8 +110,7 @@ class FixedStep {
     } catch (const NotTheModel& e) {
       e.rethrow();  // SUNDIALS' or the row sink's: not a run of the model that failed
     } catch (...) {
-      rec_.summary.status = Status::SolverFailure;
-      rec_.summary.message = model_exception_message(t);
+      fail_with_model_exception(rec_, t);
       model_threw = true;
     }
     finish_guarded(rec_, t, model_threw);

@@ -19,14 +19,36 @@ void clear_stop_request() { g_stop.store(0); }
 
 const std::vector<MethodInfo>& methods() {
   static const std::vector<MethodInfo> list = {
-      {Method::BDF, "bdf", "CVODES BDF, orders 1-5, Newton with a dense difference-quotient Jacobian"},
+      {Method::BDF, "bdf", "CVODES BDF, orders 1-5, Newton (solver.linear_solver: dense difference-quotient Jacobian or matrix-free GMRES)"},
       {Method::Adams, "adams", "CVODES Adams-Moulton, orders 1-12, fixed-point iteration"},
       {Method::BS23, "bs23", "ARKODE explicit Bogacki-Shampine 3(2)"},
       {Method::DP45, "dp45", "ARKODE explicit Dormand-Prince 5(4)"},
       {Method::Verner56, "verner56", "ARKODE explicit Verner 6(5)"},
-      {Method::DIRK45, "dirk45", "ARKODE diagonally implicit ARK5(4)8L[2]SA, Newton with a dense difference-quotient Jacobian"},
+      {Method::DIRK45, "dirk45", "ARKODE diagonally implicit ARK5(4)8L[2]SA, Newton (solver.linear_solver as for bdf)"},
   };
   return list;
+}
+
+const std::vector<LinearSolverInfo>& linear_solvers() {
+  static const std::vector<LinearSolverInfo> list = {
+      {LinearSolver::Auto, "auto", "dense up to 24 states, gmres above"},
+      {LinearSolver::Dense, "dense", "difference-quotient Jacobian (n_x + 1 right-hand sides) and dense LU"},
+      {LinearSolver::Gmres, "gmres", "matrix-free GMRES, no preconditioner (one right-hand side per Krylov iteration)"},
+  };
+  return list;
+}
+
+const char* to_string(LinearSolver s) {
+  for (const auto& i : linear_solvers())
+    if (i.solver == s) return i.name;
+  return "?";
+}
+
+bool parse_linear_solver(const std::string& s, LinearSolver* out) {
+  for (const auto& i : linear_solvers()) {
+    if (s == i.name) { *out = i.solver; return true; }
+  }
+  return false;
 }
 
 bool uses_cvodes(Method m) { return m == Method::BDF || m == Method::Adams; }

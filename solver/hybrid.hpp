@@ -188,10 +188,29 @@ bool uses_cvodes(Method m);
 
 enum class Mode { Continuous, Sampled, Euler, RK4 };
 
+// How the implicit methods (bdf, dirk45) solve their Newton systems (issue 15, item 6; measured
+// in bench/bench_main.cpp, BM_Run/LinearSolver, and docs/performance.md):
+//   dense  the Jacobian by difference quotients, one right-hand side per state and one more,
+//          then a dense LU: few Newton iterations, a cost that grows as n_x^2 to n_x^3;
+//   gmres  matrix-free GMRES without a preconditioner: each Krylov iteration is one Jacobian-
+//          vector product by a difference quotient (one right-hand side), and no matrix is
+//          formed; cheaper when the state is large and the Newton matrix close to I;
+//   auto   dense for up to kDenseUpToStates states, gmres above (the measured crossover).
+enum class LinearSolver { Auto, Dense, Gmres };
+struct LinearSolverInfo {
+  LinearSolver solver;
+  const char* name;         // the scenario's solver.linear_solver
+  const char* description;  // one line, for docs and reports
+};
+const std::vector<LinearSolverInfo>& linear_solvers();
+inline constexpr std::size_t kDenseUpToStates = 24;  // measured crossover: 20 to 32 states
+
 const char* to_string(Method m);
 const char* to_string(Mode m);
 bool parse_method(const std::string& s, Method* m);
 bool parse_mode(const std::string& s, Mode* m);
+const char* to_string(LinearSolver s);
+bool parse_linear_solver(const std::string& s, LinearSolver* out);
 
 // Integration options (Ceres style: documented defaults, validated beside their definition).
 struct Options {
@@ -201,6 +220,7 @@ struct Options {
   // there, so the field is smooth and a one-step method of higher order takes one step per
   // period (docs/performance.md); `method` is not used in that mode.
   Method hold_method = Method::DP45;
+  LinearSolver linear_solver = LinearSolver::Auto;  // bdf and dirk45 only; see LinearSolver
   double t0 = 0.0;
   double t_final = 10.0;
   double rtol = 1e-8;              // CVODES relative tolerance (states and quadratures)
@@ -224,6 +244,11 @@ struct Options {
   // The integrator a run of these options uses: hold_method in sampled-data mode, else method
   // (the fixed-step modes use none).
   Method integrator() const { return mode == Mode::Sampled ? hold_method : method; }
+  // The linear solver a system of n_x states gets: linear_solver, with auto decided.
+  LinearSolver linear_solver_for(std::size_t n_x) const {
+    if (linear_solver != LinearSolver::Auto) return linear_solver;
+    return n_x <= kDenseUpToStates ? LinearSolver::Dense : LinearSolver::Gmres;
+  }
 };
 
 // An error that is not the model's: a SUNDIALS call that failed, or the observer's (the row

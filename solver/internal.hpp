@@ -170,6 +170,9 @@ Summary integrate_fixed_step(HybridSystem& sys, const Options& opts, Observer* o
 // exception never crosses the integrator's C frames, nor leaves the solver: it ends the run as
 // a solver failure with this message.
 std::string model_exception_message(double t);
+// In the catch-all of a driver's loop: the model threw at t, so the run ends as a solver
+// failure, whose message is `known` (a callback's own record of it) or model_exception_message.
+void fail_with_model_exception(Recorder& rec, double t, const std::string& known = {});
 // rec.finish(t), with the model's exceptions as model_exception_message says (a run that
 // already stopped keeps its status); errors that are not the model's pass. After the model
 // threw (`model_threw`) no end row is emitted: it would evaluate the model where it failed

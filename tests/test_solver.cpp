@@ -179,6 +179,33 @@ class Decay final : public HybridSystem {
   bool blowup_;
 };
 
+// k damped rotations x' = -l x - y, y' = x - l y with rates l from 1 to 1000 (stiff): each
+// pair is exp(-l t) (cos t, sin t) from (1, 0). 2k states.
+class DampedRotations final : public HybridSystem {
+ public:
+  explicit DampedRotations(std::size_t pairs) : k_(pairs) {}
+  double rate(std::size_t i) const {
+    return k_ == 1 ? 1000.0 : std::pow(1000.0, static_cast<double>(i) / static_cast<double>(k_ - 1));
+  }
+  std::size_t num_states() const override { return 2 * k_; }
+  std::size_t num_quadratures() const override { return 0; }
+  const std::vector<RootSpec>& roots() const override { return specs_; }
+  void initial_state(double, double* x) const override {
+    for (std::size_t i = 0; i < k_; ++i) { x[2 * i] = 1; x[2 * i + 1] = 0; }
+  }
+  int rhs(double, const double* x, const int*, double* xd) override {
+    for (std::size_t i = 0; i < k_; ++i) {
+      xd[2 * i] = -rate(i) * x[2 * i] - x[2 * i + 1];
+      xd[2 * i + 1] = x[2 * i] - rate(i) * x[2 * i + 1];
+    }
+    return 0;
+  }
+  int quadrature_rhs(double, const double*, const int*, double*) override { return 0; }
+  void root_values(double, const double*, const int*, double*) override {}
+  std::vector<RootSpec> specs_;
+  std::size_t k_;
+};
+
 Options quiet(double tf) {
   Options o;
   o.t_final = tf;
@@ -415,6 +442,44 @@ TEST(Solver, ContinuousModeConvergesToTheExactSolution) {
     ASSERT_EQ(s.status, Status::Ok);
     EXPECT_NEAR(s.x_end[0], std::exp(-5.0), 1e-10);
   }
+}
+
+// The implicit methods with either linear solver (issue 15, item 6) reach the exact solution
+// of a stiff system; the dense one forms Jacobians and GMRES none; auto picks dense for a
+// small state and GMRES for a large one.
+TEST(Solver, BothLinearSolversOfTheImplicitMethodsReachTheExactSolution) {
+  for (Method m : {Method::BDF, Method::DIRK45}) {
+    for (std::size_t pairs : {std::size_t{1}, std::size_t{20}}) {
+      for (LinearSolver ls : {LinearSolver::Dense, LinearSolver::Gmres, LinearSolver::Auto}) {
+        SCOPED_TRACE(std::string(to_string(m)) + " " + to_string(ls) + " pairs " + std::to_string(pairs));
+        DampedRotations sys(pairs);
+        Options o = quiet(1.0);
+        o.method = m;
+        o.linear_solver = ls;
+        o.rtol = 1e-10;
+        o.atol = 1e-12;
+        const auto s = integrate(sys, o);
+        ASSERT_EQ(s.status, Status::Ok) << s.message;
+        for (std::size_t i = 0; i < sys.k_; ++i) {
+          const double d = std::exp(-sys.rate(i));
+          EXPECT_NEAR(s.x_end[2 * i], d * std::cos(1.0), 1e-8);
+          EXPECT_NEAR(s.x_end[2 * i + 1], d * std::sin(1.0), 1e-8);
+        }
+        const LinearSolver used = o.linear_solver_for(sys.num_states());
+        EXPECT_EQ(used, ls == LinearSolver::Auto ? (pairs == 1 ? LinearSolver::Dense : LinearSolver::Gmres) : ls);
+        if (used == LinearSolver::Dense) EXPECT_GT(s.stats.jac_evals, 0);
+        else EXPECT_EQ(s.stats.jac_evals, 0);
+        EXPECT_GT(s.stats.rhs_evals_jac, 0);  // difference quotients: the Jacobian's or J v's
+      }
+    }
+  }
+  // The crossover is the one the choices' description states.
+  LinearSolver a{};
+  ASSERT_TRUE(parse_linear_solver("auto", &a));
+  EXPECT_NE(std::string(linear_solvers().front().description).find(std::to_string(kDenseUpToStates) + " states"), std::string::npos);
+  Options o;
+  EXPECT_EQ(o.linear_solver_for(kDenseUpToStates), LinearSolver::Dense);
+  EXPECT_EQ(o.linear_solver_for(kDenseUpToStates + 1), LinearSolver::Gmres);
 }
 
 // The blow-up of Decay(true) with `method` under a step budget.
