@@ -46,6 +46,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(NLopt REQUIRED)
+find_package(Boost 1.74 REQUIRED)   # libboost-dev: Boost.Random (sampling), Boost.Math (statistics)
+find_package(MPI REQUIRED COMPONENTS C)  # libopenmpi-dev: campaigns over ranks (campaign/mpi.cpp)
 
 # Version and git revision, recorded in every HDF5 file; the revision is read at every build.
 set(SETTLE_REV_CPP ${CMAKE_BINARY_DIR}/generated/git_revision.cpp)
@@ -98,6 +100,7 @@ add_library(settle_data STATIC
   data/plugins.cpp
   data/run.cpp
   data/process.cpp
+  data/toml_file.cpp
   ${SETTLE_REV_CPP})
 add_dependencies(settle_data settle_git_revision)
 target_include_directories(settle_data PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<INSTALL_INTERFACE:${SETTLE_INCLUDE_INSTALL}/settle>)
@@ -128,6 +131,16 @@ add_library(settle_tuning STATIC
 target_include_directories(settle_tuning PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<INSTALL_INTERFACE:${SETTLE_INCLUDE_INSTALL}/settle>)
 target_link_libraries(settle_tuning PUBLIC settle_verify Ceres::ceres NLopt::nlopt Threads::Threads)
 
+# campaign/: claims over sets of uncertain inputs (settle campaign; docs/campaign.md).
+add_library(settle_campaign STATIC
+  campaign/spec.cpp
+  campaign/sampling.cpp
+  campaign/run.cpp
+  campaign/file.cpp
+  campaign/mpi.cpp)
+target_include_directories(settle_campaign PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<INSTALL_INTERFACE:${SETTLE_INCLUDE_INSTALL}/settle>)
+target_link_libraries(settle_campaign PUBLIC settle_verify Boost::headers Threads::Threads PRIVATE MPI::MPI_C)
+
 if(SETTLE_FUZZ)
   add_subdirectory(fuzz)
 endif()
@@ -145,26 +158,26 @@ if(SETTLE_BUILD_PYTHON)
   install(TARGETS settle_python LIBRARY DESTINATION lib/python3/dist-packages)
 endif()
 
-add_executable(settle app/main.cpp app/verify_cmd.cpp app/reproduce_cmd.cpp app/tune_cmd.cpp)
-target_link_libraries(settle PRIVATE settle_tuning settle_verify CLI11::CLI11 fmt::fmt)
+add_executable(settle app/main.cpp app/verify_cmd.cpp app/reproduce_cmd.cpp app/tune_cmd.cpp app/campaign_cmd.cpp)
+target_link_libraries(settle PRIVATE settle_campaign settle_tuning settle_verify CLI11::CLI11 fmt::fmt)
 
 # ---------------------------------------------------------------------------------------
 # Install: the executable, the libraries with their headers and a CMake package
-# (find_package(settle CONFIG) gives settle::solver, ::models, ::data, ::verify, ::tuning),
+# (find_package(settle CONFIG) gives settle::solver, ::models, ::data, ::verify, ::tuning, ::campaign),
 # the figure scripts, the shipped scenarios and tuning files, and the docs.
-foreach(lib solver models data verify tuning)
+foreach(lib solver models data verify tuning campaign)
   set_target_properties(settle_${lib} PROPERTIES EXPORT_NAME ${lib})
 endforeach()
 install(TARGETS settle RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(TARGETS settle_solver settle_models settle_data settle_verify settle_tuning EXPORT settleTargets
+install(TARGETS settle_solver settle_models settle_data settle_verify settle_tuning settle_campaign EXPORT settleTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-foreach(dir solver models models/controllers data verify tuning)
+foreach(dir solver models models/controllers data verify tuning campaign)
   file(GLOB headers ${CMAKE_SOURCE_DIR}/${dir}/*.hpp)
   install(FILES ${headers} DESTINATION ${SETTLE_INCLUDE_INSTALL}/settle/${dir})
 endforeach()
 file(GLOB SETTLE_TOOLS ${CMAKE_SOURCE_DIR}/tools/*.py)  # the figure and analysis scripts (not the repository's build scripts)
 install(PROGRAMS ${SETTLE_TOOLS} DESTINATION ${CMAKE_INSTALL_DATADIR}/settle/tools)
-install(DIRECTORY data/scenarios data/tuning DESTINATION ${CMAKE_INSTALL_DATADIR}/settle/data)
+install(DIRECTORY data/scenarios data/tuning data/campaigns DESTINATION ${CMAKE_INSTALL_DATADIR}/settle/data)
 install(FILES verify/report.schema.json DESTINATION ${CMAKE_INSTALL_DATADIR}/settle/verify)
 install(DIRECTORY examples DESTINATION ${CMAKE_INSTALL_DATADIR}/settle)
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})

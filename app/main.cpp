@@ -18,6 +18,7 @@
 
 #include "data/process.hpp"
 #include "app/reproduce_cmd.hpp"
+#include "app/campaign_cmd.hpp"
 #include "app/tune_cmd.hpp"
 #include "app/verify_cmd.hpp"
 #include "data/plugins.hpp"
@@ -175,6 +176,24 @@ int main(int argc, char** argv) {
   tun->add_flag("-q,--quiet", ta.quiet, "no progress lines");
   tun->add_option("--plugin", plugins, plugin_help)->check(CLI::ExistingFile)->allow_extra_args(false);
 
+  auto* cam = app.add_subcommand(
+      "campaign", "Sample a scenario's uncertain inputs, judge the claims on every sample with confidence bounds; write campaign.h5");
+  settle::app::CampaignArgs ca;
+  cam->add_option("CAMPAIGN", ca.campaign, "campaign file (TOML; docs/campaign.md)")->required();
+  cam->add_option("-o,--output", ca.out, "the campaign file written (default campaign.h5)");
+  cam->add_option("--threads", ca.threads, "worker threads (default: every core)")->check(CLI::Range(1, 1024));
+  cam->add_option("--shard", ca.shard, "k/N: run only the samples i with i mod N = k (0 <= k < N), for job arrays; merge them after");
+  cam->add_option("--max-samples", ca.max_samples, "run at most N samples now; the file is resumable (--resume) for the rest")
+      ->check(CLI::Range(1L, 100000000L));
+  cam->add_flag("--resume", ca.resume, "continue the campaign file given by -o: run only the samples it does not hold");
+  cam->add_flag("-q,--quiet", ca.quiet, "no progress lines");
+  cam->add_flag("!--no-figures", ca.figures, "do not render STEM.map / .ecdf / .hist (PNG and SVG) beside the file");
+  cam->add_option("--plugin", plugins, plugin_help)->check(CLI::ExistingFile)->allow_extra_args(false);
+  auto* mer = cam->add_subcommand("merge", "merge the shard files of one campaign into one (-o)");
+  mer->fallthrough();  // -o and the others belong to campaign, wherever they stand
+  mer->add_option("SHARDS", ca.inputs, "the shard files (campaign.h5 of each --shard)")->required()->check(CLI::ExistingFile);
+  cam->require_subcommand(0, 1);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -196,6 +215,11 @@ int main(int argc, char** argv) {
   if (*tun) {
     install_signal_handlers();
     return settle::app::run_tune(ta);
+  }
+  if (*cam) {
+    ca.merge = static_cast<bool>(*mer);
+    install_signal_handlers();
+    return settle::app::run_campaign(ca);
   }
   if (*rep) {
     try {

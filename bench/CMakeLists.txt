@@ -10,3 +10,8 @@ find_package(Boost 1.74 REQUIRED)
 add_executable(settle_bench_peer bench_peer.cpp)
 target_link_libraries(settle_bench_peer PRIVATE settle_data benchmark::benchmark Boost::headers)
 target_compile_definitions(settle_bench_peer PRIVATE SETTLE_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# settle campaign on threads and MPI ranks (issue 16).
+add_executable(settle_bench_campaign bench_campaign.cpp)
+target_link_libraries(settle_bench_campaign PRIVATE settle_campaign benchmark::benchmark)
+target_compile_definitions(settle_bench_campaign PRIVATE SETTLE_SOURCE_DIR="${CMAKE_SOURCE_DIR}" SETTLE_BINARY="$<TARGET_FILE:settle>")
+add_dependencies(settle_bench_campaign settle)

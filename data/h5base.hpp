@@ -270,6 +270,17 @@ class WriterBase : public Checked<std::runtime_error> {
   }
 
   // A 1-D dataset of fixed-length strings, each as long as the longest plus its terminator.
+  // A float64 array of `shape` (row-major), chunked when it has more than one row, with its
+  // description (and unit) as attributes.
+  void matrix(hid_t loc, const char* name, const std::vector<std::size_t>& shape, const std::vector<double>& v,
+              const std::string& where, const char* description, const char* unit = nullptr) {
+    std::vector<hsize_t> dims(shape.begin(), shape.end());
+    Handle d = write_dataset(loc, name, dims, v.data(), H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, dims[0] > 1, where);
+    attr_string(d.get(), "description", description, where);
+    if (unit) attr_string(d.get(), "unit", unit, where);
+    close(d, "H5Dclose " + where);
+  }
+
   void write_strings(hid_t loc, const char* name, const std::vector<std::string>& v,
                      const std::string& where, bool chunked) {
     std::size_t size = 1;

@@ -1,5 +1,6 @@
 // libFuzzer target: any file given to settle's HDF5 readers (the run file's read_hdf5, the
-// tuning record's read_record behind `settle tune --resume`) is read or rejected with
+// tuning record's read_record behind `settle tune --resume`, the campaign file's read_file
+// behind `settle campaign --resume` and `merge`) is read or rejected with
 // InputError; nothing else (no crash, no sanitizer report, no other exception), and with
 // every HDF5 identifier closed again (libhdf5's own leaks on damaged files are suppressed,
 // fuzz/lsan.supp, so this is what catches a handle settle forgets to close).
@@ -12,6 +13,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "campaign/run.hpp"
 #include "data/h5base.hpp"
 #include "data/run.hpp"
 #include "tuning/history.hpp"
@@ -47,6 +49,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   try {
     (void)settle::tuning::read_record(path);
+  } catch (const settle::data::InputError&) {
+  }
+  try {
+    (void)settle::campaign::read_file(path);
   } catch (const settle::data::InputError&) {
   }
   std::remove(path.c_str());

@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 PACKAGES=(
   build-essential cmake git pkg-config
   libsundials-dev libeigen3-dev libhdf5-dev libtomlplusplus-dev libcli11-dev libfmt-dev
-  libceres-dev libnlopt-cxx-dev liburdfdom-dev liborocos-kdl-dev
+  libceres-dev libnlopt-cxx-dev liburdfdom-dev liborocos-kdl-dev libopenmpi-dev openmpi-bin
   libgtest-dev libgmock-dev libbenchmark-dev libboost-dev clang libclang-rt-14-dev
   nlohmann-json3-dev pybind11-dev python3-dev
   python3 python3-h5py python3-numpy python3-matplotlib python3-jsonschema

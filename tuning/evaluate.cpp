@@ -82,23 +82,10 @@ double part_value(const Spec& spec, const data::Metrics& m, const Part& p) {
 // Settling time into |e| <= band: from the located threshold events on the arm, from the
 // output rows on the approach-law system. A run that ends outside the band counts as 2 t_f.
 double settling_time(const Spec& spec, const data::RunResult& run, const Signals& sig, double band) {
-  const double tf = run.scenario.solver.t_final;
-  const auto& tr = run.trajectory;
-  const int n = sig.e ? sig.e->width() : 0;
-  if (!sig.e || tr.size() == 0) return 2 * tf;
-  double worst = tr.t.front();
-  if (spec.base.model == data::Model::Arm) {
-    const verify::View v = verify::make_view(run);
-    for (int i = 0; i < n; ++i) {
-      const auto t = verify::settled_after(v, "threshold_e1", i, std::abs(sig.e->data[static_cast<std::size_t>(i)]) <= band);
-      if (!t) return 2 * tf;
-      worst = std::max(worst, *t);
-    }
-    return worst;
-  }
-  for (std::size_t k = tr.size(); k-- > 0;)
-    if (std::abs(sig.e->data[k]) > band) return k + 1 < tr.size() ? tr.t[k + 1] : 2 * tf;
-  return worst;
+  if (!sig.e || run.trajectory.size() == 0) return 2 * run.scenario.solver.t_final;
+  const bool arm = spec.base.model == data::Model::Arm;
+  const double t = verify::settling_time(verify::make_view(run), sig.e->name, arm ? "threshold_e1" : "", band);
+  return std::isfinite(t) ? t : 2 * run.scenario.solver.t_final;
 }
 
 }  // namespace
@@ -142,11 +129,7 @@ CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& 
     double v = 0;
     switch (k.kind) {
       case Constraint::Kind::PeakError: {
-        double peak = 0;
-        for (std::size_t r = 0; r < tr.size() && sig.e; ++r)
-          if (tr.t[r] >= k.after)
-            for (int i = 0; i < sig.e->width(); ++i)
-              peak = std::max(peak, std::abs(sig.e->data[r * static_cast<std::size_t>(sig.e->width()) + static_cast<std::size_t>(i)]));
+        const double peak = sig.e ? verify::peak_abs_after(verify::make_view(run), sig.e->name, k.after) : 0.0;
         v = (peak - k.max) / k.max;
         break;
       }

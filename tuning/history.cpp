@@ -213,15 +213,6 @@ class Writer : public WriterBase {
     }
     finish_file(file);
   }
-
- private:
-  void matrix(hid_t loc, const char* name, std::vector<std::size_t> shape, const std::vector<double>& v,
-              const std::string& where, const char* description) {
-    std::vector<hsize_t> dims(shape.begin(), shape.end());
-    Handle d = write_dataset(loc, name, dims, v.data(), H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, dims[0] > 1, where);
-    attr_string(d.get(), "description", description, where);
-    close(d, "H5Dclose " + where);
-  }
 };
 
 class Reader : public ReaderBase {

@@ -19,10 +19,9 @@
 namespace settle::tuning {
 
 using data::InputError;
-
-std::string Param::name() const {
-  return component < 0 ? key : fmt::format("{}[{}]", key, component + 1);
-}
+using data::resolved_numbers;
+using data::is_vector_key;
+using Reader = data::TomlReader;
 
 std::string Part::name() const { return joint < 0 ? metric : fmt::format("{}[{}]", metric, joint + 1); }
 
@@ -52,148 +51,6 @@ constexpr AlgorithmName kAlgorithms[] = {
     {Algorithm::CeresLm, "ceres_lm"},     {Algorithm::CeresDogleg, "ceres_dogleg"},
 };
 
-// Reads one TOML document with locations: every error names FILE:LINE and the dotted key.
-class Reader {
- public:
-  Reader(std::string path) : path_(std::move(path)) {}
-
-  std::string at(const toml::node* n) const {
-    if (n && n->source().begin.line > 0) return fmt::format("{}:{}", path_, n->source().begin.line);
-    return path_;
-  }
-  [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& what) const {
-    throw InputError(fmt::format("{}: {}: {}", at(n), key, what));
-  }
-
-  // Unknown keys of a table, with the nearest allowed one.
-  void only(const toml::table& t, const std::string& prefix, const std::vector<std::string>& allowed) const {
-    for (const auto& [k, v] : t) {
-      const std::string key(k.str());
-      bool ok = false;
-      for (const auto& a : allowed) ok = ok || a == key;
-      if (ok) continue;
-      std::vector<std::string> full;
-      for (const auto& a : allowed) full.push_back(prefix + a);
-      const std::string hint = data::suggest_key(prefix + key, full);
-      fail(&v, prefix + key, "unknown key" + (hint.empty() ? "" : " (" + hint + ")"));
-    }
-  }
-
-  const toml::table* table(const toml::table& t, const std::string& k, const std::string& key) const {
-    const toml::node* n = t.get(k);
-    if (!n) return nullptr;
-    if (!n->is_table()) fail(n, key, "expected a table");
-    return n->as_table();
-  }
-
-  std::string str(const toml::table& t, const std::string& k, const std::string& key,
-                  const std::string& def, bool required = false) const {
-    const toml::node* n = t.get(k);
-    if (!n) {
-      if (required) fail(&t, key, "missing (required)");
-      return def;
-    }
-    if (!n->is_string()) fail(n, key, "expected a string");
-    return n->as_string()->get();
-  }
-
-  double num(const toml::table& t, const std::string& k, const std::string& key, double def,
-             bool required, double lo, bool lo_open, double hi = INFINITY, const std::string& range = "") const {
-    const toml::node* n = t.get(k);
-    if (!n) {
-      if (required) fail(&t, key, "missing (required)");
-      return def;
-    }
-    double v = 0;
-    if (n->is_integer()) v = static_cast<double>(n->as_integer()->get());
-    else if (n->is_floating_point()) v = n->as_floating_point()->get();
-    else fail(n, key, "expected a number");
-    if (!std::isfinite(v)) fail(n, key, fmt::format("expected a finite number (got {})", v));
-    if (lo_open ? !(v > lo) : !(v >= lo)) fail(n, key, fmt::format("expected {} (got {:g})", range, v));
-    if (!(v <= hi)) fail(n, key, fmt::format("expected {} (got {:g})", range, v));
-    return v;
-  }
-
-  long integer(const toml::table& t, const std::string& k, const std::string& key, long def, long lo,
-               long hi) const {
-    const toml::node* n = t.get(k);
-    if (!n) return def;
-    if (!n->is_integer()) fail(n, key, "expected an integer");
-    const long v = static_cast<long>(n->as_integer()->get());
-    if (v < lo || v > hi) fail(n, key, fmt::format("expected an integer in {}..{} (got {})", lo, hi, v));
-    return v;
-  }
-
-  bool boolean(const toml::table& t, const std::string& k, const std::string& key, bool def) const {
-    const toml::node* n = t.get(k);
-    if (!n) return def;
-    if (!n->is_boolean()) fail(n, key, "expected true or false");
-    return n->as_boolean()->get();
-  }
-
-  std::vector<std::string> strings(const toml::table& t, const std::string& k, const std::string& key) const {
-    std::vector<std::string> out;
-    const toml::node* n = t.get(k);
-    if (!n) return out;
-    if (!n->is_array()) fail(n, key, "expected an array of strings \"key=value\"");
-    for (const auto& e : *n->as_array()) {
-      if (!e.is_string()) fail(&e, key, "expected an array of strings \"key=value\"");
-      out.push_back(e.as_string()->get());
-    }
-    return out;
-  }
-
-  // A number or an array of numbers; its length in *len (0 for a scalar).
-  std::vector<double> numbers(const toml::node& n, const std::string& key, std::size_t* len) const {
-    std::vector<double> out;
-    auto one = [&](const toml::node& e) {
-      if (e.is_integer()) return static_cast<double>(e.as_integer()->get());
-      if (e.is_floating_point() && std::isfinite(e.as_floating_point()->get())) return e.as_floating_point()->get();
-      fail(&e, key, "expected a finite number or an array of them");
-    };
-    if (n.is_array()) {
-      for (const auto& e : *n.as_array()) out.push_back(one(e));
-      *len = out.size();
-    } else {
-      out.push_back(one(n));
-      *len = 0;
-    }
-    return out;
-  }
-
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-};
-
-// The resolved value of a scenario key in a loaded scenario: a number or a vector of them.
-// Empty when the key is not numeric.
-std::vector<double> resolved_numbers(const data::Scenario& sc, const std::string& key, bool* found) {
-  toml::table t = toml::parse(sc.resolved_toml);
-  const toml::node_view<toml::node> v = t.at_path(key);
-  std::vector<double> out;
-  *found = static_cast<bool>(v);
-  if (!v) return out;
-  if (v.is_array()) {
-    for (const auto& e : *v.as_array()) {
-      if (e.is_integer()) out.push_back(static_cast<double>(e.as_integer()->get()));
-      else if (e.is_floating_point()) out.push_back(e.as_floating_point()->get());
-      else return {};
-    }
-    return out;
-  }
-  if (v.is_integer()) return {static_cast<double>(v.as_integer()->get())};
-  if (v.is_floating_point()) return {v.as_floating_point()->get()};
-  return out;
-}
-
-bool is_vector_key(const data::Scenario& sc, const std::string& key) {
-  toml::table t = toml::parse(sc.resolved_toml);
-  return t.at_path(key).is_array();
-}
-
-std::string fmt_num(double v) { return fmt::format("{:.17g}", v); }
 
 Case read_case(const Reader& r, const toml::node& n, const std::string& key, std::size_t index) {
   if (!n.is_table()) r.fail(&n, key, "expected a table [[" + key + "]]");
@@ -248,37 +105,7 @@ std::vector<double> Spec::values_at(const std::vector<double>& z) const {
 }
 
 std::vector<std::string> Spec::overrides(const std::vector<double>& x) const {
-  // One override per key, in the order of first appearance.
-  std::vector<std::string> keys;
-  std::map<std::string, std::vector<double>> values;
-  for (std::size_t i = 0; i < params.size(); ++i) {
-    const Param& p = params[i];
-    auto it = values.find(p.key);
-    if (it == values.end()) {
-      bool found = false;
-      std::vector<double> v = p.width > 1 || p.component >= 0 ? resolved_numbers(base, p.key, &found)
-                                                              : std::vector<double>(1, 0.0);
-      if (v.empty()) v.assign(static_cast<std::size_t>(p.width), 0.0);
-      it = values.emplace(p.key, std::move(v)).first;
-      keys.push_back(p.key);
-    }
-    if (p.component >= 0) it->second[static_cast<std::size_t>(p.component)] = x[i];
-    else std::fill(it->second.begin(), it->second.end(), x[i]);
-  }
-  std::vector<std::string> out;
-  for (const auto& k : keys) {
-    const auto& v = values[k];
-    bool vec = false;
-    for (const auto& p : params) vec = vec || (p.key == k && (p.width > 1 || p.component >= 0));
-    if (!vec) {
-      out.push_back(k + "=" + fmt_num(v[0]));
-      continue;
-    }
-    std::string s = k + "=[";
-    for (std::size_t j = 0; j < v.size(); ++j) s += (j ? "," : "") + fmt_num(v[j]);
-    out.push_back(s + "]");
-  }
-  return out;
+  return data::key_overrides(base, std::vector<data::KeyRef>(params.begin(), params.end()), x);
 }
 
 std::vector<double> Spec::values(const std::string& key, const std::vector<double>& x) const {
@@ -297,23 +124,9 @@ data::Scenario Spec::scenario(const Case& c, const std::vector<double>& x) const
 
 Spec load_spec(const std::string& path) {
   namespace fs = std::filesystem;
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw InputError(path + ": cannot read the tuning file (no such file)");
-  if (fs::is_directory(path, ec)) throw InputError(path + ": cannot read the tuning file (is a directory)");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot read the tuning file (permission denied or unreadable)");
-  std::stringstream buf;
-  buf << in.rdbuf();
   Spec s;
   s.path = path;
-  s.text = buf.str();
-  toml::table root;
-  try {
-    root = toml::parse(s.text, path);
-  } catch (const toml::parse_error& e) {
-    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", path, e.source().begin.line,
-                                 e.source().begin.column, e.description()));
-  }
+  const toml::table root = data::read_toml_file(path, "tuning", &s.text);
   const Reader r(path);
   r.only(root, "", {"tuning", "training", "validation", "param", "objective", "constraint", "algorithm"});
 

@@ -13,20 +13,18 @@
 #include <vector>
 
 #include "data/scenario.hpp"
+#include "data/toml_file.hpp"
 
 namespace settle::tuning {
 
 enum class Scale { Linear, Log };
 
 // One tuned parameter: a scenario key, or one component of a vector key.
-struct Param {
-  std::string key;        // scenario key, e.g. "controller.a3"
-  int component = -1;     // 0-based component of a vector key; -1: the scalar, or tied
-  int width = 1;          // number of components of the key (1 for a scalar)
+// (KeyRef: key, component, width and name(); component -1 is the scalar, or a tied vector.)
+struct Param : data::KeyRef {
   double lower = 0, upper = 0;
   Scale scale = Scale::Linear;
   double start = 0;       // the starting value (the base scenario's unless given)
-  std::string name() const;  // "controller.a3" or "controller.a3[2]" (1-based)
   int line = 0;           // of its [[param]] table in the tuning file
 };
 

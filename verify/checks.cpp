@@ -25,16 +25,48 @@ const std::vector<CheckInfo>& check_catalog() {
       {"reaching.theorem1", "reaching time of V1 against eq 36", {"lyapunov.eta", "reaching.band", "reaching.theta"}},
       {"lyapunov.inequality", "V̇1 ≤ −κ V1^λ along the run (Theorem 1)", {"lyapunov.eta"}},
       {"tracking.settling", "settling of e1 and s (root-located)", {"tracking.e1", "tracking.hold", "tracking.s"}},
-      {"approach.theorem2", "reaching time of the approach law against the exact quadrature", {"approach.band", "approach.rel"}},
+      {"approach.theorem2", "reaching time of the approach law against the exact quadrature", {"approach.band", "approach.rel"}, false},
       {"aso.activity", "when the saturation compensator acts", {"aso.sat_after_freeze"}},
       {"nn.health", "ARBFNN widths, outputs and estimate", {"nn.phi_min", "nn.rel_rms", "nn.window"}},
       {"chattering", "total variation and high-frequency power of the applied input", {"chattering.f_hz", "chattering.hf_max"}},
       {"saturation", "time in saturation and its depth", {"saturation.max_fraction"}},
-      {"numerics.self_convergence", "agreement with a rerun at tighter tolerances", {"numerics.digits", "numerics.factor", "numerics.fail_rel", "numerics.rerun_wall"}},
-      {"numerics.fixed_step_gap", "the paper's 1 ms settings against the accurate run", {"gap.part", "gap.rel", "gap.step", "numerics.rerun_wall"}},
+      {"numerics.self_convergence", "agreement with a rerun at tighter tolerances", {"numerics.digits", "numerics.factor", "numerics.fail_rel", "numerics.rerun_wall"}, false},
+      {"numerics.fixed_step_gap", "the paper's 1 ms settings against the accurate run", {"gap.part", "gap.rel", "gap.step", "numerics.rerun_wall"}, false},
       {"numerics.trusted", "the hybrid solve's own account (sliding solves, mode cycles, located events)", {}},
   };
   return all;
+}
+
+CheckResult run_check(const std::string& id, const Context& c) {
+  nlohmann::json local;  // a caller that keeps no plot numbers
+  nlohmann::json& p = c.plot ? *c.plot : local;
+  const Setup& S = c.S;
+  if (id == "params.conditions") return check_params(S);
+  if (id == "switching.continuity") return check_switching(S, c.primary);
+  if (id == "reaching.theorem1") return check_theorem1(S, c.located, c.eta, c.find("practical-band"), c.band_p, p);
+  if (id == "lyapunov.inequality") return check_lyapunov(S, c.primary, c.eta);
+  if (id == "tracking.settling") return check_settling(S, c.located, p, c.findings);
+  if (id == "approach.theorem2") return check_theorem2(S, c.find("reaching-time"), c.reach_band);
+  if (id == "aso.activity") return check_aso(S, c.primary, p);
+  if (id == "nn.health") return check_nn(S, c.primary);
+  if (id == "chattering") return check_chattering(S, c.primary, S.sc.solver.output_dt, c.findings);
+  if (id == "saturation") return check_saturation(S, c.primary);
+  if (id == "numerics.self_convergence") return check_self_convergence(S, c.primary, c.find("self-convergence"));
+  if (id == "numerics.fixed_step_gap")
+    return check_gap(S, c.primary, S.sc, c.find("rk4"), c.find("sampled-data at the paper"), c.find("sampled-data at h/2"),
+                     c.find("sampled-data at h/4"));
+  if (id == "numerics.trusted") return check_trusted(S, c.located_run);
+  throw std::logic_error("no check " + id);
+}
+
+std::vector<models::Threshold> located_levels(const Setup& S) {
+  std::vector<models::Threshold> thr;
+  if (!S.arm) return thr;
+  for (int i = 0; i < S.n; ++i) thr.push_back({"e1", i, S.tol["tracking.e1"]});
+  if (S.has_s)
+    for (int i = 0; i < S.n; ++i) thr.push_back({"s", i, S.tol["tracking.s"]});
+  if (S.has_aso) thr.push_back({"V1", 0, S.tol["reaching.band"]});
+  return thr;
 }
 
 const CheckInfo& check_info(const std::string& id) {

@@ -3,6 +3,8 @@
 // (check_catalog(): ids, titles and tolerance keys, in report order; one list).
 #pragma once
 
+#include <cmath>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -22,6 +24,7 @@ struct CheckInfo {
   std::string id;
   std::string title;
   std::vector<std::string> tolerances;
+  bool single_run = true;  // needs no simulation but the located run (a campaign can run it)
 };
 // Every check, in the order of Report::checks.
 const std::vector<CheckInfo>& check_catalog();
@@ -76,5 +79,27 @@ CheckResult check_self_convergence(const Setup& S, const View& v, const Sim* tig
 CheckResult check_gap(const Setup& S, const View& v, const data::Scenario& sc, const Sim* rk4, const Sim* sampled,
                       const Sim* half, const Sim* quarter);
 CheckResult check_trusted(const Setup& S, const data::RunResult& run);
+
+// What the checks read: the setup, the primary and located views, the Lyapunov quantities and
+// the other simulations (find(purpose prefix), null when not run), and where the checks leave
+// their plot numbers and findings.
+struct Context {
+  const Setup& S;
+  const View& primary;
+  const View& located;
+  const data::RunResult& located_run;
+  Eta eta;
+  std::function<const Sim*(const std::string& prefix)> find = [](const std::string&) -> const Sim* { return nullptr; };
+  double band_p = NAN;       // Theorem 1's practical band (the practical-band run's level)
+  double reach_band = NAN;   // Theorem 2's band
+  nlohmann::json* plot = nullptr;
+  Report::Findings* findings = nullptr;
+};
+// The check `id` (an id of check_catalog()) on what the context holds.
+CheckResult run_check(const std::string& id, const Context& c);
+
+// The levels a verification locates by roots: |e1_i| = tracking.e1, |s_i| = tracking.s (a
+// controller with a surface) and V1 = reaching.band (with the ASO), on an arm.
+std::vector<models::Threshold> located_levels(const Setup& S);
 
 }  // namespace settle::verify

@@ -208,13 +208,7 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
   const Setup S(sc, tol);
 
   // Levels located by root functions (SOLVER.md item 2).
-  std::vector<models::Threshold> thr;
-  if (S.arm) {
-    for (int i = 0; i < S.n; ++i) thr.push_back({"e1", i, tol["tracking.e1"]});
-    if (S.has_s)
-      for (int i = 0; i < S.n; ++i) thr.push_back({"s", i, tol["tracking.s"]});
-    if (S.has_aso) thr.push_back({"V1", 0, tol["reaching.band"]});
-  }
+  const std::vector<models::Threshold> thr = located_levels(S);
   say(input.kind == Input::Kind::Scenario ? "verify: simulating the scenario with the verification levels as roots"
                                           : "verify: re-simulating the stored scenario to locate the verification levels by roots");
   std::vector<Sim> sims;
@@ -306,20 +300,8 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
   }
   for (const auto& s : sims) R.simulations.push_back(sim_json(s));
 
-  R.checks.push_back(check_params(S));
-  R.checks.push_back(check_switching(S, primary));
-  R.checks.push_back(check_theorem1(S, located, eta, find("practical-band"), band_p, R.plot));
-  R.checks.push_back(check_lyapunov(S, primary, eta));
-  R.checks.push_back(check_settling(S, located, R.plot, &R.findings));
-  R.checks.push_back(check_theorem2(S, find("reaching-time"), reach_band));
-  R.checks.push_back(check_aso(S, primary, R.plot));
-  R.checks.push_back(check_nn(S, primary));
-  R.checks.push_back(check_chattering(S, primary, sc.solver.output_dt, &R.findings));
-  R.checks.push_back(check_saturation(S, primary));
-  R.checks.push_back(check_self_convergence(S, primary, find("self-convergence")));
-  R.checks.push_back(check_gap(S, primary, sc, find("rk4"), find("sampled-data at the paper"), find("sampled-data at h/2"),
-                               find("sampled-data at h/4")));
-  R.checks.push_back(check_trusted(S, R.located));
+  const Context ctx{S, primary, located, R.located, eta, find, band_p, reach_band, &R.plot, &R.findings};
+  for (const auto& info : check_catalog()) R.checks.push_back(run_check(info.id, ctx));
   R.plot["phi_min"] = tol["nn.phi_min"];
   // A run that did not finish cannot support any claim: say so on every check.
   if (!primary.complete || !located.complete)

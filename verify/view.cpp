@@ -67,6 +67,38 @@ std::optional<double> settled_after(const View& v, const std::string& kind, int 
   return since;
 }
 
+double settling_time(const View& v, const std::string& channel, const std::string& level_kind, double band) {
+  const data::Channel* c = v.get(channel);
+  if (!c || v.rows() == 0) return INFINITY;
+  const int n = c->width();
+  double worst = v.t0;
+  for (int i = 0; i < n; ++i) {
+    if (!level_kind.empty()) {
+      const auto t = settled_after(v, level_kind, i, std::abs(View::at(*c, 0, i)) <= band);
+      if (!t) return INFINITY;
+      worst = std::max(worst, *t);
+      continue;
+    }
+    for (std::size_t k = v.rows(); k-- > 0;)
+      if (std::abs(View::at(*c, k, i)) > band) {
+        if (k + 1 == v.rows()) return INFINITY;
+        worst = std::max(worst, (*v.t)[k + 1]);
+        break;
+      }
+  }
+  return worst;
+}
+
+double peak_abs_after(const View& v, const std::string& channel, double after) {
+  const data::Channel* c = v.get(channel);
+  if (!c) return NAN;
+  double peak = 0;
+  for (std::size_t k = 0; k < v.rows(); ++k)
+    if ((*v.t)[k] >= after)
+      for (int i = 0; i < c->width(); ++i) peak = std::max(peak, std::abs(View::at(*c, k, i)));
+  return peak;
+}
+
 std::vector<std::pair<double, double>> saturation_intervals(const View& v, int joint, double tau_max) {
   std::vector<std::pair<double, double>> out;
   const data::Channel* tc = v.get("tau_c");

@@ -43,6 +43,16 @@ std::vector<std::pair<std::size_t, std::size_t>> common_rows(const View& a, cons
 std::optional<double> settled_after(const View& v, const std::string& kind, int component,
                                     bool inside_at_start);
 
+// The latest settling time of every component of `channel` into |x| <= band: from the located
+// level events of kind `level_kind` ("threshold_e1", ...) when it is given, else from the
+// recorded rows (the first row after the last one outside the band). +inf when a component
+// ends outside the band (or the channel is missing), t0 when none ever leaves it.
+double settling_time(const View& v, const std::string& channel, const std::string& level_kind, double band);
+
+// max |x| over every component of `channel` and every recorded row (uniform, event and end
+// points) at t >= after; 0 when there is none, NaN when the channel is missing.
+double peak_abs_after(const View& v, const std::string& channel, double after);
+
 // Intervals [a, b) during which joint i saturates, from the located saturation events and the
 // commanded torque at t0.
 std::vector<std::pair<double, double>> saturation_intervals(const View& v, int joint, double tau_max);

@@ -1,0 +1,138 @@
+// settle/app: `settle campaign CAMPAIGN.toml [-o campaign.h5] [--threads N] [--shard k/N]
+// [--resume]` and `settle campaign merge -o OUT.h5 CAMPAIGN.toml SHARD.h5...`.
+#include "app/campaign_cmd.hpp"
+
+#include <fmt/core.h>
+
+#include <charconv>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+
+#include "campaign/mpi.hpp"
+#include "campaign/run.hpp"
+#include "data/scenario.hpp"
+#include "solver/hybrid.hpp"
+
+namespace settle::app {
+namespace {
+
+campaign::Shard parse_shard(const std::string& s) {
+  campaign::Shard sh;
+  if (s.empty()) return sh;
+  const auto slash = s.find('/');
+  auto num = [&](const std::string& t, std::size_t* v) {
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), *v);
+    return r.ec == std::errc() && r.ptr == t.data() + t.size() && !t.empty();
+  };
+  if (slash == std::string::npos || !num(s.substr(0, slash), &sh.k) || !num(s.substr(slash + 1), &sh.of) || sh.of == 0 ||
+      sh.k >= sh.of)
+    throw data::InputError(fmt::format("--shard: expected k/N with 0 <= k < N (got \"{}\")", s));
+  return sh;
+}
+
+}  // namespace
+
+// Everything before the samples run: the campaign, the shard and the results so far.
+struct Prepared {
+  campaign::Spec spec;
+  campaign::Shard shard;
+  std::optional<campaign::Results> results;
+};
+
+Prepared prepare(const CampaignArgs& a, const std::string& out, bool coordinator) {
+  Prepared p{campaign::load_spec(a.campaign), parse_shard(a.shard), std::nullopt};
+  if (p.spec.sampler == campaign::Sampler::AdaptiveGrid && (p.shard.of > 1 || campaign::mpi_launched()))
+    throw data::InputError(fmt::format("{}: sampling.method: an adaptive grid refines from its earlier levels; run it in one process "
+                                       "(threads), without --shard or mpirun", a.campaign));
+  if (!coordinator) return p;
+  p.results.emplace(p.spec);
+  std::error_code ec;
+  if (a.resume && std::filesystem::exists(out, ec)) {
+    const campaign::Loaded f = campaign::read_file(out);
+    if (f.shard != p.shard.text())
+      throw data::InputError(fmt::format("{}: written for shard {}, not {} (give the same --shard)", out, f.shard, p.shard.text()));
+    p.results = campaign::results_for(p.spec, f, out);
+  } else if (std::filesystem::exists(out, ec)) {
+    (void)campaign::read_file(out);  // an old campaign file is replaced; another kind of file is not
+  }
+  return p;
+}
+
+int run_campaign(const CampaignArgs& a) {
+  // Under mpirun every rank runs this; rank 0 reads and writes the files and prints.
+  std::optional<campaign::MpiSession> mpi;
+  try {
+    if (campaign::mpi_launched()) mpi.emplace();
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "settle: {}\n", e.what());
+    return 1;
+  }
+  const bool coordinator = !mpi || mpi->rank() == 0;
+  const std::string out = a.out.empty() ? "campaign.h5" : a.out;
+  int code = 0;
+  std::optional<Prepared> prep;
+  try {
+    if (!a.merge || coordinator) prep = prepare(a, out, coordinator && !a.merge);
+  } catch (const data::InputError& e) {
+    if (coordinator) fmt::print(stderr, "settle: {}\n", e.what());
+    code = 2;
+  } catch (const std::exception& e) {
+    if (coordinator) fmt::print(stderr, "settle: {}\n", e.what());
+    code = 1;
+  }
+  if (mpi && !a.merge) code = mpi->agree(code);
+  if (code != 0) return code;
+  if (a.merge && !coordinator) return 0;
+  try {
+    const campaign::Spec& spec = prep->spec;
+    if (a.merge) {
+      const campaign::Results r = campaign::merge(spec, a.inputs);
+      const std::size_t have = r.completed();
+      campaign::write_file(out, spec, r, campaign::Shard{}, have == r.n ? "complete" : "interrupted");
+      fmt::print("{}", campaign::summary_table(spec, r));
+      fmt::print("\nwrote {} ({} of {} samples{})\n", out, have, r.n, have == r.n ? "" : "; run the missing shards, then merge again");
+      return 0;
+    }
+    campaign::RunOptions opt;
+    // Under MPI each rank is one process on one core unless told otherwise.
+    opt.threads = a.threads > 0 ? a.threads : mpi ? 1 : 0;
+    opt.max_samples = static_cast<std::size_t>(a.max_samples);
+    opt.shard = prep->shard;
+    if (!a.quiet && coordinator) opt.progress = [](const std::string& s) { fmt::print(stderr, "{}\n", s); };
+    if (!coordinator) {
+      campaign::Results unused;
+      return campaign::run_mpi(*mpi, spec, unused, out, opt) == "interrupted" ? 128 + std::max(2, solver::stop_requested()) : 0;
+    }
+    campaign::Results& results = *prep->results;
+    const std::string state = mpi ? campaign::run_mpi(*mpi, spec, results, out, opt) : campaign::run(spec, results, out, opt);
+    fmt::print("{}", campaign::summary_table(spec, results));
+    if (state == "partial") {
+      fmt::print("\nwrote {} ({} of {} samples: --max-samples reached; continue with --resume)\n", out, results.completed(), results.n);
+      return 0;
+    }
+    if (state != "complete") {
+      const int sig = solver::stop_requested();
+      fmt::print(stderr, "settle: interrupted by signal {}; {} holds {} samples: continue with --resume\n", sig, out,
+                 results.completed());
+      return 128 + (sig > 0 ? sig : 2);
+    }
+    fmt::print("\nwrote {}{}\n", out, mpi ? fmt::format(" ({} ranks)", mpi->size()) : "");
+    if (a.figures) {
+      std::string why;
+      const std::filesystem::path o(out);
+      const auto figs = campaign::plot_file(out, (o.parent_path() / o.stem()).string(), &why);
+      for (const auto& f : figs) fmt::print("figure     {}\n", f);
+      if (!why.empty()) fmt::print(stderr, "settle: warning: the figures failed: {}\n", why);
+    }
+    return 0;
+  } catch (const data::InputError& e) {
+    fmt::print(stderr, "settle: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "settle: {}\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace settle::app

@@ -1,0 +1,60 @@
+// settle campaign's scaling (issue 16): the same 96-sample campaign (Case 1 over 2 s, the true
+// masses varied within the paper's +-20 %) on 1 and 2 threads, and on 1 and 2 MPI ranks
+// (mpirun in a child process; its start-up is inside the time). Target on the 2-core machine:
+// 2 threads >= 1.8x one thread, 2 ranks >= 1.8x one rank. samples_per_s is the rate.
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+#include <unistd.h>
+
+#include "campaign/run.hpp"
+
+using namespace settle;
+
+namespace {
+
+std::string campaign_file() {
+  static const std::string path = [] {
+    const std::string p = "/tmp/settle_bench_campaign_" + std::to_string(::getpid()) + ".toml";
+    std::ofstream(p) << "[campaign]\nbase = \"" << SETTLE_SOURCE_DIR << "/data/scenarios/paper_case1.toml\"\n"
+                     << "set = [\"solver.t_final=2.0\", \"solver.output_rate=100.0\"]\n"
+                     << "[sampling]\nmethod = \"sobol\"\nsamples = 96\n"
+                     << "[[input]]\nkey = \"plant.true.m1\"\nlow = 0.4\nhigh = 0.6\n"
+                     << "[[input]]\nkey = \"plant.true.m2\"\nlow = 1.2\nhigh = 1.8\n";
+    return p;
+  }();
+  return path;
+}
+
+void BM_CampaignThreads(benchmark::State& st) {
+  const campaign::Spec spec = campaign::load_spec(campaign_file());
+  const std::string out = "/tmp/settle_bench_campaign_" + std::to_string(::getpid()) + ".h5";
+  for (auto _ : st) {
+    campaign::Results r(spec);
+    campaign::RunOptions o;
+    o.threads = static_cast<int>(st.range(0));
+    campaign::run(spec, r, out, o);
+  }
+  std::remove(out.c_str());
+  st.counters["samples_per_s"] = benchmark::Counter(96.0 * static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_CampaignThreads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
+
+void BM_CampaignRanks(benchmark::State& st) {
+  const std::string out = "/tmp/settle_bench_campaign_ranks_" + std::to_string(::getpid()) + ".h5";
+  const std::string cmd = "mpirun --allow-run-as-root --oversubscribe -n " + std::to_string(st.range(0)) + " " + SETTLE_BINARY +
+                          " campaign " + campaign_file() + " -q -o " + out + " > /dev/null 2>&1";
+  for (auto _ : st)
+    if (std::system(cmd.c_str()) != 0) st.SkipWithError("mpirun failed");
+  std::remove(out.c_str());
+  st.counters["samples_per_s"] = benchmark::Counter(96.0 * static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_CampaignRanks)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

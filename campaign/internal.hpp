@@ -1,0 +1,49 @@
+// settle/campaign internal: what the local threads and the MPI ranks share. A sample is
+// evaluated into a Row away from the table; a Row travels between processes as bytes; the
+// coordinator hands out the samples, stores the rows, writes the checkpoints and the progress,
+// and serves remote processes through a Remote when there are any.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "campaign/run.hpp"
+#include "campaign/sampling.hpp"
+
+namespace settle::campaign {
+
+// One sample's record, computed away from the table and copied in under the lock.
+struct Row {
+  std::vector<double> u, x;
+  std::int8_t status = kNotRun;
+  std::string message;
+  std::vector<std::vector<double>> measure;
+  std::vector<double> robustness;
+  double wall = 0;
+  bool interrupted = false;  // stopped by a signal: not recorded, rerun on --resume
+};
+
+// Sample i of the campaign: its simulation, measures and claims. A function of (spec, i) alone.
+Row evaluate(const Spec& spec, const Design& design, std::size_t i);
+
+// A row as bytes for another process, and back (the sample index travels with it).
+std::vector<char> pack(std::size_t i, const Row& row);
+Row unpack(const std::vector<char>& bytes, std::size_t* i);
+
+// Processes beyond this one that evaluate samples (MPI ranks).
+class Remote {
+ public:
+  virtual ~Remote() = default;
+  // Without blocking: give each process that asks the next sample from take() (or release it
+  // when take() has none), and hand each result it sent to put(). True while any still works.
+  virtual bool serve(const std::function<std::optional<std::size_t>()>& take,
+                     const std::function<void(std::size_t, const Row&)>& put) = 0;
+};
+
+// run() with `remote` processes working beside this one's threads (null: none).
+std::string coordinate(const Spec& spec, Results& results, const std::string& out, const RunOptions& opt,
+                       Remote* remote);
+
+}  // namespace settle::campaign

@@ -1,0 +1,400 @@
+// settle/campaign: the campaign-file loader (spec.hpp; every key in docs/campaign.md).
+#include "campaign/spec.hpp"
+
+#include <boost/math/distributions/normal.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "verify/checks.hpp"
+
+namespace settle::campaign {
+
+using data::InputError;
+using Reader = data::TomlReader;
+
+const char* to_string(Distribution d) {
+  switch (d) {
+    case Distribution::Uniform: return "uniform";
+    case Distribution::Normal: return "normal";
+    case Distribution::TruncatedNormal: return "truncated_normal";
+    case Distribution::LogUniform: return "log_uniform";
+  }
+  return "?";
+}
+
+const char* to_string(Sampler s) {
+  switch (s) {
+    case Sampler::MonteCarlo: return "monte_carlo";
+    case Sampler::LatinHypercube: return "latin_hypercube";
+    case Sampler::Sobol: return "sobol";
+    case Sampler::Grid: return "grid";
+    case Sampler::AdaptiveGrid: return "adaptive_grid";
+  }
+  return "?";
+}
+
+double Input::from_unit(double u) const {
+  switch (distribution) {
+    case Distribution::Uniform: return low + u * (high - low);
+    case Distribution::LogUniform: return std::exp(std::log(low) + u * (std::log(high) - std::log(low)));
+    case Distribution::Normal: {
+      const boost::math::normal_distribution<double> n(mean, sd);
+      return boost::math::quantile(n, u);
+    }
+    case Distribution::TruncatedNormal: {
+      const boost::math::normal_distribution<double> n(mean, sd);
+      const double a = boost::math::cdf(n, low), b = boost::math::cdf(n, high);
+      const double x = boost::math::quantile(n, std::clamp(a + u * (b - a), a, b));
+      return std::clamp(x, low, high);
+    }
+  }
+  return NAN;
+}
+
+std::string Input::describe() const {
+  switch (distribution) {
+    case Distribution::Uniform: return fmt::format("uniform({:g}, {:g})", low, high);
+    case Distribution::LogUniform: return fmt::format("log_uniform({:g}, {:g})", low, high);
+    case Distribution::Normal: return fmt::format("normal({:g}, {:g})", mean, sd);
+    case Distribution::TruncatedNormal: return fmt::format("truncated_normal({:g}, {:g}, [{:g}, {:g}])", mean, sd, low, high);
+  }
+  return "?";
+}
+
+std::string Claim::kind_name() const {
+  switch (kind) {
+    case Kind::ErrorAfter: return "error_after";
+    case Kind::SettlesBy: return "settles_by";
+    case Kind::SaturatedBelow: return "saturated_below";
+    case Kind::StatusOk: return "status_ok";
+    case Kind::Check: return "check";
+  }
+  return "?";
+}
+
+std::string Claim::describe() const {
+  switch (kind) {
+    case Kind::ErrorAfter: return fmt::format("|e1| <= {:g} from t = {:g} s on", max, after);
+    case Kind::SettlesBy: return fmt::format("|{}| settles into its band by t = {:g} s", signal, by);
+    case Kind::SaturatedBelow: return fmt::format("saturated less than {:g} of the time", max);
+    case Kind::StatusOk: return "the run reaches t_final (status ok)";
+    case Kind::Check: return fmt::format("verify check {} passes", check);
+  }
+  return "?";
+}
+
+const std::vector<std::string>& single_run_checks() {
+  static const std::vector<std::string> ids = {
+      "params.conditions", "switching.continuity", "reaching.theorem1", "lyapunov.inequality",
+      "tracking.settling", "aso.estimate",         "nn.excitation",     "chattering.hf_power",
+      "saturation.compensation", "numerics.trusted"};
+  return ids;
+}
+
+std::vector<std::string> Spec::overrides(const std::vector<double>& x) const {
+  std::vector<std::string> ov = base_overrides;
+  const auto px = data::key_overrides(base, std::vector<data::KeyRef>(inputs.begin(), inputs.end()), x);
+  ov.insert(ov.end(), px.begin(), px.end());
+  return ov;
+}
+
+std::size_t Spec::lattice() const {
+  if (sampler != Sampler::AdaptiveGrid || inputs.empty()) return 0;
+  return static_cast<std::size_t>(inputs[0].points - 1) * (std::size_t{1} << levels) + 1;
+}
+
+data::Scenario Spec::scenario(const std::vector<double>& x) const { return data::load_scenario(base_path, overrides(x)); }
+
+namespace {
+
+Input read_input(const Reader& r, const toml::table& t, const data::Scenario& base, Sampler sampler, long grid_points,
+                 std::set<std::string>& seen) {
+  r.only(t, "input.", {"key", "component", "distribution", "low", "high", "mean", "sd", "points"});
+  Input in;
+  in.key = r.str(t, "key", "input.key", "", true);
+  in.line = static_cast<int>(t.source().begin.line);
+  bool found = false;
+  const std::vector<double> base_v = data::resolved_numbers(base, in.key, &found);
+  if (!found) {
+    std::vector<std::string> all;
+    for (const auto& [k, doc] : data::schema_keys()) all.push_back(k);
+    const std::string hint = data::suggest_key(in.key, all);
+    r.fail(t.get("key"), "input.key",
+           fmt::format("\"{}\" is not a key of the base scenario{}", in.key, hint.empty() ? "" : " (" + hint + ")"));
+  }
+  if (base_v.empty()) r.fail(t.get("key"), "input.key", fmt::format("\"{}\" is not a numeric key", in.key));
+  const bool vec = data::is_vector_key(base, in.key);
+  in.width = static_cast<int>(base_v.size());
+  if (t.get("component") && !vec) r.fail(t.get("component"), "input.component", "the key is a scalar, not a vector");
+  const long comp = r.integer(t, "component", "input.component", 0, 1, vec ? in.width : 0);
+  in.component = comp > 0 ? static_cast<int>(comp - 1) : -1;
+  if (!vec) in.width = 1;
+  // An input is varied once: as a whole, or by distinct components.
+  const std::string id = in.name();
+  bool twice = seen.count(id) > 0 || seen.count(in.key) > 0;
+  if (in.component < 0)
+    for (const auto& o : seen) twice = twice || o.rfind(in.key + "[", 0) == 0;
+  seen.insert(id);
+  if (twice) r.fail(t.get("key"), "input.key", fmt::format("\"{}\" is an input twice", id));
+
+  const std::string dist = r.str(t, "distribution", "input.distribution", "uniform");
+  const std::map<std::string, Distribution> kinds = {{"uniform", Distribution::Uniform},
+                                                     {"normal", Distribution::Normal},
+                                                     {"truncated_normal", Distribution::TruncatedNormal},
+                                                     {"log_uniform", Distribution::LogUniform}};
+  const auto k = kinds.find(dist);
+  if (k == kinds.end())
+    r.fail(t.get("distribution"), "input.distribution",
+           fmt::format("expected \"uniform\", \"normal\", \"truncated_normal\" or \"log_uniform\" (got \"{}\")", dist));
+  in.distribution = k->second;
+  const bool bounded = in.distribution != Distribution::Normal;
+  const bool gaussian = in.distribution == Distribution::Normal || in.distribution == Distribution::TruncatedNormal;
+  auto refuse = [&](const char* key, const std::string& why) {
+    if (t.get(key)) r.fail(t.get(key), std::string("input.") + key, why);
+  };
+  if (bounded) {
+    in.low = r.num(t, "low", "input.low", 0, true, -INFINITY, false, INFINITY, "a finite number");
+    in.high = r.num(t, "high", "input.high", 0, true, -INFINITY, false, INFINITY, "a finite number");
+    if (!(in.high > in.low))
+      r.fail(t.get("high"), "input.high", fmt::format("expected > input.low = {:g}: the range is empty (got {:g})", in.low, in.high));
+    if (in.distribution == Distribution::LogUniform && !(in.low > 0))
+      r.fail(t.get("low"), "input.low", fmt::format("expected > 0 for a log-uniform input (got {:g})", in.low));
+  } else {
+    refuse("low", "a normal input is unbounded; use distribution = \"truncated_normal\" for bounds");
+    refuse("high", "a normal input is unbounded; use distribution = \"truncated_normal\" for bounds");
+  }
+  if (gaussian) {
+    in.mean = r.num(t, "mean", "input.mean", 0, true, -INFINITY, false, INFINITY, "a finite number");
+    in.sd = r.num(t, "sd", "input.sd", 0, true, 0, true, INFINITY, "> 0");
+    if (in.distribution == Distribution::TruncatedNormal) {
+      const boost::math::normal_distribution<double> n(in.mean, in.sd);
+      if (!(boost::math::cdf(n, in.high) - boost::math::cdf(n, in.low) > 1e-12))
+        r.fail(t.get("low"), "input.low",
+               fmt::format("[{:g}, {:g}] holds no probability of normal({:g}, {:g})", in.low, in.high, in.mean, in.sd));
+    }
+  } else {
+    refuse("mean", fmt::format("a {} input has no mean key (it takes low and high)", to_string(in.distribution)));
+    refuse("sd", fmt::format("a {} input has no sd key (it takes low and high)", to_string(in.distribution)));
+  }
+  if (sampler == Sampler::Grid || sampler == Sampler::AdaptiveGrid) {
+    if (!bounded) r.fail(t.get("distribution"), "input.distribution", "a grid needs bounds: an unbounded normal input cannot be gridded");
+    if (sampler == Sampler::AdaptiveGrid) refuse("points", "an adaptive grid has one sampling.points for both inputs");
+    in.points = static_cast<int>(r.integer(t, "points", "input.points", grid_points, 2, 100000));
+  } else {
+    refuse("points", "points is for sampling.method = \"grid\" or \"adaptive_grid\"");
+  }
+  return in;
+}
+
+Claim read_claim(const Reader& r, const toml::table& t, const Spec& s, std::size_t index) {
+  Claim c;
+  c.line = static_cast<int>(t.source().begin.line);
+  const std::string kind = r.str(t, "kind", "claim.kind", "", true);
+  const double tf = s.base.solver.t_final, t0 = s.base.solver.t0;
+  const std::string in_span = fmt::format("in [t0, t_final] = [{:g}, {:g}]", t0, tf);
+  if (kind == "error_after") {
+    r.only(t, "claim.", {"name", "kind", "after", "max"});
+    c.kind = Claim::Kind::ErrorAfter;
+    c.after = r.num(t, "after", "claim.after", 0, true, t0, false, tf, in_span);
+    c.max = r.num(t, "max", "claim.max", 0, true, 0, true, INFINITY, "> 0");
+  } else if (kind == "settles_by") {
+    r.only(t, "claim.", {"name", "kind", "signal", "by"});
+    c.kind = Claim::Kind::SettlesBy;
+    c.signal = r.str(t, "signal", "claim.signal", s.approach() ? "s" : "e1");
+    if (c.signal != "e1" && c.signal != "s")
+      r.fail(t.get("signal"), "claim.signal", fmt::format("expected \"e1\" or \"s\" (got \"{}\")", c.signal));
+    if (s.approach() && c.signal != "s") r.fail(t.get("signal"), "claim.signal", "the approach-law model has s only");
+    if (!s.approach() && c.signal == "s" && !s.base.controller.caps().surface)
+      r.fail(t.get("signal"), "claim.signal", fmt::format("controller.kind = \"{}\" has no surface s", s.base.controller_name()));
+    c.by = r.num(t, "by", "claim.by", 0, true, t0, false, tf, in_span);
+  } else if (kind == "saturated_below") {
+    r.only(t, "claim.", {"name", "kind", "max"});
+    c.kind = Claim::Kind::SaturatedBelow;
+    if (s.approach()) r.fail(t.get("kind"), "claim.kind", "the approach-law model has no actuator to saturate");
+    c.max = r.num(t, "max", "claim.max", 0, true, 0, false, 1, "in [0, 1]");
+  } else if (kind == "status_ok") {
+    r.only(t, "claim.", {"name", "kind"});
+    c.kind = Claim::Kind::StatusOk;
+  } else if (kind == "check") {
+    r.only(t, "claim.", {"name", "kind", "id"});
+    c.kind = Claim::Kind::Check;
+    c.check = r.str(t, "id", "claim.id", "", true);
+    const auto& ok = single_run_checks();
+    if (std::find(ok.begin(), ok.end(), c.check) == ok.end()) {
+      std::string list;
+      for (const auto& id : ok) list += (list.empty() ? "" : ", ") + id;
+      const std::string hint = data::suggest_key(c.check, ok);
+      r.fail(t.get("id"), "claim.id",
+             fmt::format("\"{}\" is not a check of one run{} (one of {}; the others rerun the scenario)", c.check,
+                         hint.empty() ? "" : " (" + hint + ")", list));
+    }
+  } else {
+    r.fail(t.get("kind"), "claim.kind",
+           fmt::format("expected \"error_after\", \"settles_by\", \"saturated_below\", \"status_ok\" or \"check\" (got \"{}\")", kind));
+  }
+  c.name = r.str(t, "name", "claim.name", fmt::format("claim{}", index + 1));
+  return c;
+}
+
+}  // namespace
+
+Spec load_spec(const std::string& path) {
+  namespace fs = std::filesystem;
+  Spec s;
+  s.path = path;
+  const toml::table root = data::read_toml_file(path, "campaign", &s.text);
+  const Reader r(path);
+  r.only(root, "", {"campaign", "sampling", "measures", "input", "claim", "statistics"});
+
+  const toml::table* ca = r.table(root, "campaign", "campaign");
+  if (!ca) r.fail(&root, "campaign", "missing (required: the [campaign] table with base = \"SCENARIO.toml\")");
+  r.only(*ca, "campaign.", {"name", "description", "base", "set"});
+  s.name = r.str(*ca, "name", "campaign.name", fs::path(path).stem().string());
+  s.description = r.str(*ca, "description", "campaign.description", "");
+  const std::string base = r.str(*ca, "base", "campaign.base", "", true);
+  s.base_path = fs::path(base).is_absolute() ? base : (fs::path(path).parent_path() / base).lexically_normal().string();
+  s.base_overrides = r.strings(*ca, "set", "campaign.set");
+  try {
+    s.base = data::load_scenario(s.base_path, s.base_overrides);
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{}: campaign.base: {}", r.at(ca->get("base")), e.what()));
+  }
+
+  static const toml::table empty;
+  const toml::table* sa = r.table(root, "sampling", "sampling");
+  const toml::table& smp = sa ? *sa : empty;
+  r.only(smp, "sampling.", {"method", "samples", "seed", "points", "levels", "claim", "max_memory_mb"});
+  const std::string method = r.str(smp, "method", "sampling.method", "monte_carlo");
+  const std::map<std::string, Sampler> samplers = {{"monte_carlo", Sampler::MonteCarlo},
+                                                   {"latin_hypercube", Sampler::LatinHypercube},
+                                                   {"sobol", Sampler::Sobol},
+                                                   {"grid", Sampler::Grid},
+                                                   {"adaptive_grid", Sampler::AdaptiveGrid}};
+  const auto sm = samplers.find(method);
+  if (sm == samplers.end())
+    r.fail(smp.get("method"), "sampling.method",
+           fmt::format("expected \"monte_carlo\", \"latin_hypercube\", \"sobol\", \"grid\" or \"adaptive_grid\" (got \"{}\")", method));
+  s.sampler = sm->second;
+  constexpr long kMaxSamples = 100000000;
+  const bool gridded = s.sampler == Sampler::Grid || s.sampler == Sampler::AdaptiveGrid;
+  if (gridded && smp.get("samples"))
+    r.fail(smp.get("samples"), "sampling.samples", "a grid's size is the product of its points (sampling.points, input.points)");
+  const long samples = gridded ? 0 : r.integer(smp, "samples", "sampling.samples", 100, 1, kMaxSamples);
+  if (!gridded && smp.get("points"))
+    r.fail(smp.get("points"), "sampling.points", "points is for sampling.method = \"grid\" or \"adaptive_grid\"");
+  for (const char* k : {"levels", "claim"})
+    if (s.sampler != Sampler::AdaptiveGrid && smp.get(k))
+      r.fail(smp.get(k), std::string("sampling.") + k, "only for sampling.method = \"adaptive_grid\"");
+  s.levels = static_cast<int>(r.integer(smp, "levels", "sampling.levels", 3, 0, 10));
+  const long grid_points = r.integer(smp, "points", "sampling.points", 9, 2, 100000);
+  s.seed = static_cast<std::uint64_t>(r.integer(smp, "seed", "sampling.seed", 1, 0, std::numeric_limits<long>::max()));
+  s.max_memory_mb = r.num(smp, "max_memory_mb", "sampling.max_memory_mb", 1024, false, 0, true, 1e7, "> 0 (MiB)");
+
+  const toml::table* me = r.table(root, "measures", "measures");
+  const toml::table& mt = me ? *me : empty;
+  r.only(mt, "measures.", {"e1_band", "s_band", "peak_after"});
+  s.e1_band = r.num(mt, "e1_band", "measures.e1_band", 0.01, false, 0, true, INFINITY, "> 0");
+  s.s_band = r.num(mt, "s_band", "measures.s_band", 0.01, false, 0, true, INFINITY, "> 0");
+  s.peak_after = r.num(mt, "peak_after", "measures.peak_after", s.base.solver.t0, false, s.base.solver.t0, false,
+                       s.base.solver.t_final, fmt::format("in [t0, t_final] = [{:g}, {:g}]", s.base.solver.t0, s.base.solver.t_final));
+
+  const toml::node* in = root.get("input");
+  if (!in) r.fail(&root, "input", "missing (required: at least one [[input]] with key and a distribution)");
+  if (!in->is_array_of_tables()) r.fail(in, "input", "expected an array of tables [[input]]");
+  std::set<std::string> seen;
+  std::vector<const toml::table*> input_tables;
+  for (const auto& e : *in->as_array()) {
+    input_tables.push_back(e.as_table());
+    s.inputs.push_back(read_input(r, *e.as_table(), s.base, s.sampler, grid_points, seen));
+  }
+  if (s.sampler == Sampler::Sobol && s.inputs.size() > 1000)
+    r.fail(in, "input", fmt::format("{} inputs: Boost.Random's Sobol sequence has at most 1000 dimensions here", s.inputs.size()));
+
+  if (s.sampler == Sampler::AdaptiveGrid && s.inputs.size() != 2)
+    r.fail(in, "input", fmt::format("an adaptive grid maps two inputs (got {})", s.inputs.size()));
+  if (s.sampler == Sampler::AdaptiveGrid) {
+    const double m = static_cast<double>(s.lattice());
+    if (m * m > kMaxSamples)
+      r.fail(smp.get("levels") ? smp.get("levels") : sa ? sa : &root, "sampling.levels",
+             fmt::format("the finest lattice has {:g} x {:g} points (at most {} in all)", m, m, kMaxSamples));
+    s.samples = static_cast<std::size_t>(m * m);
+  } else if (s.sampler == Sampler::Grid) {
+    double n = 1;
+    for (const auto& i : s.inputs) n *= i.points;
+    if (n > kMaxSamples)
+      r.fail(sa ? sa : &root, "sampling.points", fmt::format("the grid has {:g} points (at most {})", n, kMaxSamples));
+    s.samples = static_cast<std::size_t>(n);
+  } else {
+    s.samples = static_cast<std::size_t>(samples);
+  }
+
+  if (const toml::node* cn = root.get("claim")) {
+    if (!cn->is_array_of_tables()) r.fail(cn, "claim", "expected an array of tables [[claim]]");
+    std::set<std::string> names;
+    std::size_t i = 0;
+    for (const auto& e : *cn->as_array()) {
+      s.claims.push_back(read_claim(r, *e.as_table(), s, i++));
+      if (!names.insert(s.claims.back().name).second)
+        r.fail(e.as_table()->get("name"), "claim.name", fmt::format("the claim name \"{}\" is used twice", s.claims.back().name));
+    }
+  }
+  if (s.claims.empty()) {
+    Claim c;
+    c.kind = Claim::Kind::StatusOk;
+    c.name = "status_ok";
+    s.claims.push_back(c);
+  }
+
+  // The declared memory holds the results table: per sample the inputs, the measures (IAE,
+  // ITAE and ISV per joint, the others one each), the robustness of every claim and the status.
+  {
+    const double per_sample = 8.0 * (2.0 * static_cast<double>(s.inputs.size()) + 3.0 * s.joints() + 8 + s.claims.size()) + 64;
+    const double mb = per_sample * static_cast<double>(s.samples) / (1024.0 * 1024.0);
+    if (mb > s.max_memory_mb)
+      r.fail(sa && smp.get(s.sampler == Sampler::Grid ? "points" : "samples") ? smp.get(s.sampler == Sampler::Grid ? "points" : "samples") : &root,
+             s.sampler == Sampler::Grid ? "sampling.points" : "sampling.samples",
+             fmt::format("{} samples need {:.0f} MiB for the results, more than sampling.max_memory_mb = {:g}", s.samples, mb,
+                         s.max_memory_mb));
+  }
+
+  if (s.sampler == Sampler::AdaptiveGrid) {
+    const std::string want = r.str(smp, "claim", "sampling.claim", s.claims.front().name);
+    std::size_t k = 0;
+    while (k < s.claims.size() && s.claims[k].name != want) ++k;
+    if (k == s.claims.size()) {
+      std::vector<std::string> names;
+      for (const auto& c : s.claims) names.push_back(c.name);
+      const std::string hint = data::suggest_key(want, names);
+      r.fail(smp.get("claim"), "sampling.claim",
+             fmt::format("\"{}\" is not a claim of this campaign{}", want, hint.empty() ? "" : " (" + hint + ")"));
+    }
+    s.map_claim = k;
+  }
+
+  const toml::table* st = r.table(root, "statistics", "statistics");
+  const toml::table& stt = st ? *st : empty;
+  r.only(stt, "statistics.", {"confidence"});
+  s.confidence = r.num(stt, "confidence", "statistics.confidence", 0.95, false, 0, true, 1 - 1e-12, "in (0, 1)");
+  if (!(s.confidence < 1)) r.fail(stt.get("confidence"), "statistics.confidence", fmt::format("expected in (0, 1) (got {:g})", s.confidence));
+
+  // Every input must give a loadable scenario at the ends of its range (or at mean +- 3 sd).
+  for (std::size_t i = 0; i < s.inputs.size(); ++i) {
+    for (double u : {1e-3, 0.5, 1 - 1e-3}) {
+      std::vector<double> x;
+      for (std::size_t j = 0; j < s.inputs.size(); ++j) x.push_back(s.inputs[j].from_unit(j == i ? u : 0.5));
+      try {
+        (void)s.scenario(x);
+      } catch (const InputError& e) {
+        r.fail(input_tables[i], "input.key",
+               fmt::format("{} = {:g} gives a scenario that does not load: {}", s.inputs[i].name(), x[i], e.what()));
+      }
+    }
+  }
+  return s;
+}
+
+}  // namespace settle::campaign

@@ -1,0 +1,94 @@
+// settle/data: TomlReader's file reading, and scenario keys as overrides (toml_file.hpp).
+#include "data/toml_file.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace settle::data {
+
+toml::table read_toml_file(const std::string& path, const std::string& noun, std::string* text) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw InputError(path + ": cannot read the " + noun + " file (no such file)");
+  if (fs::is_directory(path, ec)) throw InputError(path + ": cannot read the " + noun + " file (is a directory)");
+  if (!fs::is_regular_file(path, ec)) throw InputError(path + ": cannot read the " + noun + " file (not a regular file)");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot read the " + noun + " file (permission denied or unreadable)");
+  std::stringstream buf;
+  buf << in.rdbuf();
+  *text = buf.str();
+  try {
+    return toml::parse(*text, path);
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", path, e.source().begin.line,
+                                 e.source().begin.column, e.description()));
+  }
+}
+
+std::vector<double> resolved_numbers(const Scenario& sc, const std::string& key, bool* found) {
+  toml::table t = toml::parse(sc.resolved_toml);
+  const toml::node_view<toml::node> v = t.at_path(key);
+  std::vector<double> out;
+  *found = static_cast<bool>(v);
+  if (!v) return out;
+  if (v.is_array()) {
+    for (const auto& e : *v.as_array()) {
+      if (e.is_integer()) out.push_back(static_cast<double>(e.as_integer()->get()));
+      else if (e.is_floating_point()) out.push_back(e.as_floating_point()->get());
+      else return {};
+    }
+    return out;
+  }
+  if (v.is_integer()) return {static_cast<double>(v.as_integer()->get())};
+  if (v.is_floating_point()) return {v.as_floating_point()->get()};
+  return out;
+}
+
+bool is_vector_key(const Scenario& sc, const std::string& key) {
+  toml::table t = toml::parse(sc.resolved_toml);
+  return t.at_path(key).is_array();
+}
+
+
+std::string KeyRef::name() const {
+  return component < 0 ? key : fmt::format("{}[{}]", key, component + 1);
+}
+
+std::vector<std::string> key_overrides(const Scenario& base, const std::vector<KeyRef>& refs,
+                                       const std::vector<double>& x) {
+  auto exact = [](double v) { return fmt::format("{:.17g}", v); };
+  std::vector<std::string> keys;
+  std::map<std::string, std::vector<double>> values;
+  std::map<std::string, bool> vector;
+  for (std::size_t i = 0; i < refs.size(); ++i) {
+    const KeyRef& p = refs[i];
+    auto it = values.find(p.key);
+    if (it == values.end()) {
+      bool found = false;
+      std::vector<double> v = p.width > 1 || p.component >= 0 ? resolved_numbers(base, p.key, &found)
+                                                              : std::vector<double>(1, 0.0);
+      if (v.empty()) v.assign(static_cast<std::size_t>(std::max(p.width, 1)), 0.0);
+      it = values.emplace(p.key, std::move(v)).first;
+      keys.push_back(p.key);
+    }
+    vector[p.key] = vector[p.key] || p.width > 1 || p.component >= 0;
+    if (p.component >= 0) it->second.at(static_cast<std::size_t>(p.component)) = x[i];
+    else std::fill(it->second.begin(), it->second.end(), x[i]);
+  }
+  std::vector<std::string> out;
+  for (const auto& k : keys) {
+    const auto& v = values[k];
+    if (!vector[k]) {
+      out.push_back(k + "=" + exact(v[0]));
+      continue;
+    }
+    std::string s = k + "=[";
+    for (std::size_t j = 0; j < v.size(); ++j) s += (j ? "," : "") + exact(v[j]);
+    out.push_back(s + "]");
+  }
+  return out;
+}
+
+}  // namespace settle::data

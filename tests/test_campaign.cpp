@@ -1,0 +1,453 @@
+// settle campaign (issue 16) against independent truth: tabulated Clopper-Pearson bounds, the
+// approach law's closed-form reaching times and the failure set they imply, the samplers'
+// defining properties, bit-identical tables on any threads, shards and after a resume or an
+// interrupt, and bad input as one line naming the key.
+#include <gtest/gtest.h>
+
+#include <boost/random/sobol.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include "campaign/run.hpp"
+#include "campaign/sampling.hpp"
+#include "cli_helpers.hpp"
+#include "models/approach_law.hpp"
+
+using namespace settle;
+using namespace settle::campaign;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kApproach = std::string(SETTLE_SOURCE_DIR) + "/data/campaigns/approach_reaching.toml";
+
+fs::path scratch() {
+  static const fs::path d = [] {
+    fs::path p = fs::temp_directory_path() / ("settle_test_campaign_" + std::to_string(::getpid()));
+    fs::create_directories(p);
+    return p;
+  }();
+  return d;
+}
+
+struct Cleanup : ::testing::Environment {
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(scratch(), ec);
+  }
+};
+const auto* const kCleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
+
+// A campaign file in the scratch directory over the shipped approach-law scenario.
+std::string write_campaign(const std::string& name, const std::string& body) {
+  const fs::path p = scratch() / (name + ".toml");
+  std::ofstream(p) << "[campaign]\nbase = \"" << SETTLE_SOURCE_DIR << "/data/scenarios/approach_fig3.toml\"\n" << body;
+  return p.string();
+}
+
+Results run_all(const Spec& spec, const std::string& out, int threads, Shard shard = {}, std::size_t max = 0) {
+  Results r(spec);
+  RunOptions o;
+  o.threads = threads;
+  o.shard = shard;
+  o.max_samples = max;
+  run(spec, r, out, o);
+  return r;
+}
+
+}  // namespace
+
+TEST(Campaign, ClopperPearsonMatchesTabulatedBounds) {
+  double lo, hi, one;
+  // 0 of 10 at 95 %: [0, 1 - 0.025^(1/10)] two-sided, 1 - 0.05^(1/10) one-sided.
+  clopper_pearson(0, 10, 0.95, &lo, &hi, &one);
+  EXPECT_EQ(lo, 0.0);
+  EXPECT_NEAR(hi, 0.3085, 5e-5);
+  EXPECT_NEAR(one, 1 - std::pow(0.05, 0.1), 1e-9);
+  // 5 of 20 and 3 of 50 at 95 % (the exact interval's standard tables).
+  clopper_pearson(5, 20, 0.95, &lo, &hi, &one);
+  EXPECT_NEAR(lo, 0.0866, 5e-5);
+  EXPECT_NEAR(hi, 0.4910, 5e-5);
+  clopper_pearson(3, 50, 0.95, &lo, &hi, &one);
+  EXPECT_NEAR(lo, 0.0125, 5e-5);
+  EXPECT_NEAR(hi, 0.1655, 5e-5);
+  // 10 of 10 mirrors 0 of 10.
+  clopper_pearson(10, 10, 0.95, &lo, &hi, &one);
+  EXPECT_NEAR(lo, 1 - 0.3085, 5e-5);
+  EXPECT_EQ(hi, 1.0);
+  // Zero failures in 100: the rule of three's exact form, at 95 % and 99 %.
+  clopper_pearson(0, 100, 0.95, &lo, &hi, &one);
+  EXPECT_NEAR(one, 1 - std::pow(0.05, 0.01), 1e-9);
+  clopper_pearson(0, 100, 0.99, &lo, &hi, &one);
+  EXPECT_NEAR(one, 1 - std::pow(0.01, 0.01), 1e-9);
+}
+
+TEST(Campaign, SamplersHaveTheirDefiningProperties) {
+  // Latin hypercube: in every input, each of the n strata holds exactly one sample.
+  {
+    const Spec spec = load_spec(write_campaign("lhs", R"(
+[sampling]
+method = "latin_hypercube"
+samples = 50
+seed = 3
+[[input]]
+key = "approach.s0"
+low = 0.5
+high = 4.0
+[[input]]
+key = "approach.rho1"
+distribution = "log_uniform"
+low = 0.5
+high = 2.0
+)"));
+    const Design d(spec);
+    for (std::size_t j = 0; j < 2; ++j) {
+      std::set<long> strata;
+      for (std::size_t i = 0; i < 50; ++i) {
+        const double u = d.unit(i)[j];
+        ASSERT_GT(u, 0.0);
+        ASSERT_LT(u, 1.0);
+        strata.insert(static_cast<long>(std::floor(u * 50)));
+      }
+      EXPECT_EQ(strata.size(), 50u);
+    }
+    for (std::size_t i = 0; i < 50; ++i) {
+      const auto x = d.values(i);
+      EXPECT_GE(x[1], 0.5);
+      EXPECT_LE(x[1], 2.0);
+    }
+    // Deterministic in (seed, i): a second design gives the same points.
+    const Design again(spec);
+    for (std::size_t i = 0; i < 50; ++i) EXPECT_EQ(d.unit(i), again.unit(i));
+  }
+  // Sobol: sample i is point i of Boost's sequence, whichever sample is asked first.
+  {
+    const Spec spec = load_spec(write_campaign("sobol", R"(
+[sampling]
+method = "sobol"
+samples = 64
+[[input]]
+key = "approach.s0"
+low = 0.5
+high = 4.0
+[[input]]
+key = "approach.rho2"
+distribution = "truncated_normal"
+mean = 1.0
+sd = 0.5
+low = 0.2
+high = 1.5
+)"));
+    const Design d(spec);
+    boost::random::sobol seq(2);
+    for (std::size_t i = 0; i < 64; ++i) {
+      const double a = static_cast<double>(seq()) * 0x1p-64, b = static_cast<double>(seq()) * 0x1p-64;
+      const auto u = d.unit(i);
+      EXPECT_EQ(u[0], a) << i;
+      EXPECT_EQ(u[1], b) << i;
+      const auto x = d.values(i);
+      EXPECT_GE(x[1], 0.2);
+      EXPECT_LE(x[1], 1.5);
+    }
+    EXPECT_EQ(d.unit(0)[0], 0.5);  // Boost skips the leading zero point
+    EXPECT_NEAR(d.values(0)[0], 2.25, 1e-15);
+  }
+  // Grid: the product of the points, the ends included, the last input fastest.
+  {
+    const Spec spec = load_spec(write_campaign("grid", R"(
+[sampling]
+method = "grid"
+points = 3
+[[input]]
+key = "approach.s0"
+low = 1.0
+high = 3.0
+[[input]]
+key = "approach.rho1"
+low = 0.5
+high = 1.5
+points = 5
+)"));
+    ASSERT_EQ(spec.samples, 15u);
+    const Design d(spec);
+    EXPECT_EQ(d.values(0), (std::vector<double>{1.0, 0.5}));
+    EXPECT_EQ(d.values(4), (std::vector<double>{1.0, 1.5}));
+    EXPECT_EQ(d.values(5), (std::vector<double>{2.0, 0.5}));
+    EXPECT_EQ(d.values(14), (std::vector<double>{3.0, 1.5}));
+  }
+  // A normal input's quantile: the median at u = 1/2, mean + sd at Phi(1).
+  Input n;
+  n.distribution = Distribution::Normal;
+  n.mean = 2.0;
+  n.sd = 0.5;
+  EXPECT_NEAR(n.from_unit(0.5), 2.0, 1e-15);
+  EXPECT_NEAR(n.from_unit(0.8413447460685429), 2.5, 1e-12);
+}
+
+// Every sample's settling time of |s| into 1e-6 is the closed form of the CFFOP law from its
+// s(0) (to the output spacing of 1e-4 s), and the claim "reaches by 1.2 s" fails on exactly
+// the samples whose closed-form time exceeds 1.2 s.
+TEST(Campaign, ApproachReachingTimesAreTheClosedFormAndTheFailureSetIsExact) {
+  const Spec spec = load_spec(kApproach);
+  ASSERT_EQ(spec.claims.size(), 2u);
+  const Results r = run_all(spec, (scratch() / "approach.h5").string(), 2);
+  ASSERT_EQ(r.completed(), r.n);
+  std::size_t expected_failures = 0, near_edge = 0;
+  for (std::size_t i = 0; i < r.n; ++i) {
+    const data::Scenario sc = spec.scenario({r.x[i]});
+    const double T = models::law_travel_time(sc.approach, std::abs(sc.approach.s0), spec.s_band);
+    const double measured = r.measure[4][i];
+    EXPECT_GE(measured, T - 1e-9) << "sample " << i << " s0 " << r.x[i];
+    EXPECT_LE(measured, T + 1.0001e-4) << "sample " << i << " s0 " << r.x[i];
+    if (std::abs(T - 1.2) < 2e-4) ++near_edge;
+    if (T > 1.2) ++expected_failures;
+    EXPECT_DOUBLE_EQ(r.robustness[i * 2], 1.2 - measured);
+    EXPECT_EQ(r.robustness[i * 2 + 1], 1.0);
+  }
+  ASSERT_EQ(near_edge, 0u) << "a sample sits on the claim's edge: move the claim";
+  const auto stats = claim_stats(spec, r);
+  EXPECT_EQ(stats[0].failures, expected_failures);
+  EXPECT_GT(expected_failures, 10u);  // the box straddles the edge: the test can fail
+  EXPECT_LT(expected_failures, r.n - 10);
+  EXPECT_EQ(stats[1].failures, 0u);
+  // The file holds the same table and statistics.
+  const Loaded f = read_file((scratch() / "approach.h5").string());
+  EXPECT_EQ(f.state, "complete");
+  EXPECT_TRUE(f.results.same_table(r));
+}
+
+// An adaptive map of the approach law over (s(0), rho2), whose claim "reaches 1e-3 by 0.9 s"
+// has a closed-form boundary: every point run is classified as the closed form says, every
+// coarse cell the boundary crosses is refined down to the finest spacing along it, and the
+// cells away from it are not.
+TEST(Campaign, AdaptiveMapRefinesExactlyWhereTheClosedFormBoundaryRuns) {
+  const Spec spec = load_spec(write_campaign("map", R"(
+set = ["solver.output_rate=10000.0", "solver.rtol=1e-9", "solver.atol=1e-12"]
+[sampling]
+method = "adaptive_grid"
+points = 5
+levels = 2
+[measures]
+s_band = 1e-3
+[[input]]
+key = "approach.s0"
+low = 0.5
+high = 4.0
+[[input]]
+key = "approach.rho2"
+low = 0.5
+high = 2.0
+[[claim]]
+name = "reaches"
+kind = "settles_by"
+by = 0.9
+)"));
+  ASSERT_EQ(spec.lattice(), 17u);
+  const Results r = run_all(spec, (scratch() / "map.h5").string(), 2);
+  const Design d(spec);
+  auto exact_holds = [&](std::size_t i) {
+    const auto x = d.values(i);
+    const data::Scenario sc = spec.scenario(x);
+    return models::law_travel_time(sc.approach, std::abs(sc.approach.s0), spec.s_band) <= 0.9;
+  };
+  std::size_t run_points = 0;
+  for (std::size_t i = 0; i < r.n; ++i) {
+    if (!r.done[i]) continue;
+    ++run_points;
+    const double T = models::law_travel_time(spec.scenario(d.values(i)).approach, std::abs(d.values(i)[0]), spec.s_band);
+    if (std::abs(T - 0.9) > 2e-4) {
+      EXPECT_EQ(r.robustness[i] >= 0, exact_holds(i)) << "point " << i;
+    }
+  }
+  EXPECT_LT(run_points, r.n / 2);  // adaptive: far fewer than the 289 of the full lattice
+  // Every finest cell whose corners the closed form classifies differently was run at its
+  // corners (the boundary was followed down to the finest spacing).
+  const std::size_t m = 17;
+  std::size_t crossed = 0;
+  for (std::size_t ix = 0; ix + 1 < m; ++ix)
+    for (std::size_t iy = 0; iy + 1 < m; ++iy) {
+      const std::size_t c[4] = {ix * m + iy, (ix + 1) * m + iy, ix * m + iy + 1, (ix + 1) * m + iy + 1};
+      const bool k = exact_holds(c[0]);
+      if (exact_holds(c[1]) == k && exact_holds(c[2]) == k && exact_holds(c[3]) == k) continue;
+      ++crossed;
+      for (std::size_t p : c) EXPECT_TRUE(r.done[p]) << "cell (" << ix << ", " << iy << ") on the boundary, corner " << p;
+    }
+  EXPECT_GT(crossed, 5u);
+  EXPECT_EQ(read_file((scratch() / "map.h5").string()).state, "complete");
+}
+
+TEST(Campaign, TheTableIsTheSameOnAnyThreadsShardsAndAfterAResume) {
+  const std::string path = write_campaign("det", R"(
+[sampling]
+method = "monte_carlo"
+samples = 40
+seed = 11
+[measures]
+s_band = 1e-3
+[[input]]
+key = "approach.s0"
+distribution = "truncated_normal"
+mean = 2.0
+sd = 1.0
+low = 0.2
+high = 4.0
+[[input]]
+key = "approach.rho2"
+distribution = "log_uniform"
+low = 0.5
+high = 2.0
+[[claim]]
+kind = "settles_by"
+by = 1.0
+)");
+  const Spec spec = load_spec(path);
+  const Results one = run_all(spec, (scratch() / "t1.h5").string(), 1);
+  const Results two = run_all(spec, (scratch() / "t2.h5").string(), 2);
+  EXPECT_TRUE(one.same_table(two));
+  // Two shards, each on its own, merged.
+  run_all(spec, (scratch() / "s0.h5").string(), 1, {0, 2});
+  run_all(spec, (scratch() / "s1.h5").string(), 2, {1, 2});
+  const Results merged = merge(spec, {(scratch() / "s0.h5").string(), (scratch() / "s1.h5").string()});
+  EXPECT_TRUE(one.same_table(merged));
+  // A shard given twice, or a file of another campaign, is refused.
+  EXPECT_THROW(merge(spec, {(scratch() / "s0.h5").string(), (scratch() / "s0.h5").string()}), data::InputError);
+  const Spec other = load_spec(kApproach);
+  EXPECT_THROW(results_for(other, read_file((scratch() / "t1.h5").string()), "t1.h5"), data::InputError);
+  // 15 samples now, the rest after reading the file back.
+  const std::string part = (scratch() / "part.h5").string();
+  Results first = run_all(spec, part, 2, {}, 15);
+  EXPECT_EQ(first.completed(), 15u);
+  const Loaded f = read_file(part);
+  EXPECT_EQ(f.state, "partial");
+  Results resumed = results_for(spec, f, part);
+  RunOptions o;
+  o.threads = 2;
+  EXPECT_EQ(run(spec, resumed, part, o), "complete");
+  EXPECT_TRUE(one.same_table(resumed));
+  EXPECT_TRUE(one.same_table(read_file(part).results));
+}
+
+// SIGINT leaves a complete, resumable file; --resume continues it to the table of an
+// uninterrupted run.
+TEST(CampaignCli, InterruptedCampaignResumesToTheSameTable) {
+  const std::string path = write_campaign("sigint", R"(
+[sampling]
+method = "latin_hypercube"
+samples = 2000
+seed = 5
+[[input]]
+key = "approach.s0"
+low = 0.5
+high = 4.0
+[[claim]]
+kind = "error_after"
+after = 1.0
+max = 1e-3
+)");
+  const std::string full = (scratch() / "full.h5").string(), cut = (scratch() / "cut.h5").string();
+  const auto a = settle_test::sh(settle_test::bin() + " campaign " + path + " -o " + full + " -q");
+  ASSERT_EQ(a.code, 0) << a.text;
+  const int code = settle_test::run_interrupted({"campaign", path, "-o", cut, "-q", "--threads", "1"}, 1200);
+  const Spec spec = load_spec(path);
+  if (code == 130) {
+    const Loaded f = read_file(cut);
+    EXPECT_EQ(f.state, "interrupted");
+    EXPECT_LT(f.results.completed(), f.results.n);
+  } else {
+    ASSERT_EQ(code, 0) << "exit code of the interrupted run";  // finished before the signal
+  }
+  const auto b = settle_test::sh(settle_test::bin() + " campaign " + path + " -o " + cut + " -q --resume");
+  ASSERT_EQ(b.code, 0) << b.text;
+  EXPECT_TRUE(read_file(full).results.same_table(read_file(cut).results));
+  // Two shards from the command line, merged there.
+  const std::string s0 = (scratch() / "c0.h5").string(), s1 = (scratch() / "c1.h5").string(), m = (scratch() / "cm.h5").string();
+  for (const auto& [k, out] : {std::pair{"0/2", s0}, std::pair{"1/2", s1}}) {
+    const auto r = settle_test::sh(settle_test::bin() + " campaign " + path + " --shard " + k + " -o " + out + " -q");
+    ASSERT_EQ(r.code, 0) << r.text;
+  }
+  const auto mr = settle_test::sh(settle_test::bin() + " campaign " + path + " merge " + s0 + " " + s1 + " -o " + m);
+  ASSERT_EQ(mr.code, 0) << mr.text;
+  EXPECT_TRUE(read_file(full).results.same_table(read_file(m).results));
+  EXPECT_EQ(read_file(m).state, "complete");
+  // --resume refuses another campaign's file.
+  const auto c = settle_test::sh(settle_test::bin() + " campaign " + kApproach + " -o " + cut + " -q --resume");
+  EXPECT_EQ(c.code, 2) << c.text;
+  EXPECT_NE(c.text.find("written for another campaign"), std::string::npos) << c.text;
+}
+
+// Two MPI ranks (rank 0 coordinating and working, rank 1 working; samples handed out one at a
+// time) give the table of one thread. As root, mpirun needs --allow-run-as-root, and on 2 cores
+// --oversubscribe; Open MPI's own allocations are not the suite's leaks.
+TEST(CampaignCli, TwoMpiRanksGiveTheTableOfOneThread) {
+  const std::string path = write_campaign("mpi", R"(
+[sampling]
+method = "sobol"
+samples = 48
+[[input]]
+key = "approach.s0"
+low = 0.5
+high = 4.0
+[[input]]
+key = "approach.rho1"
+low = 0.5
+high = 1.5
+[[claim]]
+kind = "settles_by"
+signal = "s"
+by = 1.0
+)");
+  const std::string one = (scratch() / "one.h5").string(), ranks = (scratch() / "ranks.h5").string();
+  const auto a = settle_test::sh(settle_test::bin() + " campaign " + path + " -o " + one + " -q --threads 1");
+  ASSERT_EQ(a.code, 0) << a.text;
+  const auto b = settle_test::sh("ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -n 2 " + settle_test::bin() +
+                                 " campaign " + path + " -o " + ranks);
+  ASSERT_EQ(b.code, 0) << b.text;
+  EXPECT_NE(b.text.find("(2 ranks)"), std::string::npos) << b.text;
+  const Loaded r = read_file(ranks);
+  EXPECT_EQ(r.state, "complete");
+  EXPECT_TRUE(read_file(one).results.same_table(r.results));
+  // A bad file is refused on every rank, once, with exit 2 and no hang.
+  const auto c = settle_test::sh("ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -n 2 " + settle_test::bin() +
+                                 " campaign " + path + " --shard 3/2 -o " + (scratch() / "never.h5").string());
+  EXPECT_NE(c.code, 0) << c.text;
+  EXPECT_NE(c.text.find("--shard"), std::string::npos) << c.text;
+  EXPECT_FALSE(fs::exists(scratch() / "never.h5"));
+}
+
+TEST(CampaignCli, BadInputIsOneLineNamingTheKeyAndWritesNothing) {
+  struct Bad {
+    const char* body;
+    const char* key;
+  };
+  const Bad cases[] = {
+      {"[[input]]\nkey = \"approach.s9\"\nlow = 0\nhigh = 1\n", "input.key"},
+      {"[[input]]\nkey = \"approach.s0\"\nlow = 2\nhigh = 1\n", "input.high"},
+      {"[[input]]\nkey = \"approach.s0\"\ndistribution = \"normal\"\nmean = 1\nsd = 0\n", "input.sd"},
+      {"[[input]]\nkey = \"approach.s0\"\ndistribution = \"log_uniform\"\nlow = -1\nhigh = 1\n", "input.low"},
+      {"[[input]]\nkey = \"approach.s0\"\ndistribution = \"cauchy\"\n", "input.distribution"},
+      {"[sampling]\nsamples = 100000000\nmax_memory_mb = 1\n[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\n", "sampling.samples"},
+      {"[sampling]\nmethod = \"grid\"\n[[input]]\nkey = \"approach.s0\"\ndistribution = \"normal\"\nmean = 1\nsd = 1\n", "input.distribution"},
+      {"[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\n[[claim]]\nkind = \"check\"\nid = \"numerics.self_convergence\"\n", "claim.id"},
+      {"[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\n[[claim]]\nkind = \"error_after\"\nafter = 99\nmax = 1\n", "claim.after"},
+      {"[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\nspread = 3\n", "input.spread"},
+      {"[[input]]\nkey = \"approach.law\"\nlow = 1\nhigh = 2\n", "input.key"},
+  };
+  int k = 0;
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.body);
+    const std::string path = write_campaign("bad" + std::to_string(k++), c.body);
+    const std::string out = (scratch() / "bad.h5").string();
+    const auto r = settle_test::sh(settle_test::bin() + " campaign " + path + " -o " + out + " -q");
+    EXPECT_EQ(r.code, 2) << r.text;
+    EXPECT_EQ(std::count(r.text.begin(), r.text.end(), '\n'), 1) << r.text;
+    EXPECT_NE(r.text.find(path), std::string::npos) << r.text;
+    EXPECT_NE(r.text.find(c.key), std::string::npos) << r.text;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  const auto s = settle_test::sh(settle_test::bin() + " campaign " + kApproach + " --shard 2/2 -o " + (scratch() / "x.h5").string());
+  EXPECT_EQ(s.code, 2) << s.text;
+  EXPECT_NE(s.text.find("--shard"), std::string::npos) << s.text;
+}

@@ -1,0 +1,178 @@
+#!/usr/bin/python3
+"""Figures of one settle campaign (campaign.h5 written by `settle campaign`).
+
+    tools/plot_campaign.py CAMPAIGN.h5 STEM
+
+Writes, each as PNG and SVG:
+  STEM.map      two-input grids and adaptive grids: the peak |e1| after measures.peak_after
+                (log scale) over the two inputs, each grid point painted over the square its
+                lattice level gives it, with the boundary where the map's claim flips; failed
+                runs hatched
+  STEM.ecdf     the empirical CDF of the located settling times of |e1| and |s| (runs that
+                never settle at the right edge), with each settles_by claim's time drawn in
+  STEM.hist     a histogram of the robustness of every claim, the failure side shaded
+Prints one line per file written; errors are one line on stderr and exit 1.
+"""
+import sys
+
+import numpy as np
+
+from atomic_files import save_figure
+
+
+def die(msg):
+    print(f"plot_campaign.py: {msg}", file=sys.stderr)
+    sys.exit(1)
+
+
+def text(v):
+    return v.decode() if isinstance(v, bytes) else str(v)
+
+
+def main():
+    if len(sys.argv) != 3:
+        die("usage: plot_campaign.py CAMPAIGN.h5 STEM")
+    path, stem = sys.argv[1], sys.argv[2]
+    try:
+        import h5py
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as e:
+        die(f"needs h5py and matplotlib ({e})")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        die(f"{path}: cannot open ({e})")
+    with f:
+        if text(f.attrs.get("format", "")) != "settle-campaign":
+            die(f"{path}: not a settle campaign file")
+        done = f["samples/done"][:] == 1
+        if not done.any():
+            die(f"{path}: no sample recorded yet")
+        names = [text(n) for n in f["inputs/name"][:]]
+        x = f["inputs/x"][:]
+        status = f["samples/status"][:]
+        peak = f["measures/peak_e1"][:]
+        settle_e1 = f["measures/settle_e1"][:]
+        settle_s = f["measures/settle_s"][:]
+        rob = f["claims/robustness"][:]
+        cnames = [text(n) for n in f["claims/name"][:]]
+        ckinds = [text(n) for n in f["claims/kind"][:]]
+        sampler = text(f.attrs["sampler"])
+        toml_text = text(f.attrs["campaign_toml"])
+        title = text(f.attrs["campaign_name"])
+
+    # --- the map ------------------------------------------------------------------------------
+    if sampler in ("grid", "adaptive_grid") and len(names) == 2:
+        import tomllib
+        spec = tomllib.loads(toml_text)
+        sampling = spec.get("sampling", {})
+        claim = sampling.get("claim", cnames[0])
+        k = cnames.index(claim) if claim in cnames else 0
+        xs, ys = np.unique(x[done, 0]), np.unique(x[done, 1])
+        # The finest lattice the points lie on, and each point's spacing (its level).
+        lo, hi = x[done].min(axis=0), x[done].max(axis=0)
+        n = np.sqrt(len(done)).round().astype(int) if sampler == "adaptive_grid" else None
+        fig, ax = plt.subplots(figsize=(7.2, 5.6))
+        vals = np.where(np.isfinite(peak) & (peak > 0), peak, np.nan)
+        vmin = np.nanmin(vals[done]) if np.isfinite(vals[done]).any() else 1e-6
+        vmax = np.nanmax(vals[done]) if np.isfinite(vals[done]).any() else 1.0
+        norm = matplotlib.colors.LogNorm(vmin=max(vmin, 1e-12), vmax=max(vmax, vmin * 10))
+        cmap = plt.get_cmap("viridis")
+        if sampler == "adaptive_grid":
+            m = int(n)
+            dx, dy = (hi - lo) / (m - 1)
+            idx = np.flatnonzero(done)
+            ix, iy = idx // m, idx % m
+            # the level of a point: the largest power of two dividing both lattice indices
+            def spacing(a, b):
+                s = 1
+                while s < m and a % (2 * s) == 0 and b % (2 * s) == 0:
+                    s *= 2
+                return min(s, m - 1)
+            order = sorted(range(len(idx)), key=lambda j: -spacing(ix[j], iy[j]))
+            for j in order:
+                s = spacing(ix[j], iy[j])
+                i = idx[j]
+                c = "lightgrey" if not np.isfinite(vals[i]) else cmap(norm(vals[i]))
+                ax.add_patch(matplotlib.patches.Rectangle((x[i, 0] - s * dx / 2, x[i, 1] - s * dy / 2), s * dx, s * dy,
+                                                          facecolor=c, edgecolor="none",
+                                                          hatch="xx" if status[i] != 0 else None))
+            ax.scatter(x[done, 0], x[done, 1], s=2, c="k", alpha=0.3, label=f"{done.sum()} runs")
+        else:
+            grid = np.full((len(xs), len(ys)), np.nan)
+            for i in np.flatnonzero(done):
+                grid[np.searchsorted(xs, x[i, 0]), np.searchsorted(ys, x[i, 1])] = vals[i]
+            ax.pcolormesh(xs, ys, grid.T, norm=norm, cmap=cmap, shading="nearest")
+        # The boundary: where the claim's robustness changes sign between neighbouring points.
+        holds = rob[:, k] >= 0
+        xi, yi = x[done, 0], x[done, 1]
+        try:
+            ax.tricontour(xi, yi, holds[done].astype(float), levels=[0.5], colors="r", linewidths=1.5)
+        except Exception:  # a claim that holds (or fails) everywhere has no boundary
+            pass
+        ax.plot([], [], "r-", label=f"boundary of {cnames[k]}")
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_xlabel(names[0])
+        ax.set_ylabel(names[1])
+        fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="peak |e1| after measures.peak_after [rad]")
+        ax.set_title(f"{title}: {cnames[k]} holds on {int(holds[done].sum())} of {int(done.sum())} points")
+        ax.legend(loc="upper right", fontsize=8)
+        fig.tight_layout()
+        save_figure(fig, f"{stem}.map", die)
+        plt.close(fig)
+
+    # --- the ECDF of the settling times ------------------------------------------------------
+    fig, ax = plt.subplots(figsize=(7.2, 4.2))
+    drew = False
+    for name, v in (("|e1|", settle_e1[done]), ("|s|", settle_s[done])):
+        if np.isnan(v).all():
+            continue
+        v = v[~np.isnan(v)]
+        finite = np.sort(v[np.isfinite(v)])
+        y = np.arange(1, len(finite) + 1) / len(v)
+        ax.step(finite, y, where="post", label=f"{name}: {len(finite)} of {len(v)} settle")
+        drew = True
+    spec_claims = []
+    try:
+        import tomllib
+        spec_claims = tomllib.loads(toml_text).get("claim", [])
+    except Exception:
+        pass
+    for c in spec_claims:
+        if c.get("kind") == "settles_by":
+            ax.axvline(c["by"], color="r", ls="--", lw=1)
+            ax.text(c["by"], 0.02, f" {c.get('name', 'settles_by')}", color="r", fontsize=8, rotation=90, va="bottom")
+    if drew:
+        ax.set_xlabel("located settling time [s]")
+        ax.set_ylabel("fraction of the samples")
+        ax.set_ylim(0, 1.02)
+        ax.set_title(f"{title}: settling times (ECDF)")
+        ax.legend(loc="lower right", fontsize=8)
+        fig.tight_layout()
+        save_figure(fig, f"{stem}.ecdf", die)
+    plt.close(fig)
+
+    # --- the robustness of each claim ---------------------------------------------------------
+    fig, axes = plt.subplots(1, len(cnames), figsize=(3.2 * len(cnames) + 0.8, 3.4), squeeze=False)
+    for k, ax in enumerate(axes[0]):
+        r = rob[done, k]
+        r = r[~np.isnan(r)]
+        fails = int((r < 0).sum())
+        finite = r[np.isfinite(r)]
+        if len(finite):
+            ax.hist(finite, bins=30, color="tab:blue")
+        ax.axvspan(min(finite.min() if len(finite) else -1, 0), 0, color="r", alpha=0.1)
+        ax.axvline(0, color="r", lw=1)
+        ax.set_title(f"{cnames[k]} ({ckinds[k]})\n{fails} of {len(r)} fail" + (f", {len(r) - len(finite)} at -inf" if len(r) > len(finite) else ""),
+                     fontsize=8)
+        ax.set_xlabel("robustness")
+    fig.tight_layout()
+    save_figure(fig, f"{stem}.hist", die)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
