@@ -137,9 +137,10 @@ add_library(settle_campaign STATIC
   campaign/sampling.cpp
   campaign/run.cpp
   campaign/file.cpp
+  campaign/falsify.cpp
   campaign/mpi.cpp)
 target_include_directories(settle_campaign PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<INSTALL_INTERFACE:${SETTLE_INCLUDE_INSTALL}/settle>)
-target_link_libraries(settle_campaign PUBLIC settle_verify Boost::headers Threads::Threads PRIVATE MPI::MPI_C)
+target_link_libraries(settle_campaign PUBLIC settle_tuning settle_verify Boost::headers Threads::Threads PRIVATE MPI::MPI_C NLopt::nlopt)
 
 if(SETTLE_FUZZ)
   add_subdirectory(fuzz)

@@ -9,7 +9,10 @@
 #include <filesystem>
 #include <optional>
 
+#include "campaign/falsify.hpp"
 #include "campaign/mpi.hpp"
+#include "data/run.hpp"
+#include "verify/verify.hpp"
 #include "campaign/run.hpp"
 #include "data/scenario.hpp"
 #include "solver/hybrid.hpp"
@@ -42,6 +45,13 @@ struct Prepared {
 
 Prepared prepare(const CampaignArgs& a, const std::string& out, bool coordinator) {
   Prepared p{campaign::load_spec(a.campaign), parse_shard(a.shard), std::nullopt};
+  if (a.falsify) {
+    if (!p.spec.falsify.present)
+      throw data::InputError(fmt::format("{}: falsify: missing (--falsify needs a [falsify] table naming the claim)", a.campaign));
+    if (a.resume || p.shard.of > 1 || a.max_samples > 0)
+      throw data::InputError("--falsify: a search is one sequential run (no --resume, --shard or --max-samples)");
+    return p;
+  }
   if (p.spec.sampler == campaign::Sampler::AdaptiveGrid && (p.shard.of > 1 || campaign::mpi_launched()))
     throw data::InputError(fmt::format("{}: sampling.method: an adaptive grid refines from its earlier levels; run it in one process "
                                        "(threads), without --shard or mpirun", a.campaign));
@@ -57,6 +67,41 @@ Prepared prepare(const CampaignArgs& a, const std::string& out, bool coordinator
     (void)campaign::read_file(out);  // an old campaign file is replaced; another kind of file is not
   }
   return p;
+}
+
+// --falsify: the search and Monte Carlo on the same budget, falsify.h5, the worst case as a
+// scenario and its verify report.
+int run_falsify(const CampaignArgs& a, const campaign::Spec& spec) {
+  const std::string out = a.out.empty() ? "falsify.h5" : a.out;
+  const std::filesystem::path o(out);
+  const std::string stem = (o.parent_path() / o.stem()).string();
+  auto say = [&](const std::string& s) {
+    if (!a.quiet) fmt::print(stderr, "{}\n", s);
+  };
+  const campaign::Falsification f = campaign::falsify(spec, a.threads, say);
+  campaign::write_falsification(out, spec, f);
+  fmt::print("{}", campaign::falsification_table(spec, f));
+  fmt::print("\nwrote {}\n", out);
+  if (f.interrupted) {
+    const int sig = solver::stop_requested();
+    fmt::print(stderr, "settle: interrupted by signal {}; {} holds the simulations so far\n", sig, out);
+    return 128 + (sig > 0 ? sig : 2);
+  }
+  const std::string toml = stem + ".counterexample.toml";
+  data::write_file_atomic(toml, campaign::counterexample_toml(spec, f));
+  fmt::print("wrote {} (the worst case, a runnable scenario)\n", toml);
+  if (!a.verify_counterexample) return 0;
+  const verify::Input input = verify::load_input(toml, {});
+  const verify::Report rep = verify::verify(input, verify::Tolerances{}, say);
+  if (rep.interrupted) return 128 + std::max(2, solver::stop_requested());
+  const std::string dir = stem + ".counterexample";
+  if (const std::string why = verify::prepare_report_dir(dir); !why.empty()) throw std::runtime_error(why);
+  const std::string run_file = verify::write_run(input, rep, dir);
+  const verify::Outputs w = verify::write_outputs(rep, dir, run_file, a.figures);
+  fmt::print("verified   {}/report.html: {} pass, {} fail, {} warn, {} n/a{}\n", dir, rep.count(verify::Status::Pass),
+             rep.count(verify::Status::Fail), rep.count(verify::Status::Warn), rep.count(verify::Status::NA),
+             w.figures_failed ? " (the figures failed)" : "");
+  return 0;
 }
 
 int run_campaign(const CampaignArgs& a) {
@@ -93,6 +138,10 @@ int run_campaign(const CampaignArgs& a) {
       fmt::print("{}", campaign::summary_table(spec, r));
       fmt::print("\nwrote {} ({} of {} samples{})\n", out, have, r.n, have == r.n ? "" : "; run the missing shards, then merge again");
       return 0;
+    }
+    if (a.falsify) {
+      if (mpi) throw data::InputError("--falsify: the search is sequential; run it without mpirun (--threads sets the Monte Carlo's)");
+      return run_falsify(a, spec);
     }
     campaign::RunOptions opt;
     // Under MPI each rank is one process on one core unless told otherwise.

@@ -15,6 +15,8 @@ struct CampaignArgs {
   std::string shard;         // "k/N" (0 <= k < N): only the samples i with i % N == k
   bool quiet = false;
   bool figures = true;       // STEM.map / .ecdf / .hist beside the file
+  bool falsify = false;      // the [falsify] search against Monte Carlo on the same budget
+  bool verify_counterexample = true;  // --falsify: verify the worst case found
   // `settle campaign merge -o OUT CAMPAIGN SHARD.h5...`
   bool merge = false;
   std::vector<std::string> inputs;

@@ -187,6 +187,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1L, 100000000L));
   cam->add_flag("--resume", ca.resume, "continue the campaign file given by -o: run only the samples it does not hold");
   cam->add_flag("-q,--quiet", ca.quiet, "no progress lines");
+  cam->add_flag("--falsify", ca.falsify, "search the inputs' box for the worst case of the [falsify] claim (NLopt), against Monte Carlo "
+                                         "on the same budget; write falsify.h5 (-o), STEM.counterexample.toml and its verify report");
+  cam->add_flag("!--no-verify", ca.verify_counterexample, "--falsify: do not verify the counterexample");
   cam->add_flag("!--no-figures", ca.figures, "do not render STEM.map / .ecdf / .hist (PNG and SVG) beside the file");
   cam->add_option("--plugin", plugins, plugin_help)->check(CLI::ExistingFile)->allow_extra_args(false);
   auto* mer = cam->add_subcommand("merge", "merge the shard files of one campaign into one (-o)");

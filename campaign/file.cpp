@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "campaign/internal.hpp"
 #include "campaign/run.hpp"
 #include "data/h5base.hpp"
 #include "data/process.hpp"
@@ -18,29 +19,20 @@ using namespace data::h5;
 constexpr const char* kFormat = "settle-campaign";
 constexpr const char* kFormatVersion = "1";
 
-class Writer : public WriterBase {
+class Writer : public CampaignWriter {
  public:
-  explicit Writer(const std::string& path) : WriterBase(path, "campaign: ") {}
+  explicit Writer(const std::string& path) : CampaignWriter(path, "campaign: ") {}
 
   void write(const std::string& tmp, const Spec& spec, const Results& r, const Shard& shard, const std::string& state) {
     Handle file = create_file(tmp);
     const hid_t f = file.get();
+    provenance(f, spec, kFormat, kFormatVersion);
     const std::pair<const char*, std::string> strings[] = {
-        {"format", kFormat},
-        {"format_version", kFormatVersion},
-        {"settle_version", data::kVersion},
-        {"git_revision", data::kGitRevision},
-        {"campaign_name", spec.name},
-        {"campaign_path", spec.path},
-        {"campaign_toml", spec.text},
-        {"base_scenario_path", spec.base_path},
-        {"base_scenario_toml", spec.base.resolved_toml},
         {"sampler", to_string(spec.sampler)},
         // "running" (a checkpoint, or a process that was killed), "complete", "partial"
         // (--max-samples), "interrupted"; every state but "complete" is resumable.
         {"state", state},
         {"shard", shard.text()},
-        {"created_utc", iso8601_utc_now()},
     };
     for (const auto& [name, value] : strings) attr_string(f, name, value, "/");
     attr_scalar<std::int64_t>(f, "seed", static_cast<std::int64_t>(spec.seed), "/");

@@ -11,6 +11,8 @@
 
 #include "campaign/run.hpp"
 #include "campaign/sampling.hpp"
+#include "data/h5base.hpp"
+#include "data/run.hpp"
 
 namespace settle::campaign {
 
@@ -27,6 +29,8 @@ struct Row {
 
 // Sample i of the campaign: its simulation, measures and claims. A function of (spec, i) alone.
 Row evaluate(const Spec& spec, const Design& design, std::size_t i);
+// The same at any point u of the unit cube (the falsification's search).
+Row evaluate_at(const Spec& spec, const std::vector<double>& u);
 
 // A row as bytes for another process, and back (the sample index travels with it).
 std::vector<char> pack(std::size_t i, const Row& row);
@@ -45,5 +49,29 @@ class Remote {
 // run() with `remote` processes working beside this one's threads (null: none).
 std::string coordinate(const Spec& spec, Results& results, const std::string& out, const RunOptions& opt,
                        Remote* remote);
+
+// The writers of campaign.h5 and falsify.h5: the root attributes they share (the format, the
+// versions, the campaign and its base scenario as text, the time written).
+class CampaignWriter : public data::h5::WriterBase {
+ public:
+  using WriterBase::WriterBase;
+
+ protected:
+  void provenance(hid_t f, const Spec& spec, const char* format, const char* version) {
+    const std::pair<const char*, std::string> strings[] = {
+        {"format", format},
+        {"format_version", version},
+        {"settle_version", data::kVersion},
+        {"git_revision", data::kGitRevision},
+        {"campaign_name", spec.name},
+        {"campaign_path", spec.path},
+        {"campaign_toml", spec.text},
+        {"base_scenario_path", spec.base_path},
+        {"base_scenario_toml", spec.base.resolved_toml},
+        {"created_utc", data::h5::iso8601_utc_now()},
+    };
+    for (const auto& [name, value] : strings) attr_string(f, name, value, "/");
+  }
+};
 
 }  // namespace settle::campaign

@@ -104,10 +104,12 @@ double robustness_of_check(const verify::CheckResult& c) {
 
 }  // namespace
 
-Row evaluate(const Spec& spec, const Design& design, std::size_t i) {
+Row evaluate(const Spec& spec, const Design& design, std::size_t i) { return evaluate_at(spec, design.unit(i)); }
+
+Row evaluate_at(const Spec& spec, const std::vector<double>& u) {
   const auto wall0 = std::chrono::steady_clock::now();
   Row row;
-  row.u = design.unit(i);
+  row.u = u;
   row.x.resize(row.u.size());
   for (std::size_t j = 0; j < row.u.size(); ++j) row.x[j] = spec.inputs[j].from_unit(row.u[j]);
   const std::size_t J = static_cast<std::size_t>(spec.joints());

@@ -248,7 +248,7 @@ Spec load_spec(const std::string& path) {
   s.path = path;
   const toml::table root = data::read_toml_file(path, "campaign", &s.text);
   const Reader r(path);
-  r.only(root, "", {"campaign", "sampling", "measures", "input", "claim", "statistics"});
+  r.only(root, "", {"campaign", "sampling", "measures", "input", "claim", "statistics", "falsify"});
 
   const toml::table* ca = r.table(root, "campaign", "campaign");
   if (!ca) r.fail(&root, "campaign", "missing (required: the [campaign] table with base = \"SCENARIO.toml\")");
@@ -373,6 +373,39 @@ Spec load_spec(const std::string& path) {
              fmt::format("\"{}\" is not a claim of this campaign{}", want, hint.empty() ? "" : " (" + hint + ")"));
     }
     s.map_claim = k;
+  }
+
+  if (const toml::table* fa = r.table(root, "falsify", "falsify")) {
+    r.only(*fa, "falsify.", {"claim", "algorithm", "budget", "polish", "polish_share", "stop_at_violation"});
+    Falsify& F = s.falsify;
+    F.present = true;
+    const std::string want = r.str(*fa, "claim", "falsify.claim", s.claims.front().name);
+    while (F.claim < s.claims.size() && s.claims[F.claim].name != want) ++F.claim;
+    if (F.claim == s.claims.size()) {
+      std::vector<std::string> names;
+      for (const auto& c : s.claims) names.push_back(c.name);
+      const std::string hint = data::suggest_key(want, names);
+      r.fail(fa->get("claim"), "falsify.claim", fmt::format("\"{}\" is not a claim of this campaign{}", want, hint.empty() ? "" : " (" + hint + ")"));
+    }
+    auto algorithm = [&](const char* key, const std::string& def, bool global) {
+      const std::string name = r.str(*fa, key, std::string("falsify.") + key, def);
+      using tuning::Algorithm;
+      const std::vector<Algorithm> ok = global ? std::vector<Algorithm>{Algorithm::GnIsres, Algorithm::GnDirectL, Algorithm::GnCrs2Lm}
+                                               : std::vector<Algorithm>{Algorithm::LnBobyqa, Algorithm::LnSbplx, Algorithm::LnCobyla};
+      std::string list;
+      for (Algorithm a : ok) {
+        if (name == tuning::to_string(a)) return a;
+        list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", tuning::to_string(a));
+      }
+      r.fail(fa->get(key), std::string("falsify.") + key,
+             fmt::format("expected one of {}{} (got \"{}\")", list, global ? "" : ", or \"none\"", name));
+    };
+    F.algorithm = algorithm("algorithm", "GN_ISRES", true);
+    F.polish = r.str(*fa, "polish", "falsify.polish", "LN_BOBYQA") != "none";
+    if (F.polish) F.polish_algorithm = algorithm("polish", "LN_BOBYQA", false);
+    F.budget = static_cast<std::size_t>(r.integer(*fa, "budget", "falsify.budget", 200, 4, 1000000));
+    F.polish_share = r.num(*fa, "polish_share", "falsify.polish_share", 0.25, false, 0, false, 0.9, "in [0, 0.9]");
+    F.stop_at_violation = r.boolean(*fa, "stop_at_violation", "falsify.stop_at_violation", false);
   }
 
   const toml::table* st = r.table(root, "statistics", "statistics");

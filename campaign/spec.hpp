@@ -16,6 +16,7 @@
 
 #include "data/scenario.hpp"
 #include "data/toml_file.hpp"
+#include "tuning/spec.hpp"
 
 namespace settle::campaign {
 
@@ -56,6 +57,20 @@ struct Claim {
   std::string kind_name() const;
 };
 
+// Falsification ([falsify]): NLopt's global search over the inputs' box for the input that
+// minimises a claim's robustness, then a local polish from the worst point, under one budget of
+// simulations; set against Monte Carlo on the same budget.
+struct Falsify {
+  bool present = false;
+  std::size_t claim = 0;                                   // the claim whose robustness is minimised
+  tuning::Algorithm algorithm = tuning::Algorithm::GnIsres;  // GN_ISRES, GN_DIRECT_L or GN_CRS2_LM
+  bool polish = true;
+  tuning::Algorithm polish_algorithm = tuning::Algorithm::LnBobyqa;
+  std::size_t budget = 200;   // simulations in all
+  double polish_share = 0.25; // of the budget, for the polish
+  bool stop_at_violation = false;
+};
+
 struct Spec {
   std::string path, text;  // the campaign file and its text
   std::string name, description;
@@ -79,6 +94,7 @@ struct Spec {
   double e1_band = 0.01, s_band = 0.01, peak_after = 0;
   std::vector<Claim> claims;
   double confidence = 0.95;
+  Falsify falsify;
 
   bool approach() const { return base.model == data::Model::ApproachLaw; }
   int joints() const { return approach() ? 1 : base.plant.joints; }

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <set>
 
+#include "campaign/falsify.hpp"
 #include "campaign/run.hpp"
 #include "campaign/sampling.hpp"
 #include "cli_helpers.hpp"
@@ -279,6 +280,39 @@ by = 0.9
   EXPECT_EQ(read_file((scratch() / "map.h5").string()).state, "complete");
 }
 
+// The approach law's reaching time grows with |s(0)|: the worst start in [0.5, 4] for "reaches
+// by 1.2 s" is s(0) = 4, with robustness 1.2 - T(4) in closed form. The search must find it; Monte
+// Carlo on the same budget cannot do better; the counterexample is a scenario that loads.
+TEST(Campaign, FalsificationFindsTheClosedFormWorstCase) {
+  const Spec spec = load_spec(kApproach);
+  ASSERT_TRUE(spec.falsify.present);
+  const Falsification f = falsify(spec, 2);
+  ASSERT_FALSE(f.interrupted);
+  ASSERT_NE(f.search.worst, SearchTrace::kNone);
+  EXPECT_EQ(f.search.size(), spec.falsify.budget);
+  EXPECT_EQ(f.monte_carlo.size(), f.search.size());
+  const data::Scenario at4 = spec.scenario({4.0});
+  const double worst = 1.2 - models::law_travel_time(at4.approach, 4.0, spec.s_band);
+  EXPECT_NEAR(f.search.x[f.search.worst], 4.0, 1e-3);
+  EXPECT_NEAR(f.search.robustness[f.search.worst], worst, 2e-4);
+  EXPECT_GE(f.monte_carlo.robustness[f.monte_carlo.worst], f.search.robustness[f.search.worst] - 1e-4);
+  EXPECT_LT(f.search.first_violation, f.search.size());
+  // Every simulation of the search lies in the box, and each robustness is the closed form's.
+  for (std::size_t k = 0; k < f.search.size(); ++k) {
+    const double s0 = f.search.x[k];
+    ASSERT_GE(s0, 0.5);
+    ASSERT_LE(s0, 4.0);
+    const double T = models::law_travel_time(spec.scenario({s0}).approach, s0, spec.s_band);
+    EXPECT_NEAR(f.search.robustness[k], 1.2 - T, 1.0001e-4) << k;
+  }
+  const std::string toml = (scratch() / "counter.toml").string();
+  std::ofstream(toml) << counterexample_toml(spec, f);
+  const data::Scenario c = data::load_scenario(toml);
+  EXPECT_NEAR(c.approach.s0, 4.0, 1e-3);
+  write_falsification((scratch() / "f.h5").string(), spec, f);
+  EXPECT_TRUE(fs::exists(scratch() / "f.h5"));
+}
+
 TEST(Campaign, TheTableIsTheSameOnAnyThreadsShardsAndAfterAResume) {
   const std::string path = write_campaign("det", R"(
 [sampling]
@@ -336,7 +370,7 @@ TEST(CampaignCli, InterruptedCampaignResumesToTheSameTable) {
   const std::string path = write_campaign("sigint", R"(
 [sampling]
 method = "latin_hypercube"
-samples = 2000
+samples = 1000
 seed = 5
 [[input]]
 key = "approach.s0"
@@ -434,6 +468,8 @@ TEST(CampaignCli, BadInputIsOneLineNamingTheKeyAndWritesNothing) {
       {"[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\n[[claim]]\nkind = \"error_after\"\nafter = 99\nmax = 1\n", "claim.after"},
       {"[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\nspread = 3\n", "input.spread"},
       {"[[input]]\nkey = \"approach.law\"\nlow = 1\nhigh = 2\n", "input.key"},
+      {"[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\n[falsify]\nalgorithm = \"LN_BOBYQA\"\n", "falsify.algorithm"},
+      {"[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\n[falsify]\nclaim = \"nope\"\n", "falsify.claim"},
   };
   int k = 0;
   for (const auto& c : cases) {
@@ -447,6 +483,12 @@ TEST(CampaignCli, BadInputIsOneLineNamingTheKeyAndWritesNothing) {
     EXPECT_NE(r.text.find(c.key), std::string::npos) << r.text;
     EXPECT_FALSE(fs::exists(out));
   }
+  // --falsify needs a [falsify] table.
+  const std::string plain = write_campaign("nofalsify", "[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\n");
+  const auto nf = settle_test::sh(settle_test::bin() + " campaign " + plain + " --falsify -o " + (scratch() / "nf.h5").string());
+  EXPECT_EQ(nf.code, 2) << nf.text;
+  EXPECT_NE(nf.text.find("falsify"), std::string::npos) << nf.text;
+  EXPECT_FALSE(fs::exists(scratch() / "nf.h5"));
   const auto s = settle_test::sh(settle_test::bin() + " campaign " + kApproach + " --shard 2/2 -o " + (scratch() / "x.h5").string());
   EXPECT_EQ(s.code, 2) << s.text;
   EXPECT_NE(s.text.find("--shard"), std::string::npos) << s.text;

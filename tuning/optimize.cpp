@@ -47,6 +47,13 @@ std::string nlopt_reason(nlopt::result r) {
   }
 }
 
+}  // namespace
+
+int nlopt_algorithm(Algorithm a) { return static_cast<int>(nlopt_of(a)); }
+std::string nlopt_result_text(int result) { return nlopt_reason(static_cast<nlopt::result>(result)); }
+
+namespace {
+
 // One point, evaluated once: NLopt calls the objective and then each constraint at the same
 // point, and the constraints reuse the objective's evaluation.
 // It also holds the phase to its budget: some algorithms (GN_CRS2_LM) overrun maxeval.

@@ -37,6 +37,11 @@ struct RunOutcome {
 // resume that does not match its record.
 RunOutcome run_tuning(const Spec& spec, Evaluator& ev, int pareto_points = 0);
 
+// NLopt's own value (nlopt::algorithm) for an NLopt Algorithm, and the text of an NLopt result
+// code (nlopt::result), for other drivers of NLopt (the campaign's falsification).
+int nlopt_algorithm(Algorithm a);
+std::string nlopt_result_text(int result);
+
 // One candidate verified against the tuning file's gates (kind = "verify" constraints).
 struct GateTrial {
   std::size_t index = 0;                  // into the history
