@@ -25,6 +25,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "campaign/run.hpp"
 #include "data/process.hpp"
 #include "app/verify_cmd.hpp"
 #include "models/approach_law.hpp"
@@ -44,6 +45,56 @@ using reproduce::Table;
 std::string scenario_path(const std::string& file) { return data::shipped_dir() + "/data/scenarios/" + file; }
 
 }  // namespace
+
+// "Where the paper's claims hold": the shipped start maps of Case 1 and Case 2, drawn coarse
+// (5 x 5 starts, one halving near the boundary) into dir/maps, with what each found.
+std::vector<reproduce::MapSection> draw_maps(const fs::path& dir, bool figures, bool quiet) {
+  std::vector<reproduce::MapSection> out;
+  for (const char* name : {"case1_starts_map", "case2_starts_map"}) {
+    reproduce::MapSection m;
+    const std::string file = data::shipped_dir() + "/data/campaigns/" + name + ".toml";
+    m.command = fmt::format("settle campaign data/campaigns/{}.toml -o {}.h5", name, name);
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      campaign::Spec spec = campaign::load_spec(file);
+      spec.coarsen(5, 1);
+      m.title = spec.description;
+      campaign::Results r(spec);
+      fs::create_directories(dir / "maps");
+      const std::string h5 = (dir / "maps" / (std::string(name) + ".h5")).string();
+      if (campaign::run(spec, r, h5, {}) != "complete") return out;  // a signal: the caller abandons
+      // The points where the map's claim holds, and the box around them.
+      const std::size_t k = spec.map_claim;
+      std::size_t holds = 0, runs = 0;
+      double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+      for (std::size_t i = 0; i < r.n; ++i) {
+        if (!r.done[i]) continue;
+        ++runs;
+        if (!(r.robustness[i * r.claims + k] >= 0)) continue;
+        ++holds;
+        for (int j = 0; j < 2; ++j) lo[j] = std::min(lo[j], r.x[i * 2 + j]), hi[j] = std::max(hi[j], r.x[i * 2 + j]);
+      }
+      m.summary = holds == 0 ? fmt::format("{} holds on none of the {} starts run.", spec.claims[k].name, runs)
+                             : fmt::format("{} ({}) holds on {} of the {} starts run, all within {} in [{:.3g}, {:.3g}] and {} in "
+                                           "[{:.3g}, {:.3g}] (coarse: the fine map resolves the edge).",
+                                           spec.claims[k].name, spec.claims[k].describe(), holds, runs, spec.inputs[0].name(), lo[0], hi[0],
+                                           spec.inputs[1].name(), lo[1], hi[1]);
+      if (figures) {
+        std::string why;
+        const auto figs = campaign::plot_file(h5, (dir / "maps" / name).string(), &why);
+        for (const auto& f : figs)
+          if (f.find(".map.png") != std::string::npos) m.figure = fs::relative(f, dir).string();
+        if (!why.empty()) m.note = "figure failed: " + why;
+      }
+    } catch (const std::exception& e) {
+      m.note = std::string("not drawn: ") + e.what();
+    }
+    if (!quiet)
+      fmt::print(stderr, "map {}: {:.1f} s\n", name, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    out.push_back(std::move(m));
+  }
+  return out;
+}
 
 int run_reproduce(const ReproduceArgs& a) {
   const auto wall0 = std::chrono::steady_clock::now();
@@ -134,6 +185,16 @@ int run_reproduce(const ReproduceArgs& a) {
   }
   while (!pending.empty()) join_oldest();
 
+  // Where the claims hold (not with --quick: CI's short run).
+  std::vector<reproduce::MapSection> maps;
+  if (!a.quick) {
+    maps = draw_maps(tmp, a.figures, a.quiet);
+    if (solver::stop_requested()) {
+      fmt::print(stderr, "\nsettle: interrupted by signal {}; nothing written to {}\n", solver::stop_requested(), out);
+      return abandon(128 + solver::stop_requested());
+    }
+  }
+
   // Tables.
   std::vector<Table> tables = {reproduce::approach_table(all),
                                reproduce::index_table(all, "case1", "Case 1 (Figure 9): IAE, ITAE and ISV per controller and mode"),
@@ -155,7 +216,7 @@ int run_reproduce(const ReproduceArgs& a) {
   // index.html
   const auto vs = reproduce::verdicts(all, a.quick);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  reproduce::IndexPage page{all, vs, tables, figs, fig_note, a.quick, total, data::shipped_dir() + "/data/scenarios"};
+  reproduce::IndexPage page{all, vs, tables, figs, fig_note, a.quick, total, data::shipped_dir() + "/data/scenarios", maps};
   const std::string index = reproduce::index_html(page);
   try {
     data::write_file_atomic((tmp / "index.html").string(), index);

@@ -107,6 +107,14 @@ std::size_t Spec::lattice() const {
   return static_cast<std::size_t>(inputs[0].points - 1) * (std::size_t{1} << levels) + 1;
 }
 
+void Spec::coarsen(int points, int new_levels) {
+  if (sampler != Sampler::AdaptiveGrid) throw std::logic_error("coarsen: not an adaptive grid");
+  for (auto& i : inputs) i.points = points;
+  levels = new_levels;
+  samples = lattice() * lattice();
+  text += fmt::format("\n# drawn coarser than written: sampling.points = {}, sampling.levels = {}\n", points, new_levels);
+}
+
 data::Scenario Spec::scenario(const std::vector<double>& x) const { return data::load_scenario(base_path, overrides(x)); }
 
 namespace {

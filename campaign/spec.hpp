@@ -101,6 +101,8 @@ struct Spec {
   // The base scenario with the inputs at x (one value per input).
   data::Scenario scenario(const std::vector<double>& x) const;
   std::vector<std::string> overrides(const std::vector<double>& x) const;
+  // An adaptive grid drawn coarser (points per input at level 0, levels), recorded in `text`.
+  void coarsen(int points, int levels);
 };
 
 // The verify checks a campaign claim may name: the ones that need no run but the sample's own.

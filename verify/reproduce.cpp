@@ -570,6 +570,20 @@ std::string index_html(const IndexPage& p) {
     for (std::string n; names >> n;) h << fig_link(n) << "\n";
     h << "</section>\n";
   }
+  h << "<section id=\"maps\"><h2>Where the paper's claims hold</h2>\n<p>The claims above are checked on one trajectory each. "
+       "These maps run the same scenario from a grid of starts (<code>settle campaign</code>, an adaptive grid refined where the claim "
+       "flips; docs/campaign.md), drawn coarse here to keep the reproduction fast; each fine map is one command.</p>\n";
+  if (p.maps.empty()) h << "<p class=\"na\">Not drawn" << (p.quick ? " with --quick" : "") << ".</p>\n";
+  for (const auto& m : p.maps) {
+    h << "<h3>" << esc(m.title) << "</h3>\n";
+    if (!m.note.empty()) h << "<p class=\"na\">" << esc(m.note) << "</p>\n";
+    if (!m.summary.empty()) h << "<p>" << esc(m.summary) << "</p>\n";
+    if (!m.figure.empty())
+      h << fmt::format("<figure><a href=\"{0}\"><img src=\"{0}\" alt=\"{1}\"></a><figcaption>{1}</figcaption></figure>\n", esc(m.figure),
+                       esc(m.title));
+    h << "<p>The fine map: <code>" << esc(m.command) << "</code></p>\n";
+  }
+  h << "</section>\n";
   h << "<section><h2>Agreement of the 1 ms settings</h2><p>How far the paper's own setting (a 1 ms step) is from the error-controlled run, for the proposed controllers:</p>\n"
     << fig_link("modes_case1") << fig_link("modes_case2") << "</section>\n";
   h << "<section><h2>Tables</h2>\n";

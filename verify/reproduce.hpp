@@ -95,6 +95,15 @@ std::vector<Verdict> verdicts(const std::vector<Outcome>& all, bool quick);
 // The gain keys each controller reads: its declaration's tunable keys.
 std::vector<std::string> gain_keys(const std::string& label);
 
+// A map of where a claim holds (a campaign's adaptive grid, drawn by the reproduction).
+struct MapSection {
+  std::string title;    // what is mapped
+  std::string figure;   // its PNG, relative to the page ("" = not drawn)
+  std::string summary;  // what the map found, computed from its points
+  std::string command;  // the fine map, one command
+  std::string note;     // why it is missing ("" = drawn)
+};
+
 // Everything index.html shows.
 struct IndexPage {
   const std::vector<Outcome>& outcomes;
@@ -105,6 +114,7 @@ struct IndexPage {
   bool quick = false;
   double seconds = 0.0;                                             // the reproduction's wall time
   std::string scenario_dir;                                         // the shipped scenarios (their annotated gains)
+  std::vector<MapSection> maps = {};                                // "where the paper's claims hold"
 };
 std::string index_html(const IndexPage& p);
 
