@@ -172,6 +172,9 @@ int run_campaign(const CampaignArgs& a) {
       const std::filesystem::path o(out);
       const auto figs = campaign::plot_file(out, (o.parent_path() / o.stem()).string(), &why);
       for (const auto& f : figs) fmt::print("figure     {}\n", f);
+      std::error_code ec;
+      const std::string report = (o.parent_path() / o.stem()).string() + ".html";
+      if (why.empty() && std::filesystem::exists(report, ec)) fmt::print("report     {} (self-contained)\n", report);
       if (!why.empty()) fmt::print(stderr, "settle: warning: the figures failed: {}\n", why);
     }
     return 0;

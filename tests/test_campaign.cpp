@@ -11,6 +11,8 @@
 #include <fstream>
 #include <set>
 
+#include <fmt/format.h>
+
 #include "campaign/falsify.hpp"
 #include "campaign/run.hpp"
 #include "campaign/sampling.hpp"
@@ -449,6 +451,48 @@ by = 1.0
   EXPECT_NE(c.code, 0) << c.text;
   EXPECT_NE(c.text.find("--shard"), std::string::npos) << c.text;
   EXPECT_FALSE(fs::exists(scratch() / "never.h5"));
+}
+
+// The figures and the self-contained report of a map: the map, the ECDF and the histograms
+// (PNG and SVG), and one HTML file with every claim's statistics and the figures inside it.
+TEST(CampaignCli, AMapDrawsItsFiguresAndASelfContainedReport) {
+  const std::string path = write_campaign("figs", R"(
+set = ["solver.output_rate=1000.0"]
+[sampling]
+method = "adaptive_grid"
+points = 4
+levels = 1
+[measures]
+s_band = 1e-3
+[[input]]
+key = "approach.s0"
+low = 0.5
+high = 4.0
+[[input]]
+key = "approach.rho2"
+low = 0.5
+high = 2.0
+[[claim]]
+name = "reaches_by_0.9s"
+kind = "settles_by"
+by = 0.9
+)");
+  const std::string out = (scratch() / "figs.h5").string();
+  const auto r = settle_test::sh("MPLBACKEND=Agg " + settle_test::bin() + " campaign " + path + " -o " + out + " -q");
+  ASSERT_EQ(r.code, 0) << r.text;
+  for (const char* f : {"figs.map.png", "figs.map.svg", "figs.ecdf.png", "figs.hist.png", "figs.html"})
+    EXPECT_TRUE(fs::exists(scratch() / f)) << f << "\n" << r.text;
+  const std::string page = settle_test::slurp(scratch() / "figs.html");
+  EXPECT_NE(page.find("reaches_by_0.9s"), std::string::npos);
+  EXPECT_NE(page.find("Clopper-Pearson"), std::string::npos);
+  EXPECT_EQ(page.find("src=\"figs."), std::string::npos) << "the report must not link its figures: it embeds them";
+  std::size_t embedded = 0;
+  for (std::size_t at = page.find("data:image/png;base64,"); at != std::string::npos; at = page.find("data:image/png;base64,", at + 1)) ++embedded;
+  EXPECT_EQ(embedded, 3u);
+  // The claims table of the report is the file's.
+  const Loaded f = read_file(out);
+  const auto stats = claim_stats(load_spec(path), f.results);
+  EXPECT_NE(page.find(fmt::format("{}/{}", stats[0].failures, stats[0].evaluated)), std::string::npos);
 }
 
 TEST(CampaignCli, BadInputIsOneLineNamingTheKeyAndWritesNothing) {

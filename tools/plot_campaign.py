@@ -11,13 +11,30 @@ Writes, each as PNG and SVG:
   STEM.ecdf     the empirical CDF of the located settling times of |e1| and |s| (runs that
                 never settle at the right edge), with each settles_by claim's time drawn in
   STEM.hist     a histogram of the robustness of every claim, the failure side shaded
+and STEM.html, a self-contained report (the figures embedded): the campaign, its inputs, the
+status counts, every claim with its failure fraction, Clopper-Pearson interval, one-sided
+bound and worst sample.
 Prints one line per file written; errors are one line on stderr and exit 1.
 """
 import sys
 
 import numpy as np
 
-from atomic_files import save_figure
+import base64
+import html
+import io
+
+from atomic_files import save_figure, write_text
+
+
+FIGURES = []  # (stem, caption, png bytes) of every figure written, for the HTML report
+
+
+def save(fig, stem, caption):
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=110, format="png")
+    FIGURES.append((stem, caption, buf.getvalue()))
+    save_figure(fig, stem, die)
 
 
 def die(msg):
@@ -60,6 +77,13 @@ def main():
         cnames = [text(n) for n in f["claims/name"][:]]
         ckinds = [text(n) for n in f["claims/kind"][:]]
         sampler = text(f.attrs["sampler"])
+        dist = [text(n) for n in f["inputs/distribution"][:]]
+        cdesc = [text(n) for n in f["claims/description"][:]]
+        stats = {k: f["claims/" + k][:] for k in ("evaluated", "failures", "fraction", "lower", "upper", "upper_one_sided", "worst",
+                                                  "worst_sample")}
+        attrs = {k: (text(v) if isinstance(v, (bytes, str)) else v) for k, v in f.attrs.items()
+                 if k not in ("campaign_toml", "base_scenario_toml")}
+        messages = [text(m) for m in f["samples/message"][:]]
         toml_text = text(f.attrs["campaign_toml"])
         title = text(f.attrs["campaign_name"])
 
@@ -121,7 +145,7 @@ def main():
         ax.set_title(f"{title}: {cnames[k]} holds on {int(holds[done].sum())} of {int(done.sum())} points")
         ax.legend(loc="upper right", fontsize=8)
         fig.tight_layout()
-        save_figure(fig, f"{stem}.map", die)
+        save(fig, f"{stem}.map", f"where {cnames[k]} holds over {names[0]} and {names[1]}")
         plt.close(fig)
 
     # --- the ECDF of the settling times ------------------------------------------------------
@@ -152,7 +176,7 @@ def main():
         ax.set_title(f"{title}: settling times (ECDF)")
         ax.legend(loc="lower right", fontsize=8)
         fig.tight_layout()
-        save_figure(fig, f"{stem}.ecdf", die)
+        save(fig, f"{stem}.ecdf", "the located settling times (ECDF)")
     plt.close(fig)
 
     # --- the robustness of each claim ---------------------------------------------------------
@@ -170,8 +194,53 @@ def main():
                      fontsize=8)
         ax.set_xlabel("robustness")
     fig.tight_layout()
-    save_figure(fig, f"{stem}.hist", die)
+    save(fig, f"{stem}.hist", "the robustness of each claim")
     plt.close(fig)
+
+    # --- the self-contained report -----------------------------------------------------------
+    e = html.escape
+    conf = float(attrs.get("confidence", 0.95))
+    counts = {}
+    legend = {-1: "not_run", 0: "ok", 1: "terminated", 2: "solver_failure", 3: "zeno", 4: "event_limit", 5: "step_limit",
+              6: "wall_limit", 7: "interrupted", 100: "build_error"}
+    for st in status[done]:
+        counts[legend.get(int(st), str(st))] = counts.get(legend.get(int(st), str(st)), 0) + 1
+    rows = []
+    for k, name in enumerate(cnames):
+        w = int(stats["worst_sample"][k])
+        at = ", ".join(f"{names[j]} = {x[w, j]:.6g}" for j in range(len(names))) if w >= 0 else "-"
+        rows.append(f"<tr><td>{e(name)}</td><td>{e(cdesc[k])}</td><td>{int(stats['failures'][k])}/{int(stats['evaluated'][k])}</td>"
+                    f"<td>{stats['fraction'][k]:.4g}</td><td>[{stats['lower'][k]:.4g}, {stats['upper'][k]:.4g}]</td>"
+                    f"<td>{stats['upper_one_sided'][k]:.4g}</td><td>{stats['worst'][k]:.4g}</td><td>{e(at)}</td></tr>")
+    failed = [(i, messages[i]) for i in np.flatnonzero(done) if status[i] != 0][:20]
+    page = ["<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>settle campaign " + e(title) + "</title>",
+            "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em}table{border-collapse:collapse;font-size:90%}"
+            "td,th{border:1px solid #ccc;padding:2px 6px;text-align:left}img{max-width:100%}figure{margin:1em 0}</style></head><body>",
+            f"<h1>settle campaign: {e(title)}</h1>",
+            f"<p>{e(str(attrs.get('campaign_path', '')))} on {e(str(attrs.get('base_scenario_path', '')))}; {int(done.sum())} of "
+            f"{len(done)} samples recorded ({e(sampler)}, state {e(str(attrs.get('state', '')))}); settle {e(str(attrs.get('settle_version', '')))} "
+            f"({e(str(attrs.get('git_revision', '')))}), {e(str(attrs.get('created_utc', '')))}.</p>",
+            "<h2>Inputs</h2><table><tr><th>input</th><th>distribution</th></tr>"
+            + "".join(f"<tr><td>{e(n)}</td><td>{e(d)}</td></tr>" for n, d in zip(names, dist)) + "</table>",
+            "<h2>Runs</h2><p>" + e(", ".join(f"{k} {v}" for k, v in sorted(counts.items()))) + "</p>",
+            f"<h2>Claims</h2><p>Failure fractions with the exact Clopper-Pearson interval at {100 * conf:g} % and the one-sided upper "
+            "bound on the failure probability; robustness is the signed margin to violation (&lt; 0 fails)."
+            + (" On a grid the fractions are of the points run, not probabilities." if sampler in ("grid", "adaptive_grid") else "")
+            + "</p><table><tr><th>claim</th><th>what</th><th>failures</th><th>fraction</th><th>interval</th><th>upper, one-sided</th>"
+            "<th>worst robustness</th><th>worst sample</th></tr>" + "".join(rows) + "</table>"]
+    if failed:
+        page.append("<h2>Runs that were not ok (first 20)</h2><table><tr><th>sample</th><th>message</th></tr>"
+                    + "".join(f"<tr><td>{i}</td><td>{e(m)}</td></tr>" for i, m in failed) + "</table>")
+    page.append("<h2>Figures</h2>")
+    for fstem, cap, png in FIGURES:
+        page.append(f"<figure><img alt=\"{e(cap)}\" src=\"data:image/png;base64,{base64.b64encode(png).decode()}\">"
+                    f"<figcaption>{e(cap)}</figcaption></figure>")
+    page.append("</body></html>\n")
+    try:
+        write_text(f"{stem}.html", "\n".join(page))
+    except OSError as err:
+        die(f"{stem}.html: cannot write ({err.strerror or err})")
+    print(f"wrote {stem}.html")
 
 
 if __name__ == "__main__":
