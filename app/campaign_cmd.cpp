@@ -48,8 +48,8 @@ Prepared prepare(const CampaignArgs& a, const std::string& out, bool coordinator
   if (a.falsify) {
     if (!p.spec.falsify.present)
       throw data::InputError(fmt::format("{}: falsify: missing (--falsify needs a [falsify] table naming the claim)", a.campaign));
-    if (a.resume || p.shard.of > 1 || a.max_samples > 0)
-      throw data::InputError("--falsify: a search is one sequential run (no --resume, --shard or --max-samples)");
+    if (a.resume || p.shard.of > 1 || a.max_samples > 0 || campaign::mpi_launched())
+      throw data::InputError("--falsify: a search is one sequential run (no --resume, --shard, --max-samples or mpirun; --threads sets the Monte Carlo's)");
     return p;
   }
   if (p.spec.sampler == campaign::Sampler::AdaptiveGrid && (p.shard.of > 1 || campaign::mpi_launched()))
@@ -140,7 +140,6 @@ int run_campaign(const CampaignArgs& a) {
       return 0;
     }
     if (a.falsify) {
-      if (mpi) throw data::InputError("--falsify: the search is sequential; run it without mpirun (--threads sets the Monte Carlo's)");
       return run_falsify(a, spec);
     }
     campaign::RunOptions opt;
@@ -162,8 +161,8 @@ int run_campaign(const CampaignArgs& a) {
     }
     if (state != "complete") {
       const int sig = solver::stop_requested();
-      fmt::print(stderr, "settle: interrupted by signal {}; {} holds {} samples: continue with --resume\n", sig, out,
-                 results.completed());
+      fmt::print(stderr, "settle: interrupted by {}; {} holds {} samples: continue with --resume\n",
+                 sig > 0 ? fmt::format("signal {}", sig) : std::string("a signal to another rank"), out, results.completed());
       return 128 + (sig > 0 ? sig : 2);
     }
     fmt::print("\nwrote {}{}\n", out, mpi ? fmt::format(" ({} ranks)", mpi->size()) : "");
@@ -180,9 +179,11 @@ int run_campaign(const CampaignArgs& a) {
     return 0;
   } catch (const data::InputError& e) {
     fmt::print(stderr, "settle: {}\n", e.what());
+    if (mpi && mpi->size() > 1) mpi->abort(2);
     return 2;
   } catch (const std::exception& e) {
     fmt::print(stderr, "settle: {}\n", e.what());
+    if (mpi && mpi->size() > 1) mpi->abort(1);
     return 1;
   }
 }

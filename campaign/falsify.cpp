@@ -41,7 +41,6 @@ void unit_box(const Spec& spec, std::vector<double>* lo, std::vector<double>* hi
   }
 }
 
-struct Stop {};
 
 }  // namespace
 
@@ -57,28 +56,36 @@ Falsification falsify(const Spec& spec, int threads, const std::function<void(co
   unit_box(spec, &lo, &hi);
   // The robustness as NLopt sees it: -inf (a run that failed) a large negative number, NaN (the
   // claim does not apply) a large positive one.
+  // NLopt's C++ wrapper turns any other exception of the objective into NLOPT_FAILURE: a stop
+  // is nlopt::forced_stop, with its reason kept here.
+  std::string why;
+  auto stop = [&](const char* reason) {
+    why = reason;
+    throw nlopt::forced_stop();
+  };
   auto objective = [&](const std::vector<double>& u, std::int8_t phase) {
-    if (s.size() >= F.budget) throw Stop{};
+    if (s.size() >= F.budget) stop("the simulation budget");
     if (solver::stop_requested()) {
       out.interrupted = true;
-      throw Stop{};
+      stop("interrupted");
     }
     std::vector<double> uu(u);
     for (std::size_t j = 0; j < d; ++j) uu[j] = std::clamp(uu[j], lo[j], hi[j]);
     const Row row = evaluate_at(spec, uu);
     if (row.interrupted) {
       out.interrupted = true;
-      throw Stop{};
+      stop("interrupted");
     }
     const double r = row.robustness[c];
     record(s, row, r, phase);
     if (progress && s.size() % 10 == 0)
       progress(fmt::format("falsify: {}/{} simulations, worst robustness {:.6g}", s.size(), F.budget, s.robustness[s.worst]));
-    if (F.stop_at_violation && r < 0) throw Stop{};
+    if (F.stop_at_violation && r < 0) stop("a violation (stop_at_violation)");
     return std::isnan(r) ? 1e6 : std::max(r, -1e6);
   };
   nlopt::srand(spec.seed);
-  const auto global_budget = static_cast<std::size_t>(std::round(static_cast<double>(F.budget) * (F.polish ? 1 - F.polish_share : 1.0)));
+  const auto global_budget = std::max<std::size_t>(
+      1, static_cast<std::size_t>(std::round(static_cast<double>(F.budget) * (F.polish ? 1 - F.polish_share : 1.0))));
   std::vector<double> start(d);
   for (std::size_t j = 0; j < d; ++j) start[j] = 0.5 * (lo[j] + hi[j]);
   auto run_phase = [&](tuning::Algorithm a, std::size_t until, std::vector<double> x0, std::int8_t phase) {
@@ -93,7 +100,7 @@ Falsification falsify(const Spec& spec, int threads, const std::function<void(co
     }
     const std::size_t stop_at = until;
     std::function<double(const std::vector<double>&)> fn = [&](const std::vector<double>& u) {
-      if (s.size() >= stop_at) throw Stop{};
+      if (s.size() >= stop_at) stop(stop_at >= F.budget ? "the simulation budget" : "the global phase's share of the budget");
       return objective(u, phase);
     };
     opt.set_min_objective(
@@ -102,13 +109,12 @@ Falsification falsify(const Spec& spec, int threads, const std::function<void(co
         },
         &fn);
     double best = 0;
+    why.clear();
     try {
       const nlopt::result r = opt.optimize(x0, best);
       s.stop_reason = tuning::nlopt_result_text(static_cast<int>(r));
-    } catch (const Stop&) {
-      s.stop_reason = out.interrupted ? "interrupted" : s.size() >= F.budget ? "the simulation budget" : "a violation (stop_at_violation)";
     } catch (const nlopt::forced_stop&) {
-      s.stop_reason = "forced stop";
+      s.stop_reason = why.empty() ? "forced stop" : why;
     } catch (const std::runtime_error& e) {
       s.stop_reason = std::string("NLopt: ") + e.what();
     }

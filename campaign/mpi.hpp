@@ -27,6 +27,8 @@ class MpiSession {
   int rank() const { return rank_; }
   // The largest of every rank's `code` (all ranks call it): 0 when every rank is ready.
   int agree(int code) const;
+  // End every rank at once (an error on one would leave the others waiting for it).
+  [[noreturn]] void abort(int code) const;
   int size() const { return size_; }
 
  private:

@@ -106,7 +106,31 @@ double robustness_of_check(const verify::CheckResult& c) {
 
 Row evaluate(const Spec& spec, const Design& design, std::size_t i) { return evaluate_at(spec, design.unit(i)); }
 
+namespace {
+Row evaluate_unguarded(const Spec& spec, const std::vector<double>& u);
+}  // namespace
+
+// Any exception of a sample (an input's quantile, a check) makes it a build_error with the
+// message: a sample never stops the campaign, and no exception leaves a worker.
 Row evaluate_at(const Spec& spec, const std::vector<double>& u) {
+  try {
+    return evaluate_unguarded(spec, u);
+  } catch (const std::exception& e) {
+    Row row;
+    row.u = u;
+    row.x.assign(u.size(), NAN);
+    for (const auto& m : measures()) row.measure.emplace_back(m.per_joint ? static_cast<std::size_t>(spec.joints()) : 1, NAN);
+    row.robustness.assign(spec.claims.size(), -INFINITY);
+    for (std::size_t c = 0; c < spec.claims.size(); ++c)
+      if (spec.claims[c].kind == Claim::Kind::StatusOk) row.robustness[c] = -1;
+    row.status = kBuildError;
+    row.message = e.what();
+    return row;
+  }
+}
+
+namespace {
+Row evaluate_unguarded(const Spec& spec, const std::vector<double>& u) {
   const auto wall0 = std::chrono::steady_clock::now();
   Row row;
   row.u = u;
@@ -172,7 +196,11 @@ Row evaluate_at(const Spec& spec, const std::vector<double>& u) {
     }
     if (!ok) continue;
     switch (k.kind) {
-      case Claim::Kind::ErrorAfter: r = k.max - verify::peak_abs_after(v, e, k.after); break;
+      case Claim::Kind::ErrorAfter: {
+        const double peak = verify::peak_abs_after(v, e, k.after);
+        r = std::isnan(peak) ? -INFINITY : k.max - peak;  // a NaN error is a failure, not "does not apply"
+        break;
+      }
       case Claim::Kind::SettlesBy: {
         const double t = k.signal == "s" ? row.measure[4][0] : row.measure[3][0];
         r = std::isnan(t) ? NAN : k.by - t;
@@ -190,14 +218,18 @@ Row evaluate_at(const Spec& spec, const std::vector<double>& u) {
   }
   return finish();
 }
+}  // namespace
 
 namespace {
+
+constexpr std::size_t kMaxMessage = 400;
 
 void store(Results& res, std::size_t i, const Row& row) {
   std::copy(row.u.begin(), row.u.end(), res.u.begin() + static_cast<std::ptrdiff_t>(i * res.d));
   std::copy(row.x.begin(), row.x.end(), res.x.begin() + static_cast<std::ptrdiff_t>(i * res.d));
   res.status[i] = row.status;
-  res.message[i] = row.message;
+  // Fixed-length strings in the file: one long solver message must not widen every row.
+  res.message[i] = row.message.size() > kMaxMessage ? row.message.substr(0, kMaxMessage - 3) + "..." : row.message;
   for (std::size_t m = 0; m < row.measure.size(); ++m) {
     const std::size_t w = row.measure[m].size();
     std::copy(row.measure[m].begin(), row.measure[m].end(), res.measure[m].begin() + static_cast<std::ptrdiff_t>(i * w));
@@ -287,6 +319,15 @@ std::string refine(const Spec& spec, Results& results, const std::string& out, c
   RunOptions o = opt;
   o.want = &want;
   o.finished_state = "running";
+  // --max-samples is one budget for the whole map, not one per level.
+  auto budget_left = [&](std::size_t ran_before) {
+    if (opt.max_samples == 0) return true;
+    const std::size_t ran = results.completed() - ran_before;
+    if (ran >= o.max_samples) return false;
+    o.max_samples -= ran;
+    return true;
+  };
+  std::size_t mark = results.completed();
   std::string state = coordinate(spec, results, out, o, nullptr);
   for (int level = 1; level <= spec.levels && state == "running"; ++level) {
     const std::size_t s = step >> (level - 1), h = s / 2;
@@ -302,6 +343,11 @@ std::string refine(const Spec& spec, Results& results, const std::string& out, c
         any = true;
       }
     if (!any) break;
+    if (!budget_left(mark)) {
+      state = "partial";
+      break;
+    }
+    mark = results.completed();
     state = coordinate(spec, results, out, o, nullptr);
   }
   if (state == "running") state = "complete";
@@ -328,18 +374,23 @@ std::string coordinate(const Spec& spec, Results& results, const std::string& ou
   std::mutex mu;
   std::condition_variable cv;
   std::atomic<std::size_t> next{0};
-  std::size_t finished = 0, failed = 0, running = 0;
+  std::atomic<bool> abort{false};
+  std::size_t finished = 0, failed = 0, running = 0, lost = 0;
+  const std::size_t before = results.completed();
   std::exception_ptr error;
-  // The next sample for a local thread or a remote process; none once a signal came.
+  // The next sample for a local thread or a remote process; none once a signal or an error came.
   auto take = [&]() -> std::optional<std::size_t> {
-    if (solver::stop_requested()) return std::nullopt;
+    if (solver::stop_requested() || abort) return std::nullopt;
     const std::size_t k = next++;
     if (k >= todo.size()) return std::nullopt;
     return todo[k];
   };
   auto put = [&](std::size_t i, const Row& row) {
     std::lock_guard<std::mutex> lock(mu);
-    if (row.interrupted) return;
+    if (row.interrupted) {  // a signal stopped it (here or on another rank): run again on --resume
+      ++lost;
+      return;
+    }
     store(results, i, row);
     ++finished;
     if (row.status != 0) ++failed;
@@ -351,6 +402,7 @@ std::string coordinate(const Spec& spec, Results& results, const std::string& ou
       } catch (...) {
         std::lock_guard<std::mutex> lock(mu);
         if (!error) error = std::current_exception();
+        abort = true;
       }
       cv.notify_one();
     }
@@ -367,7 +419,6 @@ std::string coordinate(const Spec& spec, Results& results, const std::string& ou
 
   const auto t0 = std::chrono::steady_clock::now();
   auto last_write = t0, last_say = t0;
-  const std::size_t before = results.completed();
   auto say = [&](bool force) {
     const auto now = std::chrono::steady_clock::now();
     if (!opt.progress || (!force && now - last_say < std::chrono::seconds(2))) return;
@@ -378,35 +429,51 @@ std::string coordinate(const Spec& spec, Results& results, const std::string& ou
     opt.progress(fmt::format("campaign: {}/{} samples of shard {} ({} not ok), {:.2f} samples/s, about {} left", before + finished,
                              before + todo.size(), opt.shard.text(), failed, rate, finished == todo.size() ? "0 s" : duration_text(left)));
   };
-  {
-    std::unique_lock<std::mutex> lock(mu);
-    while (running > 0 || remote_busy) {
-      if (remote) {
-        lock.unlock();
-        remote_busy = remote->serve(take, put);
-        lock.lock();
-        cv.wait_for(lock, std::chrono::milliseconds(1));  // a rank waits at most this for its next sample
-      } else {
-        cv.wait_for(lock, std::chrono::milliseconds(500));
-      }
-      say(false);
-      const auto now = std::chrono::steady_clock::now();
-      if (now - last_write > std::chrono::duration<double>(opt.checkpoint_seconds) && (running > 0 || remote_busy)) {
-        const Results copy = results;
-        lock.unlock();
-        write_file(out, spec, copy, opt.shard, "running");
-        lock.lock();
-        last_write = std::chrono::steady_clock::now();
+  // The coordinator's own failures (a checkpoint that cannot be written, an MPI error, the
+  // progress line) stop the hand-out, and the threads are joined before anything is rethrown.
+  try {
+    {
+      std::unique_lock<std::mutex> lock(mu);
+      while (running > 0 || remote_busy) {
+        if (remote) {
+          lock.unlock();
+          remote_busy = remote->serve(take, put);
+          lock.lock();
+          cv.wait_for(lock, std::chrono::milliseconds(1));  // a rank waits at most this for its next sample
+        } else {
+          cv.wait_for(lock, std::chrono::milliseconds(500));
+        }
+        say(false);
+        const auto now = std::chrono::steady_clock::now();
+        if (now - last_write > std::chrono::duration<double>(opt.checkpoint_seconds) && (running > 0 || remote_busy)) {
+          const Results copy = results;
+          lock.unlock();
+          write_file(out, spec, copy, opt.shard, "running");
+          lock.lock();
+          last_write = std::chrono::steady_clock::now();
+        }
       }
     }
+  } catch (...) {
+    abort = true;
+    for (auto& t : pool)
+      if (t.joinable()) t.join();
+    throw;
   }
   for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  if (error) {
+    // What the threads recorded is kept (resumable) before the error goes up.
+    try {
+      write_file(out, spec, results, opt.shard, "interrupted");
+    } catch (...) {
+    }
+    std::rethrow_exception(error);
+  }
   say(true);
   std::size_t mine = 0, have = 0;
   for (std::size_t i = 0; i < results.n; ++i)
     if (opt.shard.mine(i) && (!opt.want || (*opt.want)[i])) ++mine, have += results.done[i];
-  const std::string state = have == mine ? opt.finished_state : solver::stop_requested() ? "interrupted" : "partial";
+  const std::string state = have == mine ? opt.finished_state : solver::stop_requested() || lost > 0 ? "interrupted" : "partial";
   write_file(out, spec, results, opt.shard, state);
   return state;
 }

@@ -48,8 +48,10 @@ double Input::from_unit(double u) const {
     case Distribution::TruncatedNormal: {
       const boost::math::normal_distribution<double> n(mean, sd);
       const double a = boost::math::cdf(n, low), b = boost::math::cdf(n, high);
-      const double x = boost::math::quantile(n, std::clamp(a + u * (b - a), a, b));
-      return std::clamp(x, low, high);
+      // Strictly inside (0, 1): far in a tail the cdf of a bound is exactly 0 or 1, where the
+      // quantile is infinite.
+      const double p = std::clamp(a + u * (b - a), std::max(a, 0x1p-1000), std::min(b, 1 - 0x1p-53));
+      return std::clamp(boost::math::quantile(n, p), low, high);
     }
   }
   return NAN;
@@ -88,10 +90,12 @@ std::string Claim::describe() const {
 }
 
 const std::vector<std::string>& single_run_checks() {
-  static const std::vector<std::string> ids = {
-      "params.conditions", "switching.continuity", "reaching.theorem1", "lyapunov.inequality",
-      "tracking.settling", "aso.estimate",         "nn.excitation",     "chattering.hf_power",
-      "saturation.compensation", "numerics.trusted"};
+  static const std::vector<std::string> ids = [] {
+    std::vector<std::string> out;
+    for (const auto& c : verify::check_catalog())
+      if (c.single_run) out.push_back(c.id);
+    return out;
+  }();
   return ids;
 }
 
@@ -363,8 +367,8 @@ Spec load_spec(const std::string& path) {
     const double per_sample = 8.0 * (2.0 * static_cast<double>(s.inputs.size()) + 3.0 * s.joints() + 8 + s.claims.size()) + 64;
     const double mb = per_sample * static_cast<double>(s.samples) / (1024.0 * 1024.0);
     if (mb > s.max_memory_mb)
-      r.fail(sa && smp.get(s.sampler == Sampler::Grid ? "points" : "samples") ? smp.get(s.sampler == Sampler::Grid ? "points" : "samples") : &root,
-             s.sampler == Sampler::Grid ? "sampling.points" : "sampling.samples",
+      r.fail(sa && smp.get(gridded ? "points" : "samples") ? smp.get(gridded ? "points" : "samples") : &root,
+             gridded ? "sampling.points" : "sampling.samples",
              fmt::format("{} samples need {:.0f} MiB for the results, more than sampling.max_memory_mb = {:g}", s.samples, mb,
                          s.max_memory_mb));
   }
@@ -424,12 +428,13 @@ Spec load_spec(const std::string& path) {
 
   // Every input must give a loadable scenario at the ends of its range (or at mean +- 3 sd).
   for (std::size_t i = 0; i < s.inputs.size(); ++i) {
-    for (double u : {1e-3, 0.5, 1 - 1e-3}) {
+    const bool bounded = s.inputs[i].distribution != Distribution::Normal;
+    for (double u : {bounded ? 0.0 : 1e-3, 0.5, bounded ? 1.0 : 1 - 1e-3}) {
       std::vector<double> x;
       for (std::size_t j = 0; j < s.inputs.size(); ++j) x.push_back(s.inputs[j].from_unit(j == i ? u : 0.5));
       try {
         (void)s.scenario(x);
-      } catch (const InputError& e) {
+      } catch (const std::exception& e) {
         r.fail(input_tables[i], "input.key",
                fmt::format("{} = {:g} gives a scenario that does not load: {}", s.inputs[i].name(), x[i], e.what()));
       }

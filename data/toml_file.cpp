@@ -3,7 +3,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <map>
+#include <optional>
 #include <sstream>
 
 namespace settle::data {
@@ -59,11 +61,28 @@ std::string KeyRef::name() const {
 std::vector<std::string> key_overrides(const Scenario& base, const std::vector<KeyRef>& refs,
                                        const std::vector<double>& x) {
   auto exact = [](double v) { return fmt::format("{:.17g}", v); };
+  // A key inside an array of tables ("disturbance.terms[1].amplitude") is set in the resolved
+  // document, and the whole array becomes one override.
+  std::optional<toml::table> doc;
+  std::vector<std::string> arrays;
+  for (std::size_t i = 0; i < refs.size(); ++i) {
+    const std::string& key = refs[i].key;
+    const auto bracket = key.find('[');
+    if (bracket == std::string::npos) continue;
+    if (!doc) doc = toml::parse(base.resolved_toml);
+    const toml::node_view<toml::node> v = doc->at_path(key);
+    if (v.is_floating_point()) *v.as_floating_point() = x[i];
+    else if (v.is_integer()) *v.as_integer() = static_cast<std::int64_t>(std::llround(x[i]));
+    else throw InputError(fmt::format("{}: not a number of the base scenario", key));
+    const std::string root = key.substr(0, bracket);
+    if (std::find(arrays.begin(), arrays.end(), root) == arrays.end()) arrays.push_back(root);
+  }
   std::vector<std::string> keys;
   std::map<std::string, std::vector<double>> values;
   std::map<std::string, bool> vector;
   for (std::size_t i = 0; i < refs.size(); ++i) {
     const KeyRef& p = refs[i];
+    if (p.key.find('[') != std::string::npos) continue;
     auto it = values.find(p.key);
     if (it == values.end()) {
       bool found = false;
@@ -87,6 +106,11 @@ std::vector<std::string> key_overrides(const Scenario& base, const std::vector<K
     std::string s = k + "=[";
     for (std::size_t j = 0; j < v.size(); ++j) s += (j ? "," : "") + exact(v[j]);
     out.push_back(s + "]");
+  }
+  for (const auto& root : arrays) {
+    std::ostringstream o;
+    o << *doc->at_path(root).as_array();  // inline: [ { joint = 1, amplitude = ... }, ... ]
+    out.push_back(root + "=" + o.str());
   }
   return out;
 }

@@ -145,14 +145,16 @@ bool is_vector_key(const Scenario& sc, const std::string& key);
 // One numeric scenario key: a scalar, a vector as a whole (every component one value), or one
 // component of a vector.
 struct KeyRef {
-  std::string key;        // e.g. "controller.a3"
+  std::string key;        // e.g. "controller.a3", or a field of an array of tables, "disturbance.terms[0].amplitude"
   int component = -1;     // 0-based component of a vector key; -1: the scalar, or the whole vector
   int width = 1;          // the key's number of components (1 for a scalar)
   std::string name() const;  // "controller.a3" or "controller.a3[2]" (1-based)
 };
 // The overrides "key=value" or "key=[v1,v2,...]" that give each ref its value x[i] on top of
 // `base` (the other components of a vector keep the base's), one per key, in the order of first
-// appearance; numbers with 17 significant digits, so that they round-trip exactly.
+// appearance; numbers with 17 significant digits, so that they round-trip exactly. The fields
+// of an array of tables (a 0-based index, as toml++'s paths) make one override of the whole
+// array, the other entries as the base has them.
 std::vector<std::string> key_overrides(const Scenario& base, const std::vector<KeyRef>& refs,
                                        const std::vector<double>& x);
 

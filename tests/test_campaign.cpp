@@ -18,6 +18,7 @@
 #include "campaign/sampling.hpp"
 #include "cli_helpers.hpp"
 #include "models/approach_law.hpp"
+#include "verify/checks.hpp"
 
 using namespace settle;
 using namespace settle::campaign;
@@ -280,6 +281,62 @@ by = 0.9
     }
   EXPECT_GT(crossed, 5u);
   EXPECT_EQ(read_file((scratch() / "map.h5").string()).state, "complete");
+  // --max-samples is one budget for the whole map: 10 samples, then the rest on resume, to the
+  // same table.
+  Results part = run_all(spec, (scratch() / "map_part.h5").string(), 2, {}, 10);
+  EXPECT_EQ(part.completed(), 10u);
+  EXPECT_EQ(read_file((scratch() / "map_part.h5").string()).state, "partial");
+  RunOptions o;
+  EXPECT_EQ(run(spec, part, (scratch() / "map_part.h5").string(), o), "complete");
+  EXPECT_TRUE(part.same_table(r));
+}
+
+// Every check a claim may name runs on a sample (a misspelt id list once made valid ones be
+// refused and invalid ones fail every sample).
+TEST(Campaign, EverySingleRunCheckIsAClaimThatRuns) {
+  std::string claims;
+  for (const auto& id : single_run_checks()) claims += "[[claim]]\nname = \"" + id + "\"\nkind = \"check\"\nid = \"" + id + "\"\n";
+  const Spec spec = load_spec(write_campaign("checks", "[sampling]\nsamples = 2\n[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\n" + claims));
+  ASSERT_EQ(spec.claims.size(), single_run_checks().size());
+  ASSERT_GE(spec.claims.size(), 8u);
+  for (const auto& c : verify::check_catalog())
+    EXPECT_EQ(std::count(single_run_checks().begin(), single_run_checks().end(), c.id), c.single_run ? 1 : 0) << c.id;
+  const Results r = run_all(spec, (scratch() / "checks.h5").string(), 1);
+  for (std::size_t i = 0; i < r.n; ++i) EXPECT_EQ(r.status[i], 0) << r.message[i];
+}
+
+// An input may be a field of an array of tables: the whole array becomes one override, the
+// other entries and fields as the base has them.
+TEST(Campaign, AnInputMayBeAFieldOfAnArrayOfTables) {
+  const fs::path p = scratch() / "terms.toml";
+  std::ofstream(p) << "[campaign]\nbase = \"" << SETTLE_SOURCE_DIR << "/data/scenarios/paper_case1.toml\"\n"
+                   << "set = [\"disturbance.kind=\\\"sinusoids\\\"\", \"disturbance.terms=[{joint=1, amplitude=2.0, omega=1.0}, "
+                      "{joint=2, amplitude=0.5, omega=3.0, phase=0.25}]\"]\n"
+                   << "[[input]]\nkey = \"disturbance.terms[1].amplitude\"\nlow = 0.0\nhigh = 10.0\n";
+  const Spec spec = load_spec(p.string());
+  const data::Scenario sc = spec.scenario({3.5});
+  bool found = false;
+  EXPECT_EQ(data::resolved_numbers(sc, "disturbance.terms[1].amplitude", &found), std::vector<double>{3.5});
+  EXPECT_EQ(data::resolved_numbers(sc, "disturbance.terms[1].omega", &found), std::vector<double>{3.0});
+  EXPECT_EQ(data::resolved_numbers(sc, "disturbance.terms[1].phase", &found), std::vector<double>{0.25});
+  EXPECT_EQ(data::resolved_numbers(sc, "disturbance.terms[0].amplitude", &found), std::vector<double>{2.0});
+  EXPECT_EQ(data::resolved_numbers(sc, "disturbance.terms[1].joint", &found), std::vector<double>{2.0});
+}
+
+// A truncated normal far in its tail: finite values inside the bounds at u = 0 and u = 1.
+TEST(Campaign, ATruncatedNormalFarInItsTailStaysFinite) {
+  Input t;
+  t.distribution = Distribution::TruncatedNormal;
+  t.mean = 0;
+  t.sd = 1;
+  t.low = 9;
+  t.high = 12;
+  for (double u : {0.0, 1e-9, 0.5, 1 - 1e-9, 1.0}) {
+    const double x = t.from_unit(u);
+    EXPECT_TRUE(std::isfinite(x)) << u;
+    EXPECT_GE(x, 9.0);
+    EXPECT_LE(x, 12.0);
+  }
 }
 
 // The approach law's reaching time grows with |s(0)|: the worst start in [0.5, 4] for "reaches
@@ -299,6 +356,9 @@ TEST(Campaign, FalsificationFindsTheClosedFormWorstCase) {
   EXPECT_NEAR(f.search.robustness[f.search.worst], worst, 2e-4);
   EXPECT_GE(f.monte_carlo.robustness[f.monte_carlo.worst], f.search.robustness[f.search.worst] - 1e-4);
   EXPECT_LT(f.search.first_violation, f.search.size());
+  // The phases end by their budgets (NLopt's wrapper would report any other exception as a failure).
+  EXPECT_EQ(f.search.stop_reason.find("failure"), std::string::npos) << f.search.stop_reason;
+  EXPECT_NE(f.search.stop_reason.find("MAXEVAL"), std::string::npos) << f.search.stop_reason;
   // Every simulation of the search lies in the box, and each robustness is the closed form's.
   for (std::size_t k = 0; k < f.search.size(); ++k) {
     const double s0 = f.search.x[k];

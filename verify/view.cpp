@@ -95,7 +95,10 @@ double peak_abs_after(const View& v, const std::string& channel, double after) {
   double peak = 0;
   for (std::size_t k = 0; k < v.rows(); ++k)
     if ((*v.t)[k] >= after)
-      for (int i = 0; i < c->width(); ++i) peak = std::max(peak, std::abs(View::at(*c, k, i)));
+      for (int i = 0; i < c->width(); ++i) {
+        const double a = std::abs(View::at(*c, k, i));
+        if (!(a <= peak)) peak = a;  // a NaN is the peak: it must not make a claim hold
+      }
   return peak;
 }
 
