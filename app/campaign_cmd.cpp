@@ -11,6 +11,7 @@
 
 #include "campaign/falsify.hpp"
 #include "campaign/mpi.hpp"
+#include "data/process.hpp"
 #include "data/run.hpp"
 #include "verify/verify.hpp"
 #include "campaign/run.hpp"
@@ -45,6 +46,9 @@ struct Prepared {
 
 Prepared prepare(const CampaignArgs& a, const std::string& out, bool coordinator) {
   Prepared p{campaign::load_spec(a.campaign), parse_shard(a.shard), std::nullopt};
+  // Before any simulation: an output that cannot be written is said now, not after the work.
+  if (const std::string why = data::output_path_problem(out, a.campaign, "campaign"); !why.empty())
+    throw data::InputError(fmt::format("-o {}: cannot write the output there ({})", out, why));
   if (a.falsify) {
     if (!p.spec.falsify.present)
       throw data::InputError(fmt::format("{}: falsify: missing (--falsify needs a [falsify] table naming the claim)", a.campaign));
@@ -71,8 +75,7 @@ Prepared prepare(const CampaignArgs& a, const std::string& out, bool coordinator
 
 // --falsify: the search and Monte Carlo on the same budget, falsify.h5, the worst case as a
 // scenario and its verify report.
-int run_falsify(const CampaignArgs& a, const campaign::Spec& spec) {
-  const std::string out = a.out.empty() ? "falsify.h5" : a.out;
+int run_falsify(const CampaignArgs& a, const campaign::Spec& spec, const std::string& out) {
   const std::filesystem::path o(out);
   const std::string stem = (o.parent_path() / o.stem()).string();
   auto say = [&](const std::string& s) {
@@ -114,7 +117,7 @@ int run_campaign(const CampaignArgs& a) {
     return 1;
   }
   const bool coordinator = !mpi || mpi->rank() == 0;
-  const std::string out = a.out.empty() ? "campaign.h5" : a.out;
+  const std::string out = a.out.empty() ? (a.falsify ? "falsify.h5" : "campaign.h5") : a.out;
   int code = 0;
   std::optional<Prepared> prep;
   try {
@@ -140,7 +143,7 @@ int run_campaign(const CampaignArgs& a) {
       return 0;
     }
     if (a.falsify) {
-      return run_falsify(a, spec);
+      return run_falsify(a, spec, out);
     }
     campaign::RunOptions opt;
     // Under MPI each rank is one process on one core unless told otherwise.

@@ -587,6 +587,10 @@ TEST(CampaignCli, BadInputIsOneLineNamingTheKeyAndWritesNothing) {
     EXPECT_NE(r.text.find(c.key), std::string::npos) << r.text;
     EXPECT_FALSE(fs::exists(out));
   }
+  // An output that cannot be written is refused before any simulation.
+  const auto od = settle_test::sh(settle_test::bin() + " campaign " + kApproach + " -o /nonexistent_dir/c.h5");
+  EXPECT_EQ(od.code, 2) << od.text;
+  EXPECT_NE(od.text.find("cannot write the output there"), std::string::npos) << od.text;
   // --falsify needs a [falsify] table.
   const std::string plain = write_campaign("nofalsify", "[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\n");
   const auto nf = settle_test::sh(settle_test::bin() + " campaign " + plain + " --falsify -o " + (scratch() / "nf.h5").string());
