@@ -47,7 +47,7 @@ BENCHMARK(BM_CampaignThreads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->It
 void BM_CampaignRanks(benchmark::State& st) {
   const std::string out = "/tmp/settle_bench_campaign_ranks_" + std::to_string(::getpid()) + ".h5";
   const std::string cmd = "mpirun --allow-run-as-root --oversubscribe -n " + std::to_string(st.range(0)) + " " + SETTLE_BINARY +
-                          " campaign " + campaign_file() + " -q -o " + out + " > /dev/null 2>&1";
+                          " campaign " + campaign_file() + " -q --no-figures -o " + out + " > /dev/null 2>&1";
   for (auto _ : st)
     if (std::system(cmd.c_str()) != 0) st.SkipWithError("mpirun failed");
   std::remove(out.c_str());
