@@ -107,65 +107,47 @@ double robustness_of_check(const verify::CheckResult& c) {
 Row evaluate(const Spec& spec, const Design& design, std::size_t i) { return evaluate_at(spec, design.unit(i)); }
 
 namespace {
-Row evaluate_unguarded(const Spec& spec, const std::vector<double>& u);
+void simulate_and_judge(const Spec& spec, Row& row);
 }  // namespace
 
-// Any exception of a sample (an input's quantile, a check) makes it a build_error with the
-// message: a sample never stops the campaign, and no exception leaves a worker.
+// Sample at u: its row starts with the inputs and every measure NaN and every claim failed
+// (-inf); the simulation fills it in. Any exception (an input's quantile, the scenario, the
+// run, a check) makes it a build_error with the message: a sample never stops the campaign,
+// and no exception leaves a worker.
 Row evaluate_at(const Spec& spec, const std::vector<double>& u) {
-  try {
-    return evaluate_unguarded(spec, u);
-  } catch (const std::exception& e) {
-    Row row;
-    row.u = u;
-    row.x.assign(u.size(), NAN);
-    for (const auto& m : measures()) row.measure.emplace_back(m.per_joint ? static_cast<std::size_t>(spec.joints()) : 1, NAN);
-    row.robustness.assign(spec.claims.size(), -INFINITY);
-    for (std::size_t c = 0; c < spec.claims.size(); ++c)
-      if (spec.claims[c].kind == Claim::Kind::StatusOk) row.robustness[c] = -1;
-    row.status = kBuildError;
-    row.message = e.what();
-    return row;
-  }
-}
-
-namespace {
-Row evaluate_unguarded(const Spec& spec, const std::vector<double>& u) {
   const auto wall0 = std::chrono::steady_clock::now();
   Row row;
   row.u = u;
-  row.x.resize(row.u.size());
-  for (std::size_t j = 0; j < row.u.size(); ++j) row.x[j] = spec.inputs[j].from_unit(row.u[j]);
-  const std::size_t J = static_cast<std::size_t>(spec.joints());
-  for (const auto& m : measures()) row.measure.emplace_back(m.per_joint ? J : 1, NAN);
+  row.x.assign(u.size(), NAN);
+  for (const auto& m : measures()) row.measure.emplace_back(m.per_joint ? static_cast<std::size_t>(spec.joints()) : 1, NAN);
   row.robustness.assign(spec.claims.size(), -INFINITY);
-  auto finish = [&] {
-    row.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    return row;
-  };
-  data::Scenario sc;
-  data::RunResult run;
-  verify::Tolerances tol;
-  tol.set(fmt::format("tracking.e1={:.17g}", spec.e1_band));
-  tol.set(fmt::format("tracking.s={:.17g}", spec.s_band));
   try {
-    sc = spec.scenario(row.x);
-    const verify::Setup S(sc, tol);
-    run = data::simulate(sc, verify::located_levels(S));
+    for (std::size_t j = 0; j < u.size(); ++j) row.x[j] = spec.inputs[j].from_unit(u[j]);
+    simulate_and_judge(spec, row);
   } catch (const std::exception& e) {
     row.status = kBuildError;
     row.message = e.what();
     for (std::size_t c = 0; c < spec.claims.size(); ++c)
       if (spec.claims[c].kind == Claim::Kind::StatusOk) row.robustness[c] = -1;
-    return finish();
   }
+  row.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return row;
+}
+
+namespace {
+void simulate_and_judge(const Spec& spec, Row& row) {
+  verify::Tolerances tol;
+  tol.set(fmt::format("tracking.e1={:.17g}", spec.e1_band));
+  tol.set(fmt::format("tracking.s={:.17g}", spec.s_band));
+  const data::Scenario sc = spec.scenario(row.x);
+  const verify::Setup S(sc, tol);
+  const data::RunResult run = data::simulate(sc, verify::located_levels(S));
   if (run.summary.status == solver::Status::Interrupted) {
     row.interrupted = true;
-    return finish();
+    return;
   }
   row.status = static_cast<std::int8_t>(run.summary.status);
   if (!run.summary.ok()) row.message = run.summary.message;
-  const verify::Setup S(sc, tol);
   const verify::View v = verify::make_view(run);
   const bool arm = !spec.approach();
   const std::string e = arm ? "e1" : "s";
@@ -216,7 +198,6 @@ Row evaluate_unguarded(const Spec& spec, const std::vector<double>& u) {
       case Claim::Kind::StatusOk: break;
     }
   }
-  return finish();
 }
 }  // namespace
 

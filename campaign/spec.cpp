@@ -16,26 +16,48 @@ namespace settle::campaign {
 using data::InputError;
 using Reader = data::TomlReader;
 
-const char* to_string(Distribution d) {
-  switch (d) {
-    case Distribution::Uniform: return "uniform";
-    case Distribution::Normal: return "normal";
-    case Distribution::TruncatedNormal: return "truncated_normal";
-    case Distribution::LogUniform: return "log_uniform";
-  }
+namespace {
+
+// Each choice of the file, one list: its value and its name (to_string, parsing and the
+// "expected ..." of an error read it).
+template <class E>
+struct Named {
+  E value;
+  const char* name;
+};
+constexpr Named<Distribution> kDistributions[] = {{Distribution::Uniform, "uniform"},
+                                                  {Distribution::Normal, "normal"},
+                                                  {Distribution::TruncatedNormal, "truncated_normal"},
+                                                  {Distribution::LogUniform, "log_uniform"}};
+constexpr Named<Sampler> kSamplers[] = {{Sampler::MonteCarlo, "monte_carlo"},
+                                        {Sampler::LatinHypercube, "latin_hypercube"},
+                                        {Sampler::Sobol, "sobol"},
+                                        {Sampler::Grid, "grid"},
+                                        {Sampler::AdaptiveGrid, "adaptive_grid"}};
+
+template <class E, std::size_t N>
+const char* name_of(const Named<E> (&list)[N], E v) {
+  for (const auto& n : list)
+    if (n.value == v) return n.name;
   return "?";
 }
 
-const char* to_string(Sampler s) {
-  switch (s) {
-    case Sampler::MonteCarlo: return "monte_carlo";
-    case Sampler::LatinHypercube: return "latin_hypercube";
-    case Sampler::Sobol: return "sobol";
-    case Sampler::Grid: return "grid";
-    case Sampler::AdaptiveGrid: return "adaptive_grid";
+// The value named `name`, or a one-line error at `key`: expected "a", "b" or "c".
+template <class E, std::size_t N>
+E parse_choice(const data::TomlReader& r, const toml::node* at, const std::string& key, const Named<E> (&list)[N],
+               const std::string& name) {
+  std::string expected;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (name == list[i].name) return list[i].value;
+    expected += fmt::format("{}\"{}\"", i == 0 ? "" : i + 1 == N ? " or " : ", ", list[i].name);
   }
-  return "?";
+  r.fail(at, key, fmt::format("expected {} (got \"{}\")", expected, name));
 }
+
+}  // namespace
+
+const char* to_string(Distribution d) { return name_of(kDistributions, d); }
+const char* to_string(Sampler s) { return name_of(kSamplers, s); }
 
 double Input::from_unit(double u) const {
   switch (distribution) {
@@ -153,16 +175,8 @@ Input read_input(const Reader& r, const toml::table& t, const data::Scenario& ba
   seen.insert(id);
   if (twice) r.fail(t.get("key"), "input.key", fmt::format("\"{}\" is an input twice", id));
 
-  const std::string dist = r.str(t, "distribution", "input.distribution", "uniform");
-  const std::map<std::string, Distribution> kinds = {{"uniform", Distribution::Uniform},
-                                                     {"normal", Distribution::Normal},
-                                                     {"truncated_normal", Distribution::TruncatedNormal},
-                                                     {"log_uniform", Distribution::LogUniform}};
-  const auto k = kinds.find(dist);
-  if (k == kinds.end())
-    r.fail(t.get("distribution"), "input.distribution",
-           fmt::format("expected \"uniform\", \"normal\", \"truncated_normal\" or \"log_uniform\" (got \"{}\")", dist));
-  in.distribution = k->second;
+  in.distribution = parse_choice(r, t.get("distribution"), "input.distribution", kDistributions,
+                                 r.str(t, "distribution", "input.distribution", "uniform"));
   const bool bounded = in.distribution != Distribution::Normal;
   const bool gaussian = in.distribution == Distribution::Normal || in.distribution == Distribution::TruncatedNormal;
   auto refuse = [&](const char* key, const std::string& why) {
@@ -280,17 +294,7 @@ Spec load_spec(const std::string& path) {
   const toml::table* sa = r.table(root, "sampling", "sampling");
   const toml::table& smp = sa ? *sa : empty;
   r.only(smp, "sampling.", {"method", "samples", "seed", "points", "levels", "claim", "max_memory_mb"});
-  const std::string method = r.str(smp, "method", "sampling.method", "monte_carlo");
-  const std::map<std::string, Sampler> samplers = {{"monte_carlo", Sampler::MonteCarlo},
-                                                   {"latin_hypercube", Sampler::LatinHypercube},
-                                                   {"sobol", Sampler::Sobol},
-                                                   {"grid", Sampler::Grid},
-                                                   {"adaptive_grid", Sampler::AdaptiveGrid}};
-  const auto sm = samplers.find(method);
-  if (sm == samplers.end())
-    r.fail(smp.get("method"), "sampling.method",
-           fmt::format("expected \"monte_carlo\", \"latin_hypercube\", \"sobol\", \"grid\" or \"adaptive_grid\" (got \"{}\")", method));
-  s.sampler = sm->second;
+  s.sampler = parse_choice(r, smp.get("method"), "sampling.method", kSamplers, r.str(smp, "method", "sampling.method", "monte_carlo"));
   constexpr long kMaxSamples = 100000000;
   const bool gridded = s.sampler == Sampler::Grid || s.sampler == Sampler::AdaptiveGrid;
   if (gridded && smp.get("samples"))
@@ -373,32 +377,24 @@ Spec load_spec(const std::string& path) {
                          s.max_memory_mb));
   }
 
-  if (s.sampler == Sampler::AdaptiveGrid) {
-    const std::string want = r.str(smp, "claim", "sampling.claim", s.claims.front().name);
-    std::size_t k = 0;
-    while (k < s.claims.size() && s.claims[k].name != want) ++k;
-    if (k == s.claims.size()) {
-      std::vector<std::string> names;
-      for (const auto& c : s.claims) names.push_back(c.name);
-      const std::string hint = data::suggest_key(want, names);
-      r.fail(smp.get("claim"), "sampling.claim",
-             fmt::format("\"{}\" is not a claim of this campaign{}", want, hint.empty() ? "" : " (" + hint + ")"));
+  // A claim named by `key` in table t (default: the first claim).
+  auto claim_named = [&](const toml::table& t, const char* k, const std::string& key) {
+    const std::string want = r.str(t, k, key, s.claims.front().name);
+    std::vector<std::string> names;
+    for (std::size_t i = 0; i < s.claims.size(); ++i) {
+      if (s.claims[i].name == want) return i;
+      names.push_back(s.claims[i].name);
     }
-    s.map_claim = k;
-  }
+    const std::string hint = data::suggest_key(want, names);
+    r.fail(t.get(k), key, fmt::format("\"{}\" is not a claim of this campaign{}", want, hint.empty() ? "" : " (" + hint + ")"));
+  };
+  if (s.sampler == Sampler::AdaptiveGrid) s.map_claim = claim_named(smp, "claim", "sampling.claim");
 
   if (const toml::table* fa = r.table(root, "falsify", "falsify")) {
     r.only(*fa, "falsify.", {"claim", "algorithm", "budget", "polish", "polish_share", "stop_at_violation"});
     Falsify& F = s.falsify;
     F.present = true;
-    const std::string want = r.str(*fa, "claim", "falsify.claim", s.claims.front().name);
-    while (F.claim < s.claims.size() && s.claims[F.claim].name != want) ++F.claim;
-    if (F.claim == s.claims.size()) {
-      std::vector<std::string> names;
-      for (const auto& c : s.claims) names.push_back(c.name);
-      const std::string hint = data::suggest_key(want, names);
-      r.fail(fa->get("claim"), "falsify.claim", fmt::format("\"{}\" is not a claim of this campaign{}", want, hint.empty() ? "" : " (" + hint + ")"));
-    }
+    F.claim = claim_named(*fa, "claim", "falsify.claim");
     auto algorithm = [&](const char* key, const std::string& def, bool global) {
       const std::string name = r.str(*fa, key, std::string("falsify.") + key, def);
       using tuning::Algorithm;

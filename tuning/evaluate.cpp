@@ -81,10 +81,10 @@ double part_value(const Spec& spec, const data::Metrics& m, const Part& p) {
 
 // Settling time into |e| <= band: from the located threshold events on the arm, from the
 // output rows on the approach-law system. A run that ends outside the band counts as 2 t_f.
-double settling_time(const Spec& spec, const data::RunResult& run, const Signals& sig, double band) {
+double settling_time(const Spec& spec, const data::RunResult& run, const verify::View& view, const Signals& sig, double band) {
   if (!sig.e || run.trajectory.size() == 0) return 2 * run.scenario.solver.t_final;
   const bool arm = spec.base.model == data::Model::Arm;
-  const double t = verify::settling_time(verify::make_view(run), sig.e->name, arm ? "threshold_e1" : "", band);
+  const double t = verify::settling_time(view, sig.e->name, arm ? "threshold_e1" : "", band);
   return std::isfinite(t) ? t : 2 * run.scenario.solver.t_final;
 }
 
@@ -125,15 +125,16 @@ CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& 
     }
   const Signals sig = signals_of(spec, run);
   const auto& tr = run.trajectory;
+  const verify::View view = verify::make_view(run);
   for (const Constraint& k : spec.constraints) {
     double v = 0;
     switch (k.kind) {
       case Constraint::Kind::PeakError: {
-        const double peak = sig.e ? verify::peak_abs_after(verify::make_view(run), sig.e->name, k.after) : 0.0;
+        const double peak = sig.e ? verify::peak_abs_after(view, sig.e->name, k.after) : 0.0;
         v = (peak - k.max) / k.max;
         break;
       }
-      case Constraint::Kind::SettlingTime: v = (settling_time(spec, run, sig, k.band) - k.max) / k.max; break;
+      case Constraint::Kind::SettlingTime: v = (settling_time(spec, run, view, sig, k.band) - k.max) / k.max; break;
       case Constraint::Kind::SaturatedFraction: {
         double f = 0;
         for (double s : run.metrics.saturated_fraction) f = std::max(f, s);
