@@ -56,9 +56,9 @@ Prepared prepare(const CampaignArgs& a, const std::string& out, bool coordinator
       throw data::InputError("--falsify: a search is one sequential run (no --resume, --shard, --max-samples or mpirun; --threads sets the Monte Carlo's)");
     return p;
   }
-  if (p.spec.sampler == campaign::Sampler::AdaptiveGrid && (p.shard.of > 1 || campaign::mpi_launched()))
-    throw data::InputError(fmt::format("{}: sampling.method: an adaptive grid refines from its earlier levels; run it in one process "
-                                       "(threads), without --shard or mpirun", a.campaign));
+  if (p.spec.sampler == campaign::Sampler::AdaptiveGrid && p.shard.of > 1)
+    throw data::InputError(fmt::format("{}: sampling.method: an adaptive grid refines from all of its earlier levels; run it on "
+                                       "threads or under mpirun, without --shard", a.campaign));
   if (!coordinator) return p;
   p.results.emplace(p.spec);
   std::error_code ec;

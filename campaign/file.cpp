@@ -17,7 +17,7 @@ namespace {
 using namespace data::h5;
 
 constexpr const char* kFormat = "settle-campaign";
-constexpr const char* kFormatVersion = "1";
+constexpr const char* kFormatVersion = "2";  // 2: the Theorem 1 measures reach_v1, bound_eq36, eta
 
 class Writer : public CampaignWriter {
  public:

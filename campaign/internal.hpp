@@ -40,15 +40,16 @@ Row unpack(const std::vector<char>& bytes, std::size_t* i);
 class Remote {
  public:
   virtual ~Remote() = default;
-  // Without blocking: give each process that asks the next sample from take() (or release it
-  // when take() has none), and hand each result it sent to put(). True while any still works.
+  // Without blocking: keep each process supplied with samples from take() (a process with
+  // none left waits, and takes part again in the next call: an adaptive grid's next level),
+  // and hand each result it sent to put(). True while any still holds a sample.
   virtual bool serve(const std::function<std::optional<std::size_t>()>& take,
                      const std::function<void(std::size_t, const Row&)>& put) = 0;
 };
 
-// run() with `remote` processes working beside this one's threads (null: none).
-std::string coordinate(const Spec& spec, Results& results, const std::string& out, const RunOptions& opt,
-                       Remote* remote);
+// run() with `remote` processes working beside this one's threads (null: none). The remote
+// processes wait between calls; their owner releases them at the end.
+std::string run_with(const Spec& spec, Results& results, const std::string& out, const RunOptions& opt, Remote* remote);
 
 // The writers of campaign.h5 and falsify.h5: the root attributes they share (the format, the
 // versions, the campaign and its base scenario as text, the time written).

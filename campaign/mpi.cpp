@@ -6,9 +6,11 @@
 #define MPICH_SKIP_MPICXX 1
 #include <mpi.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdlib>
 #include <stdexcept>
+#include <string>
 
 #include "campaign/internal.hpp"
 #include "solver/hybrid.hpp"
@@ -16,9 +18,13 @@
 namespace settle::campaign {
 namespace {
 
-// Tags: a worker's first request (no payload), a result (a packed row, which is also the next
-// request), the coordinator's answer: a sample index, or stop.
-constexpr int kRequest = 1, kResult = 2, kWork = 3, kStop = 4;
+// Tags: a result (a packed row), and the coordinator's messages: a sample index, or stop. The
+// coordinator sends work unasked to every rank that holds less than the window.
+constexpr int kResult = 2, kWork = 3, kStop = 4;
+// Samples a worker holds at once: the one it evaluates and the next, already sent, so that it
+// never waits for the coordinator between two samples (one more held sample per rank is all the
+// dynamic distribution gives up at the end).
+constexpr int kWindow = 2;
 
 void check(int rc, const char* call) {
   if (rc != MPI_SUCCESS) throw std::runtime_error(std::string(call) + " failed");
@@ -26,10 +32,13 @@ void check(int rc, const char* call) {
 
 class Ranks final : public Remote {
  public:
-  explicit Ranks(int workers) : active_(workers) {}
+  explicit Ranks(int size) : held_(static_cast<std::size_t>(size), 0), leaving_(static_cast<std::size_t>(size), false) {}
   bool serve(const std::function<std::optional<std::size_t>()>& take,
              const std::function<void(std::size_t, const Row&)>& put) override {
-    while (active_ > 0) {
+    // The ranks that ran dry in an earlier call (an adaptive grid's earlier level) first.
+    for (std::size_t r = 1; r < held_.size(); ++r)
+      if (held_[r] == 0) top_up(static_cast<int>(r), take);
+    for (;;) {
       int flag = 0;
       MPI_Status st;
       check(MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st), "MPI_Iprobe");
@@ -38,52 +47,72 @@ class Ranks final : public Remote {
       check(MPI_Get_count(&st, MPI_BYTE, &count), "MPI_Get_count");
       std::vector<char> buf(static_cast<std::size_t>(count));
       check(MPI_Recv(buf.data(), count, MPI_BYTE, st.MPI_SOURCE, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE), "MPI_Recv");
-      if (st.MPI_TAG == kResult) {
+      const auto r = static_cast<std::size_t>(st.MPI_SOURCE);
+      if (st.MPI_TAG != kResult) throw std::runtime_error("campaign: an unexpected MPI message (tag " + std::to_string(st.MPI_TAG) + ")");
+      {
         std::size_t i = 0;
         const Row row = unpack(buf, &i);
-        if (row.interrupted) {  // a signal reached that rank: it has left
-          --active_;
-          continue;
-        }
-        put(i, row);
+        --held_[r];
+        if (row.interrupted) leaving_[r] = true;  // a signal reached that rank: it gets no more
+        put(i, row);                               // (an interrupted row is counted, not stored)
       }
-      if (const auto next = take()) {
-        const std::uint64_t v = *next;
-        check(MPI_Send(&v, 1, MPI_UINT64_T, st.MPI_SOURCE, kWork, MPI_COMM_WORLD), "MPI_Send");
-      } else {
-        check(MPI_Send(nullptr, 0, MPI_BYTE, st.MPI_SOURCE, kStop, MPI_COMM_WORLD), "MPI_Send");
-        --active_;
-      }
+      top_up(st.MPI_SOURCE, take);
     }
-    return active_ > 0;
+    return std::any_of(held_.begin(), held_.end(), [](int h) { return h > 0; });
+  }
+  // Every rank waits for work or stop once it holds nothing: stop them all (the end of the run).
+  void finish() {
+    for (std::size_t r = 1; r < held_.size(); ++r)
+      check(MPI_Send(nullptr, 0, MPI_BYTE, static_cast<int>(r), kStop, MPI_COMM_WORLD), "MPI_Send");
   }
 
  private:
-  int active_;
+  // Send rank r samples until it holds the window or take() has none.
+  void top_up(int r, const std::function<std::optional<std::size_t>()>& take) {
+    const auto k = static_cast<std::size_t>(r);
+    while (!leaving_[k] && held_[k] < kWindow) {
+      const auto next = take();
+      if (!next) break;
+      const std::uint64_t v = *next;
+      check(MPI_Send(&v, 1, MPI_UINT64_T, r, kWork, MPI_COMM_WORLD), "MPI_Send");
+      ++held_[k];
+    }
+  }
+  std::vector<int> held_;       // per rank: samples sent and not yet returned
+  std::vector<bool> leaving_;   // per rank: interrupted
 };
 
+// A worker rank: evaluate each index as it comes (the next one is already queued) until stop,
+// waiting between an adaptive grid's levels. A signal here makes every further sample return at
+// once as interrupted, so the rank drains what it holds and waits for the stop.
 std::string work_for_rank0(const Spec& spec) {
   const Design design(spec);
-  check(MPI_Send(nullptr, 0, MPI_BYTE, 0, kRequest, MPI_COMM_WORLD), "MPI_Send");
+  bool interrupted = false;
   for (;;) {
     MPI_Status st;
     check(MPI_Probe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &st), "MPI_Probe");
     if (st.MPI_TAG == kStop) {
       check(MPI_Recv(nullptr, 0, MPI_BYTE, 0, kStop, MPI_COMM_WORLD, MPI_STATUS_IGNORE), "MPI_Recv");
-      return "worker";
+      return interrupted ? "interrupted" : "worker";
     }
     std::uint64_t i = 0;
     check(MPI_Recv(&i, 1, MPI_UINT64_T, 0, kWork, MPI_COMM_WORLD, MPI_STATUS_IGNORE), "MPI_Recv");
     const Row row = evaluate(spec, design, static_cast<std::size_t>(i));
+    interrupted = interrupted || row.interrupted;
     const std::vector<char> b = pack(static_cast<std::size_t>(i), row);
     check(MPI_Send(b.data(), static_cast<int>(b.size()), MPI_BYTE, 0, kResult, MPI_COMM_WORLD), "MPI_Send");
-    if (row.interrupted) return "interrupted";
   }
 }
 
 }  // namespace
 
-bool mpi_launched() { return std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr; }
+// Open MPI's mpirun, PMIx launchers (Open MPI 4+, Slurm's srun --mpi=pmix) and PMI-1/2 ones
+// (MPICH's Hydra, srun --mpi=pmi2) each set one of these in every rank.
+bool mpi_launched() {
+  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE"})
+    if (std::getenv(v) != nullptr) return true;
+  return false;
+}
 
 MpiSession::MpiSession() {
   int provided = 0;
@@ -110,8 +139,10 @@ std::string run_mpi(const MpiSession& mpi, const Spec& spec, Results& results, c
                     const RunOptions& opt) {
   if (mpi.rank() != 0) return work_for_rank0(spec);
   if (mpi.size() == 1) return run(spec, results, out, opt);
-  Ranks ranks(mpi.size() - 1);
-  return coordinate(spec, results, out, opt, &ranks);
+  Ranks ranks(mpi.size());
+  const std::string state = run_with(spec, results, out, opt, &ranks);
+  ranks.finish();
+  return state;
 }
 
 }  // namespace settle::campaign

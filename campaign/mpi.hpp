@@ -1,11 +1,13 @@
 // settle/campaign: a campaign over MPI ranks (Open MPI; `mpirun -n N settle campaign ...`).
 //
-// Rank 0 coordinates: it hands out sample indices one at a time to whichever rank asks (dynamic
-// distribution: a slow sample stalls only its own rank), stores the rows, writes the
-// checkpoints and the file, and works on samples itself with its local threads. The other ranks
-// evaluate the samples they are given and send each row back (its bytes: about 8 (2 d + 3 n +
-// c + 16) plus the message). Every row is a function of (campaign, i), so the table is the one
-// a single process gives.
+// Rank 0 coordinates: it hands out sample indices, keeping two with each rank (the one it
+// evaluates and the next, so a rank never waits for rank 0 between samples; dynamic
+// distribution: a slow sample stalls only its own rank), stores the rows, writes the checkpoints
+// and the file, and works on samples itself with its local threads. The other ranks evaluate
+// the samples they are given, send each row back (8 (2 d + 3 n + c + 28) bytes plus the message,
+// for 11 measures of which 3 per joint), and wait between an adaptive grid's levels until rank 0
+// stops them. Every row is a function of (campaign, i), so the table is the one a single
+// process gives.
 #pragma once
 
 #include <string>
@@ -14,7 +16,7 @@
 
 namespace settle::campaign {
 
-// Whether this process was started by an MPI launcher (mpirun sets OMPI_COMM_WORLD_SIZE).
+// Whether this process was started by an MPI launcher (Open MPI's mpirun, a PMIx or a PMI one).
 bool mpi_launched();
 
 // MPI for the life of the object: MPI_Init_thread (main-thread calls only) and MPI_Finalize.

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <optional>
 #include <mutex>
@@ -40,8 +41,18 @@ const std::vector<MeasureInfo>& measures() {
       {"peak_e1", false, "rad", "max |e1| over the joints and the recorded rows at t >= measures.peak_after (|s| on the approach-law model)"},
       {"saturated", false, "1", "largest time fraction of a joint with |tau_c| > tau_max (NaN on the approach-law model)"},
       {"t_end", false, "s", "where the run ended (t_final unless it failed or hit a limit)"},
+      {"reach_v1", false, "s", "located time from which V1 = (s's + z'z)/2 stays <= measures.v1_band (Theorem 1; inf: ends outside; NaN without the ASO)"},
+      {"bound_eq36", false, "s", "t0 + V1(0)^(1-lambda) / (kappa (1-lambda)), eq 36's bound on the reaching time of this sample (NaN without the ASO or with kappa = 0)"},
+      {"eta", false, "1", "sup(V1_dot + kappa V1^lambda) over the rows and event limits: eq 36's hypothesis holds for eta <= 0 (NaN without the ASO)"},
   };
   return list;
+}
+
+std::size_t measure_column(std::string_view name) {
+  const auto& list = measures();
+  for (std::size_t m = 0; m < list.size(); ++m)
+    if (name == list[m].name) return m;
+  throw std::logic_error("no campaign measure " + std::string(name));
 }
 
 void clopper_pearson(std::size_t failures, std::size_t n, double confidence, double* lower, double* upper,
@@ -139,6 +150,7 @@ void simulate_and_judge(const Spec& spec, Row& row) {
   verify::Tolerances tol;
   tol.set(fmt::format("tracking.e1={:.17g}", spec.e1_band));
   tol.set(fmt::format("tracking.s={:.17g}", spec.s_band));
+  tol.set(fmt::format("reaching.band={:.17g}", spec.v1_band));
   const data::Scenario sc = spec.scenario(row.x);
   const verify::Setup S(sc, tol);
   const data::RunResult run = data::simulate(sc, verify::located_levels(S));
@@ -155,20 +167,36 @@ void simulate_and_judge(const Spec& spec, Row& row) {
   auto per_joint = [&](std::vector<double>& out, const std::vector<double>& in) {
     for (std::size_t j = 0; j < out.size() && j < in.size(); ++j) out[j] = in[j];
   };
-  per_joint(row.measure[0], m.iae);
-  per_joint(row.measure[1], m.itae);
-  per_joint(row.measure[2], m.isv_m);
-  if (arm) row.measure[3][0] = verify::settling_time(v, "e1", "threshold_e1", spec.e1_band);
-  if (!arm) row.measure[4][0] = verify::settling_time(v, "s", "", spec.s_band);
-  else if (S.has_s) row.measure[4][0] = verify::settling_time(v, "s", "threshold_s", spec.s_band);
-  row.measure[5][0] = verify::peak_abs_after(v, e, spec.peak_after);
+  static const std::size_t kIae = measure_column("iae"), kItae = measure_column("itae"), kIsv = measure_column("isv"),
+                           kSettleE1 = measure_column("settle_e1"), kSettleS = measure_column("settle_s"),
+                           kPeak = measure_column("peak_e1"), kSaturated = measure_column("saturated"),
+                           kTEnd = measure_column("t_end"), kReachV1 = measure_column("reach_v1"),
+                           kBound = measure_column("bound_eq36"), kEta = measure_column("eta");
+  auto one = [&](std::size_t col) -> double& { return row.measure[col][0]; };
+  per_joint(row.measure[kIae], m.iae);
+  per_joint(row.measure[kItae], m.itae);
+  per_joint(row.measure[kIsv], m.isv_m);
+  if (arm) one(kSettleE1) = verify::settling_time(v, "e1", "threshold_e1", spec.e1_band);
+  if (!arm) one(kSettleS) = verify::settling_time(v, "s", "", spec.s_band);
+  else if (S.has_s) one(kSettleS) = verify::settling_time(v, "s", "threshold_s", spec.s_band);
+  one(kPeak) = verify::peak_abs_after(v, e, spec.peak_after);
   if (arm && !m.saturated_fraction.empty())
-    row.measure[6][0] = *std::max_element(m.saturated_fraction.begin(), m.saturated_fraction.end());
-  row.measure[7][0] = run.summary.t_end;
+    one(kSaturated) = *std::max_element(m.saturated_fraction.begin(), m.saturated_fraction.end());
+  one(kTEnd) = run.summary.t_end;
+  // Theorem 1 (the ASO): V1's located reaching time, eq 36's bound from this sample's V1(0), and
+  // whether its hypothesis V1' <= -kappa V1^lambda held (eta).
+  std::optional<verify::Eta> eta;
+  if (S.has_aso) {
+    eta = verify::lyapunov_eta(S, v);
+    one(kEta) = eta->rows ? eta->eta : NAN;
+    if (const data::Channel* V = v.get("V1"); V && v.rows()) {
+      one(kReachV1) = verify::settling_time(v, "V1", "threshold_V1", spec.v1_band);
+      one(kBound) = v.t0 + verify::theorem1_time(S, verify::View::at(*V, 0));
+    }
+  }
 
   // A run that did not reach t_final supports no claim: each stays at -inf (a failure).
   const bool ok = run.summary.ok();
-  std::optional<verify::Eta> eta;
   for (std::size_t c = 0; c < spec.claims.size(); ++c) {
     const Claim& k = spec.claims[c];
     double& r = row.robustness[c];
@@ -184,11 +212,20 @@ void simulate_and_judge(const Spec& spec, Row& row) {
         break;
       }
       case Claim::Kind::SettlesBy: {
-        const double t = k.signal == "s" ? row.measure[4][0] : row.measure[3][0];
+        const double t = k.signal == "s" ? one(kSettleS) : one(kSettleE1);
         r = std::isnan(t) ? NAN : k.by - t;
         break;
       }
-      case Claim::Kind::SaturatedBelow: r = k.max - row.measure[6][0]; break;
+      case Claim::Kind::ReachesByEq36: {
+        // kappa = 0: eq 36 gives no bound. V1 still outside its band at the end: a failure by at
+        // least the time past the bound, or undecided (NaN) when the run ends before the bound.
+        const double t = one(kReachV1), bound = one(kBound), end = one(kTEnd);
+        if (std::isnan(bound) || std::isnan(t)) r = NAN;
+        else if (std::isfinite(t)) r = bound - t;
+        else r = end < bound ? NAN : std::min(bound - end, -std::numeric_limits<double>::denorm_min());
+        break;
+      }
+      case Claim::Kind::SaturatedBelow: r = k.max - one(kSaturated); break;
       case Claim::Kind::Check: {
         if (!eta) eta = S.has_aso ? verify::lyapunov_eta(S, v) : verify::Eta{};
         const verify::Context ctx{S, v, v, run, *eta};
@@ -287,7 +324,9 @@ namespace {
 // spacing s = 2^(levels - L + 1) whose four corners do not all agree on the map's claim (holds,
 // fails, or does not apply). What runs depends only on the table, so a resumed or repeated map
 // runs the same points.
-std::string refine(const Spec& spec, Results& results, const std::string& out, const RunOptions& opt) {
+std::string coordinate(const Spec& spec, Results& results, const std::string& out, const RunOptions& opt, Remote* remote);
+
+std::string refine(const Spec& spec, Results& results, const std::string& out, const RunOptions& opt, Remote* remote) {
   const std::size_t m = spec.lattice(), step = std::size_t{1} << spec.levels;
   auto at = [m](std::size_t ix, std::size_t iy) { return ix * m + iy; };
   auto kind = [&](std::size_t i) {
@@ -309,7 +348,7 @@ std::string refine(const Spec& spec, Results& results, const std::string& out, c
     return true;
   };
   std::size_t mark = results.completed();
-  std::string state = coordinate(spec, results, out, o, nullptr);
+  std::string state = coordinate(spec, results, out, o, remote);
   for (int level = 1; level <= spec.levels && state == "running"; ++level) {
     const std::size_t s = step >> (level - 1), h = s / 2;
     bool any = false;
@@ -329,7 +368,7 @@ std::string refine(const Spec& spec, Results& results, const std::string& out, c
       break;
     }
     mark = results.completed();
-    state = coordinate(spec, results, out, o, nullptr);
+    state = coordinate(spec, results, out, o, remote);
   }
   if (state == "running") state = "complete";
   write_file(out, spec, results, opt.shard, state);
@@ -338,10 +377,16 @@ std::string refine(const Spec& spec, Results& results, const std::string& out, c
 
 }  // namespace
 
-std::string run(const Spec& spec, Results& results, const std::string& out, const RunOptions& opt) {
-  if (spec.sampler == Sampler::AdaptiveGrid) return refine(spec, results, out, opt);
-  return coordinate(spec, results, out, opt, nullptr);
+std::string run_with(const Spec& spec, Results& results, const std::string& out, const RunOptions& opt, Remote* remote) {
+  if (spec.sampler == Sampler::AdaptiveGrid) return refine(spec, results, out, opt, remote);
+  return coordinate(spec, results, out, opt, remote);
 }
+
+std::string run(const Spec& spec, Results& results, const std::string& out, const RunOptions& opt) {
+  return run_with(spec, results, out, opt, nullptr);
+}
+
+namespace {
 
 std::string coordinate(const Spec& spec, Results& results, const std::string& out, const RunOptions& opt, Remote* remote) {
   const Design design(spec);
@@ -458,6 +503,8 @@ std::string coordinate(const Spec& spec, Results& results, const std::string& ou
   write_file(out, spec, results, opt.shard, state);
   return state;
 }
+
+}  // namespace
 
 std::vector<ClaimStats> claim_stats(const Spec& spec, const Results& r) {
   std::vector<ClaimStats> out(r.claims);

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "campaign/spec.hpp"
@@ -31,6 +32,8 @@ struct MeasureInfo {
   const char* doc;
 };
 const std::vector<MeasureInfo>& measures();
+// The column of measures() named `name` (std::logic_error when there is none).
+std::size_t measure_column(std::string_view name);
 
 // Claim statistics over the evaluated samples.
 struct ClaimStats {

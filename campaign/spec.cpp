@@ -34,6 +34,12 @@ constexpr Named<Sampler> kSamplers[] = {{Sampler::MonteCarlo, "monte_carlo"},
                                         {Sampler::Sobol, "sobol"},
                                         {Sampler::Grid, "grid"},
                                         {Sampler::AdaptiveGrid, "adaptive_grid"}};
+constexpr Named<Claim::Kind> kClaimKinds[] = {{Claim::Kind::ErrorAfter, "error_after"},
+                                              {Claim::Kind::SettlesBy, "settles_by"},
+                                              {Claim::Kind::ReachesByEq36, "reaches_by_eq36"},
+                                              {Claim::Kind::SaturatedBelow, "saturated_below"},
+                                              {Claim::Kind::StatusOk, "status_ok"},
+                                              {Claim::Kind::Check, "check"}};
 
 template <class E, std::size_t N>
 const char* name_of(const Named<E> (&list)[N], E v) {
@@ -89,21 +95,13 @@ std::string Input::describe() const {
   return "?";
 }
 
-std::string Claim::kind_name() const {
-  switch (kind) {
-    case Kind::ErrorAfter: return "error_after";
-    case Kind::SettlesBy: return "settles_by";
-    case Kind::SaturatedBelow: return "saturated_below";
-    case Kind::StatusOk: return "status_ok";
-    case Kind::Check: return "check";
-  }
-  return "?";
-}
+std::string Claim::kind_name() const { return name_of(kClaimKinds, kind); }
 
 std::string Claim::describe() const {
   switch (kind) {
     case Kind::ErrorAfter: return fmt::format("|e1| <= {:g} from t = {:g} s on", max, after);
     case Kind::SettlesBy: return fmt::format("|{}| settles into its band by t = {:g} s", signal, by);
+    case Kind::ReachesByEq36: return "V1 reaches its band within eq 36's bound";
     case Kind::SaturatedBelow: return fmt::format("saturated less than {:g} of the time", max);
     case Kind::StatusOk: return "the run reaches t_final (status ok)";
     case Kind::Check: return fmt::format("verify check {} passes", check);
@@ -219,17 +217,15 @@ Input read_input(const Reader& r, const toml::table& t, const data::Scenario& ba
 Claim read_claim(const Reader& r, const toml::table& t, const Spec& s, std::size_t index) {
   Claim c;
   c.line = static_cast<int>(t.source().begin.line);
-  const std::string kind = r.str(t, "kind", "claim.kind", "", true);
+  c.kind = parse_choice(r, t.get("kind"), "claim.kind", kClaimKinds, r.str(t, "kind", "claim.kind", "", true));
   const double tf = s.base.solver.t_final, t0 = s.base.solver.t0;
   const std::string in_span = fmt::format("in [t0, t_final] = [{:g}, {:g}]", t0, tf);
-  if (kind == "error_after") {
+  if (c.kind == Claim::Kind::ErrorAfter) {
     r.only(t, "claim.", {"name", "kind", "after", "max"});
-    c.kind = Claim::Kind::ErrorAfter;
     c.after = r.num(t, "after", "claim.after", 0, true, t0, false, tf, in_span);
     c.max = r.num(t, "max", "claim.max", 0, true, 0, true, INFINITY, "> 0");
-  } else if (kind == "settles_by") {
+  } else if (c.kind == Claim::Kind::SettlesBy) {
     r.only(t, "claim.", {"name", "kind", "signal", "by"});
-    c.kind = Claim::Kind::SettlesBy;
     c.signal = r.str(t, "signal", "claim.signal", s.approach() ? "s" : "e1");
     if (c.signal != "e1" && c.signal != "s")
       r.fail(t.get("signal"), "claim.signal", fmt::format("expected \"e1\" or \"s\" (got \"{}\")", c.signal));
@@ -237,17 +233,21 @@ Claim read_claim(const Reader& r, const toml::table& t, const Spec& s, std::size
     if (!s.approach() && c.signal == "s" && !s.base.controller.caps().surface)
       r.fail(t.get("signal"), "claim.signal", fmt::format("controller.kind = \"{}\" has no surface s", s.base.controller_name()));
     c.by = r.num(t, "by", "claim.by", 0, true, t0, false, tf, in_span);
-  } else if (kind == "saturated_below") {
+  } else if (c.kind == Claim::Kind::ReachesByEq36) {
+    r.only(t, "claim.", {"name", "kind"});
+    const verify::Tolerances tol;
+    if (!verify::Setup(s.base, tol).has_aso)
+      r.fail(t.get("kind"), "claim.kind",
+             fmt::format("Theorem 1's eq 36 is stated for a controller with the ASO (cffop_fnitsmc_nn_aso); the base scenario's is \"{}\"",
+                         s.approach() ? "the approach law" : s.base.controller_name()));
+  } else if (c.kind == Claim::Kind::SaturatedBelow) {
     r.only(t, "claim.", {"name", "kind", "max"});
-    c.kind = Claim::Kind::SaturatedBelow;
     if (s.approach()) r.fail(t.get("kind"), "claim.kind", "the approach-law model has no actuator to saturate");
     c.max = r.num(t, "max", "claim.max", 0, true, 0, false, 1, "in [0, 1]");
-  } else if (kind == "status_ok") {
+  } else if (c.kind == Claim::Kind::StatusOk) {
     r.only(t, "claim.", {"name", "kind"});
-    c.kind = Claim::Kind::StatusOk;
-  } else if (kind == "check") {
+  } else {
     r.only(t, "claim.", {"name", "kind", "id"});
-    c.kind = Claim::Kind::Check;
     c.check = r.str(t, "id", "claim.id", "", true);
     const auto& ok = single_run_checks();
     if (std::find(ok.begin(), ok.end(), c.check) == ok.end()) {
@@ -258,9 +258,6 @@ Claim read_claim(const Reader& r, const toml::table& t, const Spec& s, std::size
              fmt::format("\"{}\" is not a check of one run{} (one of {}; the others rerun the scenario)", c.check,
                          hint.empty() ? "" : " (" + hint + ")", list));
     }
-  } else {
-    r.fail(t.get("kind"), "claim.kind",
-           fmt::format("expected \"error_after\", \"settles_by\", \"saturated_below\", \"status_ok\" or \"check\" (got \"{}\")", kind));
   }
   c.name = r.str(t, "name", "claim.name", fmt::format("claim{}", index + 1));
   return c;
@@ -312,9 +309,11 @@ Spec load_spec(const std::string& path) {
 
   const toml::table* me = r.table(root, "measures", "measures");
   const toml::table& mt = me ? *me : empty;
-  r.only(mt, "measures.", {"e1_band", "s_band", "peak_after"});
+  r.only(mt, "measures.", {"e1_band", "s_band", "v1_band", "peak_after"});
+  const verify::Tolerances defaults;
   s.e1_band = r.num(mt, "e1_band", "measures.e1_band", 0.01, false, 0, true, INFINITY, "> 0");
   s.s_band = r.num(mt, "s_band", "measures.s_band", 0.01, false, 0, true, INFINITY, "> 0");
+  s.v1_band = r.num(mt, "v1_band", "measures.v1_band", defaults["reaching.band"], false, 0, true, INFINITY, "> 0");
   s.peak_after = r.num(mt, "peak_after", "measures.peak_after", s.base.solver.t0, false, s.base.solver.t0, false,
                        s.base.solver.t_final, fmt::format("in [t0, t_final] = [{:g}, {:g}]", s.base.solver.t0, s.base.solver.t_final));
 

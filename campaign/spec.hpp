@@ -45,6 +45,7 @@ struct Claim {
     ErrorAfter,      // max |e1| (every joint; |s| on the approach-law model) at t >= after is <= max
     SettlesBy,       // the located settling time of |signal| into its band is <= by
     SaturatedBelow,  // max over joints of the saturated time fraction is <= max
+    ReachesByEq36,   // V1 settles into measures.v1_band no later than eq 36's bound (Theorem 1, the ASO)
     StatusOk,        // the run reached t_final with status ok
     Check,           // a verify check that needs only the run itself passes
   } kind = Kind::StatusOk;
@@ -89,9 +90,10 @@ struct Spec {
   std::size_t lattice() const;  // points per input of the finest lattice
   std::uint64_t seed = 1;
   double max_memory_mb = 1024;
-  // Measures: the bands of the located settling times (verify's tracking.e1 and tracking.s),
-  // and the time after which the peak |e1| is taken.
+  // Measures: the bands of the located settling times (verify's tracking.e1, tracking.s and
+  // reaching.band), and the time after which the peak |e1| is taken.
   double e1_band = 0.01, s_band = 0.01, peak_after = 0;
+  double v1_band = 1e-4;  // the band of V1's located reaching time (verify's reaching.band)
   std::vector<Claim> claims;
   double confidence = 0.95;
   Falsify falsify;

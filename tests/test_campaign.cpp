@@ -52,6 +52,22 @@ std::string write_campaign(const std::string& name, const std::string& body) {
   return p.string();
 }
 
+// The map of the approach law's reaching time over (s(0), rho2): its claim's boundary has a
+// closed form.
+const std::string kMap = R"([[input]]
+key = "approach.s0"
+low = 0.5
+high = 4.0
+[[input]]
+key = "approach.rho2"
+low = 0.5
+high = 2.0
+[[claim]]
+name = "reaches_by_0.9s"
+kind = "settles_by"
+by = 0.9
+)";
+
 Results run_all(const Spec& spec, const std::string& out, int threads, Shard shard = {}, std::size_t max = 0) {
   Results r(spec);
   RunOptions o;
@@ -236,19 +252,7 @@ points = 5
 levels = 2
 [measures]
 s_band = 1e-3
-[[input]]
-key = "approach.s0"
-low = 0.5
-high = 4.0
-[[input]]
-key = "approach.rho2"
-low = 0.5
-high = 2.0
-[[claim]]
-name = "reaches"
-kind = "settles_by"
-by = 0.9
-)"));
+)" + kMap));
   ASSERT_EQ(spec.lattice(), 17u);
   const Results r = run_all(spec, (scratch() / "map.h5").string(), 2);
   const Design d(spec);
@@ -303,6 +307,91 @@ TEST(Campaign, EverySingleRunCheckIsAClaimThatRuns) {
     EXPECT_EQ(std::count(single_run_checks().begin(), single_run_checks().end(), c.id), c.single_run ? 1 : 0) << c.id;
   const Results r = run_all(spec, (scratch() / "checks.h5").string(), 1);
   for (std::size_t i = 0; i < r.n; ++i) EXPECT_EQ(r.status[i], 0) << r.message[i];
+}
+
+// Theorem 1 per sample, against its own arithmetic: V1(0) = (s(0)'s(0) + zeta(0)'zeta(0))/2 from a
+// separate run's rows, eq 36's bound V1(0)^(1-lambda)/(kappa (1-lambda)) written out with
+// Table 1's alpha1 = 0.8 (lambda = 0.9) and kappa = 2^0.9 min(K2, k1) for each sample's k1, V1's
+// reaching time between the rows that bracket the band, eta at least the rows' own supremum, and
+// the claim's margin; kappa = 0 gives no bound (the claim does not apply); a run shorter than the
+// bound that has not reached the band decides nothing, one longer fails by its overrun.
+TEST(Campaign, TheoremOneMeasuresAreEq36FromEachSamplesOwnStart) {
+  const std::string base = std::string(SETTLE_SOURCE_DIR) + "/data/scenarios/paper_case2_aso.toml";
+  auto campaign = [&](const std::string& name, const std::string& set, const std::string& body) {
+    const fs::path p = scratch() / (name + ".toml");
+    std::ofstream(p) << "[campaign]\nbase = \"" << base << "\"\nset = [" << set << "]\n" << body
+                     << "[[claim]]\nname = \"within_eq36\"\nkind = \"reaches_by_eq36\"\n";
+    return load_spec(p.string());
+  };
+  const Spec spec = campaign("th1", "\"solver.t_final=3.0\", \"solver.output_rate=200.0\"",
+                             "[sampling]\nsamples = 3\n[[input]]\nkey = \"plant.q0\"\ncomponent = 1\nlow = 0.19\nhigh = 0.21\n"
+                             "[[input]]\nkey = \"controller.aso.k1\"\nlow = 0.02\nhigh = 0.08\n");
+  const Results r = run_all(spec, (scratch() / "th1.h5").string(), 2);
+  const std::size_t reach = measure_column("reach_v1"), bound = measure_column("bound_eq36"), eta = measure_column("eta");
+  const double band = spec.v1_band;
+  ASSERT_EQ(band, 1e-4);  // verify's reaching.band
+  for (std::size_t i = 0; i < r.n; ++i) {
+    SCOPED_TRACE(i);
+    ASSERT_EQ(r.status[i], 0) << r.message[i];
+    const double k1 = r.x[i * r.d + 1];
+    const data::RunResult run = data::simulate(spec.scenario({r.x[i * r.d], k1}));
+    const verify::View v = verify::make_view(run);
+    const data::Channel *V = v.get("V1"), *Vd = v.get("V1_dot"), *sv = v.get("s"), *z = v.get("zeta");
+    ASSERT_TRUE(V && Vd && sv && z);
+    const double s0 = verify::View::at(*sv, 0, 0), s1 = verify::View::at(*sv, 0, 1);
+    const double V0 = 0.5 * (s0 * s0 + s1 * s1) + 0.5 * (0.005 * 0.005 + 0.005 * 0.005);  // zeta(0) = zeta0 (1, 1)
+    EXPECT_NEAR(verify::View::at(*V, 0), V0, 1e-14 * V0);
+    const double kappa = std::pow(2.0, 0.9) * std::min(0.11, k1);
+    EXPECT_NEAR(r.measure[bound][i], spec.base.solver.t0 + std::pow(V0, 0.1) / (kappa * 0.1), 1e-9);
+    // The located reaching time lies between the last row above the band and the row after it.
+    const double t_reach = r.measure[reach][i];
+    ASSERT_TRUE(std::isfinite(t_reach));
+    std::size_t last_above = 0;
+    for (std::size_t k = 0; k < v.rows(); ++k)
+      if (verify::View::at(*V, k) > band) last_above = k;
+    ASSERT_GT(last_above, 0u);
+    ASSERT_LT(last_above + 1, v.rows());
+    EXPECT_GE(t_reach, (*v.t)[last_above] - 1e-6);
+    EXPECT_LE(t_reach, (*v.t)[last_above + 1] + 1e-6);
+    double sup = -INFINITY;
+    for (std::size_t k = 0; k < v.rows(); ++k)
+      sup = std::max(sup, verify::View::at(*Vd, k) + kappa * std::pow(verify::View::at(*V, k), 0.9));
+    EXPECT_GE(r.measure[eta][i], sup - 1e-6 * std::abs(sup));
+    EXPECT_EQ(r.robustness[i * r.claims], r.measure[bound][i] - t_reach);
+  }
+  // k1 = 0: kappa = 0, eq 36 gives no bound, and the claim does not apply.
+  const Spec none = campaign("th1_k0", "\"solver.t_final=0.5\", \"controller.aso.k1=[0.0, 0.0]\"",
+                             "[sampling]\nsamples = 1\n[[input]]\nkey = \"plant.q0\"\ncomponent = 1\nlow = 0.19\nhigh = 0.21\n");
+  const Results rn = run_all(none, (scratch() / "th1_k0.h5").string(), 1);
+  EXPECT_TRUE(std::isnan(rn.measure[bound][0]));
+  EXPECT_TRUE(std::isnan(rn.robustness[0]));
+  EXPECT_EQ(claim_stats(none, rn)[0].evaluated, 0u);
+  // V1 still outside its band at the end: undecided before the bound (Table 1: about 60 s),
+  // a failure by the overrun after it (k1 = K2 = 50: a bound of a few hundredths of a second).
+  const std::string far = "[sampling]\nsamples = 1\n[[input]]\nkey = \"plant.q0\"\ncomponent = 1\nlow = 0.5\nhigh = 0.6\n";
+  const Spec early = campaign("th1_early", "\"solver.t_final=0.05\"", far);
+  const Results re = run_all(early, (scratch() / "th1_early.h5").string(), 1);
+  ASSERT_EQ(re.measure[reach][0], INFINITY);
+  EXPECT_GT(re.measure[bound][0], 0.05);
+  EXPECT_TRUE(std::isnan(re.robustness[0]));
+  const Spec late = campaign("th1_late", "\"solver.t_final=0.5\", \"controller.aso.k1=[50.0, 50.0]\", \"controller.aso.K2=[50.0, 50.0]\"", far);
+  const Results rl = run_all(late, (scratch() / "th1_late.h5").string(), 1);
+  ASSERT_EQ(rl.status[0], 0) << rl.message[0];
+  ASSERT_EQ(rl.measure[reach][0], INFINITY);
+  ASSERT_LT(rl.measure[bound][0], 0.5);
+  EXPECT_EQ(rl.robustness[0], rl.measure[bound][0] - 0.5);
+}
+
+// Every shipped campaign loads as it is (a renamed key or claim kind would break one silently).
+TEST(Campaign, EveryShippedCampaignLoads) {
+  std::size_t n = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(SETTLE_SOURCE_DIR) / "data" / "campaigns")) {
+    if (e.path().extension() != ".toml") continue;
+    SCOPED_TRACE(e.path().string());
+    EXPECT_NO_THROW(load_spec(e.path().string()));
+    ++n;
+  }
+  EXPECT_GE(n, 9u);
 }
 
 // An input may be a field of an array of tables: the whole array becomes one override, the
@@ -505,6 +594,24 @@ by = 1.0
   const Loaded r = read_file(ranks);
   EXPECT_EQ(r.state, "complete");
   EXPECT_TRUE(read_file(one).results.same_table(r.results));
+  // An adaptive map: the ranks wait between its levels and run each level's points; the same
+  // points, the same table.
+  const std::string map = write_campaign("mpi_map", R"(
+[sampling]
+method = "adaptive_grid"
+points = 5
+levels = 2
+)" + kMap);
+  const std::string map_one = (scratch() / "map_one.h5").string(), map_ranks = (scratch() / "map_ranks.h5").string();
+  const auto ma = settle_test::sh(settle_test::bin() + " campaign " + map + " -o " + map_one + " -q --threads 1 --no-figures");
+  ASSERT_EQ(ma.code, 0) << ma.text;
+  const auto mb = settle_test::sh("ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -n 2 " + settle_test::bin() +
+                                  " campaign " + map + " -o " + map_ranks + " -q --no-figures");
+  ASSERT_EQ(mb.code, 0) << mb.text;
+  const Loaded m1 = read_file(map_one), m2 = read_file(map_ranks);
+  EXPECT_EQ(m2.state, "complete");
+  EXPECT_GT(m1.results.completed(), 25u);  // refined beyond level 0's 5 x 5
+  EXPECT_TRUE(m1.results.same_table(m2.results));
   // A bad file is refused on every rank, once, with exit 2 and no hang.
   const auto c = settle_test::sh("ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root --oversubscribe -n 2 " + settle_test::bin() +
                                  " campaign " + path + " --shard 3/2 -o " + (scratch() / "never.h5").string());
@@ -524,19 +631,7 @@ points = 4
 levels = 1
 [measures]
 s_band = 1e-3
-[[input]]
-key = "approach.s0"
-low = 0.5
-high = 4.0
-[[input]]
-key = "approach.rho2"
-low = 0.5
-high = 2.0
-[[claim]]
-name = "reaches_by_0.9s"
-kind = "settles_by"
-by = 0.9
-)");
+)" + kMap);
   const std::string out = (scratch() / "figs.h5").string();
   const auto r = settle_test::sh("MPLBACKEND=Agg " + settle_test::bin() + " campaign " + path + " -o " + out + " -q");
   ASSERT_EQ(r.code, 0) << r.text;
@@ -574,6 +669,8 @@ TEST(CampaignCli, BadInputIsOneLineNamingTheKeyAndWritesNothing) {
       {"[[input]]\nkey = \"approach.law\"\nlow = 1\nhigh = 2\n", "input.key"},
       {"[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\n[falsify]\nalgorithm = \"LN_BOBYQA\"\n", "falsify.algorithm"},
       {"[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\n[falsify]\nclaim = \"nope\"\n", "falsify.claim"},
+      {"[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\n[[claim]]\nkind = \"reaches_by_eq36\"\n", "claim.kind"},
+      {"[[input]]\nkey = \"approach.s0\"\nlow = 1\nhigh = 2\n[[claim]]\nkind = \"settles_within\"\n", "claim.kind"},
   };
   int k = 0;
   for (const auto& c : cases) {

@@ -9,7 +9,9 @@ Writes, each as PNG and SVG:
                 lattice level gives it, with the boundary where the map's claim flips; failed
                 runs hatched
   STEM.ecdf     the empirical CDF of the located settling times of |e1| and |s| (runs that
-                never settle at the right edge), with each settles_by claim's time drawn in
+                never settle at the right edge), with each settles_by claim's time drawn in;
+                with the ASO, beside it the ECDF of V1's located reaching time against the
+                ECDF of each sample's own eq 36 bound (Lyapunov, Theorem 1)
   STEM.hist     a histogram of the robustness of every claim, the failure side shaded
 and STEM.html, a self-contained report (the figures embedded): the campaign, its inputs, the
 status counts, every claim with its failure fraction, Clopper-Pearson interval, one-sided
@@ -35,6 +37,14 @@ def save(fig, stem, caption):
     fig.savefig(buf, dpi=110, format="png")
     FIGURES.append((stem, caption, buf.getvalue()))
     save_figure(fig, stem, die)
+
+
+def ecdf(sorted_values, n):
+    """The steps of an empirical CDF over n samples (the values that never occur, such as runs
+    that never settle, are left out): from 0 at the first value to k/n at the k-th."""
+    if len(sorted_values) == 0:
+        return np.array([]), np.array([])
+    return np.concatenate([sorted_values[:1], sorted_values]), np.arange(0, len(sorted_values) + 1) / n
 
 
 def die(msg):
@@ -73,6 +83,8 @@ def main():
         peak = f["measures/peak_e1"][:]
         settle_e1 = f["measures/settle_e1"][:]
         settle_s = f["measures/settle_s"][:]
+        reach_v1 = f["measures/reach_v1"][:] if "reach_v1" in f["measures"] else np.full(len(done), np.nan)
+        bound36 = f["measures/bound_eq36"][:] if "bound_eq36" in f["measures"] else np.full(len(done), np.nan)
         rob = f["claims/robustness"][:]
         cnames = [text(n) for n in f["claims/name"][:]]
         ckinds = [text(n) for n in f["claims/kind"][:]]
@@ -149,15 +161,17 @@ def main():
         plt.close(fig)
 
     # --- the ECDF of the settling times ------------------------------------------------------
-    fig, ax = plt.subplots(figsize=(7.2, 4.2))
+    # With the ASO, a second panel: V1's reaching time against each sample's own eq 36 bound.
+    theorem1 = np.isfinite(bound36[done]).any()
+    fig, axes = plt.subplots(1, 2 if theorem1 else 1, figsize=(12.4 if theorem1 else 7.2, 4.2), squeeze=False)
+    ax = axes[0][0]
     drew = False
     for name, v in (("|e1|", settle_e1[done]), ("|s|", settle_s[done])):
         if np.isnan(v).all():
             continue
         v = v[~np.isnan(v)]
         finite = np.sort(v[np.isfinite(v)])
-        y = np.arange(1, len(finite) + 1) / len(v)
-        ax.step(finite, y, where="post", label=f"{name}: {len(finite)} of {len(v)} settle")
+        ax.step(*ecdf(finite, len(v)), where="post", label=f"{name}: {len(finite)} of {len(v)} settle")
         drew = True
     spec_claims = []
     try:
@@ -175,8 +189,25 @@ def main():
         ax.set_ylim(0, 1.02)
         ax.set_title(f"{title}: settling times (ECDF)")
         ax.legend(loc="lower right", fontsize=8)
+    if theorem1:
+        ax = axes[0][1]
+        have = done & np.isfinite(bound36)
+        r, b = reach_v1[have], bound36[have]
+        n = len(r)
+        reached = np.sort(r[np.isfinite(r)])
+        ax.step(*ecdf(reached, n), where="post", color="tab:blue", label=f"V1 reaches its band: {len(reached)} of {n}")
+        ax.step(*ecdf(np.sort(b), n), where="post", color="r", ls="--", label="eq 36's bound, each sample's own V1(0)")
+        within = int(np.sum(np.isfinite(r) & (r <= b)))
+        ax.set_xscale("log")
+        ax.set_xlabel("time [s] (log)")
+        ax.set_ylabel("fraction of the samples")
+        ax.set_ylim(0, 1.02)
+        ax.set_title(f"Theorem 1: {within} of {n} reach within their own bound", fontsize=10)
+        ax.legend(loc="lower right", fontsize=8)
+        drew = True
+    if drew:
         fig.tight_layout()
-        save(fig, f"{stem}.ecdf", "the located settling times (ECDF)")
+        save(fig, f"{stem}.ecdf", "the located settling times (ECDF)" + (" and V1's reaching time against eq 36's bound" if theorem1 else ""))
     plt.close(fig)
 
     # --- the robustness of each claim ---------------------------------------------------------

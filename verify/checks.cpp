@@ -349,6 +349,11 @@ Eta lyapunov_eta(const Setup& S, const View& v) {
   return e;
 }
 
+double theorem1_time(const Setup& S, double V1_0, double theta) {
+  if (!S.has_aso || !(S.kappa > 0)) return NAN;
+  return std::pow(V1_0, 1 - S.lambda) / (theta * S.kappa * (1 - S.lambda));
+}
+
 CheckResult check_lyapunov(const Setup& S, const View& v, const Eta& e) {
   const CheckInfo& info = check_info("lyapunov.inequality");
   const std::string &id = info.id, &title = info.title;
@@ -391,8 +396,7 @@ CheckResult check_theorem1(const Setup& S, const View& located, const Eta& e, co
   c.title = title;
   const double V0 = View::at(*V, 0), lam = S.lambda, kap = S.kappa, theta = S.tol["reaching.theta"];
   const double band = S.tol["reaching.band"];
-  const double T36 = std::pow(V0, 1 - lam) / (kap * (1 - lam));
-  const double Tp = std::pow(V0, 1 - lam) / (theta * kap * (1 - lam));
+  const double T36 = theorem1_time(S, V0), Tp = theorem1_time(S, V0, theta);
   const auto t_band = settled_after(located, "threshold_V1", 0, V0 <= band);
   c.inputs = {{"V1_0", V0}, {"kappa", kap}, {"lambda", lam}, {"band", band}, {"theta", theta}, {"eta", e.eta}};
   c.details = {{"bound_eq36", T36}, {"t_band", t_band ? json(*t_band) : json(nullptr)}, {"practical_band", num(band_p)},

@@ -60,6 +60,9 @@ struct Eta {
   std::size_t violated = 0, rows = 0;
 };
 Eta lyapunov_eta(const Setup& S, const View& v);
+// Lemma 1's time from V1(0) = V1_0: V1_0^(1−λ) / (θκ(1−λ)), eq 36's bound for θ = 1 and the
+// practical one for 0 < θ < 1 (MODEL.md §11); NaN without the ASO or with κ = 0.
+double theorem1_time(const Setup& S, double V1_0, double theta = 1.0);
 
 // The scenario in sampled-data mode at period h (room for a branch change per sample).
 data::Scenario sampled_at(data::Scenario s, double h);
