@@ -50,6 +50,7 @@ std::string scenario_path(const std::string& file) { return data::shipped_dir() 
 // (5 x 5 starts, one halving near the boundary) into dir/maps, with what each found.
 std::vector<reproduce::MapSection> draw_maps(const fs::path& dir, bool figures, bool quiet) {
   std::vector<reproduce::MapSection> out;
+  std::vector<std::pair<std::size_t, std::future<std::pair<std::vector<std::string>, std::string>>>> drawing;
   for (const char* name : {"case1_starts_map", "case2_starts_map"}) {
     reproduce::MapSection m;
     const std::string file = data::shipped_dir() + "/data/campaigns/" + name + ".toml";
@@ -62,7 +63,7 @@ std::vector<reproduce::MapSection> draw_maps(const fs::path& dir, bool figures, 
       campaign::Results r(spec);
       fs::create_directories(dir / "maps");
       const std::string h5 = (dir / "maps" / (std::string(name) + ".h5")).string();
-      if (campaign::run(spec, r, h5, {}) != "complete") return out;  // a signal: the caller abandons
+      if (campaign::run(spec, r, h5, {}) != "complete") break;  // a signal: the caller abandons
       // The points where the map's claim holds, and the box around them.
       const std::size_t k = spec.map_claim;
       std::size_t holds = 0, runs = 0;
@@ -79,19 +80,29 @@ std::vector<reproduce::MapSection> draw_maps(const fs::path& dir, bool figures, 
                                            "[{:.3g}, {:.3g}] (coarse: the fine map resolves the edge).",
                                            spec.claims[k].name, spec.claims[k].describe(), holds, runs, spec.inputs[0].name(), lo[0], hi[0],
                                            spec.inputs[1].name(), lo[1], hi[1]);
-      if (figures) {
-        std::string why;
-        const auto figs = campaign::plot_file(h5, (dir / "maps" / name).string(), &why);
-        for (const auto& f : figs)
-          if (f.find(".map.png") != std::string::npos) m.figure = fs::relative(f, dir).string();
-        if (!why.empty()) m.note = "figure failed: " + why;
-      }
+      // Its figures are drawn while the next map simulates.
+      if (figures)
+        drawing.emplace_back(out.size(), std::async(std::launch::async, [h5, stem = (dir / "maps" / name).string()] {
+                               std::pair<std::vector<std::string>, std::string> r;
+                               r.first = campaign::plot_file(h5, stem, &r.second);
+                               return r;
+                             }));
     } catch (const std::exception& e) {
       m.note = std::string("not drawn: ") + e.what();
     }
     if (!quiet)
       fmt::print(stderr, "map {}: {:.1f} s\n", name, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     out.push_back(std::move(m));
+  }
+  for (auto& [k, job] : drawing) {
+    try {
+      const auto [pngs, why] = job.get();
+      for (const auto& f : pngs)
+        if (f.find(".map.png") != std::string::npos) out[k].figure = fs::relative(f, dir).string();
+      if (!why.empty()) out[k].note = "figure failed: " + why;
+    } catch (const std::exception& e) {
+      out[k].note = std::string("figure failed: ") + e.what();
+    }
   }
   return out;
 }
@@ -185,33 +196,36 @@ int run_reproduce(const ReproduceArgs& a) {
   }
   while (!pending.empty()) join_oldest();
 
-  // Where the claims hold (not with --quick: CI's short run).
-  std::vector<reproduce::MapSection> maps;
-  if (!a.quick) {
-    maps = draw_maps(tmp, a.figures, a.quiet);
-    if (solver::stop_requested()) {
-      fmt::print(stderr, "\nsettle: interrupted by signal {}; nothing written to {}\n", solver::stop_requested(), out);
-      return abandon(128 + solver::stop_requested());
-    }
-  }
-
-  // Tables.
+  // The tables, and the paper's figures drawn from them (one Python process, about 8 s) while
+  // the maps simulate on the cores: the figures need only the experiments.
   std::vector<Table> tables = {reproduce::approach_table(all),
                                reproduce::index_table(all, "case1", "Case 1 (Figure 9): IAE, ITAE and ISV per controller and mode"),
                                reproduce::index_table(all, "case2", "Case 2 (Figure 16): IAE, ITAE and ISV with and without the ASO, per mode")};
   if (fair) tables.push_back(*fair);
-  std::vector<std::pair<std::string, std::string>> figs;  // name -> file (png)
   std::string fig_note;
-  try {
-    bool figs_failed = false;
-    figs = reproduce::write_tables_and_figures(dir.partial, tables, reproduce::manifest(all, a.quick), a.figures, &fig_note,
+  bool figs_failed = false;
+  auto paper_figures = std::async(std::launch::async, [&] {
+    return reproduce::write_tables_and_figures(dir.partial, tables, reproduce::manifest(all, a.quick), a.figures, &fig_note,
                                                &figs_failed);
-    if (figs_failed) fmt::print(stderr, "settle: warning: {}\n", fig_note);
+  });
+
+  // Where the claims hold (not with --quick: CI's short run).
+  std::vector<reproduce::MapSection> maps;
+  if (!a.quick) maps = draw_maps(tmp, a.figures, a.quiet);
+  std::vector<std::pair<std::string, std::string>> figs;  // name -> file (png)
+  try {
+    figs = paper_figures.get();
   } catch (const std::exception& e) {
-    fmt::print(stderr, "settle: {}\n", e.what());
-    return abandon(1);
+    if (!solver::stop_requested()) {
+      fmt::print(stderr, "settle: {}\n", e.what());
+      return abandon(1);
+    }
   }
-  if (solver::stop_requested()) return abandon(128 + solver::stop_requested());
+  if (figs_failed && !solver::stop_requested()) fmt::print(stderr, "settle: warning: {}\n", fig_note);
+  if (solver::stop_requested()) {
+    fmt::print(stderr, "\nsettle: interrupted by signal {}; nothing written to {}\n", solver::stop_requested(), out);
+    return abandon(128 + solver::stop_requested());
+  }
 
   // index.html
   const auto vs = reproduce::verdicts(all, a.quick);

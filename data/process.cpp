@@ -20,6 +20,17 @@ int run_capture(const std::vector<std::string>& argv, std::string* out) {
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
+  // The figure processes run beside simulations: one BLAS thread each. numpy's OpenBLAS
+  // otherwise starts a thread per core that spins in sched_yield between calls, and a plot job
+  // then costs 5.1 s of CPU instead of 2.9 s (measured on Case 2's report figures), taken from
+  // the simulations on the other core. A value the user set is kept.
+  std::vector<std::string> env_text;
+  for (char** e = environ; *e; ++e) env_text.emplace_back(*e);
+  for (const char* name : {"OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"})
+    if (!std::getenv(name)) env_text.push_back(std::string(name) + "=1");
+  std::vector<char*> envp;
+  for (auto& e : env_text) envp.push_back(e.data());
+  envp.push_back(nullptr);
   // Close-on-exec, so that a child forked by another thread does not hold this pipe's write
   // end open (dup2 onto stdout and stderr clears the flag for this child's own copies).
   int pipefd[2];
@@ -35,7 +46,7 @@ int run_capture(const std::vector<std::string>& argv, std::string* out) {
     dup2(pipefd[1], STDERR_FILENO);
     close(pipefd[0]);
     close(pipefd[1]);
-    execvp(args[0], args.data());
+    execvpe(args[0], args.data(), envp.data());
     _exit(127);
   }
   close(pipefd[1]);

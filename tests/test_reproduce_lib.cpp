@@ -8,6 +8,9 @@
 #include <string>
 #include <vector>
 
+#include <cstdlib>
+
+#include "data/process.hpp"
 #include "models/params.hpp"
 #include "verify/reproduce.hpp"
 
@@ -37,9 +40,11 @@ TEST(ReproduceLibrary, TwentySevenExperimentsFromTheRegistryLists) {
   EXPECT_EQ(e.size(), 2 * models::builtin_reaching_laws().size() + 5 * 3);
   std::set<std::string> ids;
   for (const auto& x : e) EXPECT_TRUE(ids.insert(x.id).second) << x.id;
-  for (const auto& x : reproduce::experiments(true))
-    if (x.group == "case1" || x.group == "case2")
+  for (const auto& x : reproduce::experiments(true)) {
+    if (x.group == "case1" || x.group == "case2") {
       EXPECT_NE(std::find(x.overrides.begin(), x.overrides.end(), "solver.t_final=2.0"), x.overrides.end()) << x.id;
+    }
+  }
 }
 
 TEST(ReproduceLibrary, Figure3IsDecidedByTheReachingTimes) {
@@ -80,3 +85,24 @@ TEST(ReproduceLibrary, OutcomesReadVerifysTypedFindings) {
 }
 
 }  // namespace
+
+// The figure processes settle starts get one BLAS thread unless the user chose (numpy's
+// OpenBLAS would otherwise spin a thread per core beside the simulations), and the rest of the
+// environment unchanged.
+TEST(Processes, FigureProcessesGetOneBlasThreadUnlessTheUserChose) {
+  const std::vector<std::string> show = {"/bin/sh", "-c", "echo \"$OPENBLAS_NUM_THREADS $OMP_NUM_THREADS $SETTLE_TEST_MARK\""};
+  ::unsetenv("OPENBLAS_NUM_THREADS");
+  ::unsetenv("OMP_NUM_THREADS");
+  ::setenv("SETTLE_TEST_MARK", "kept", 1);
+  std::string out;
+  ASSERT_EQ(data::run_capture(show, &out), 0);
+  EXPECT_EQ(out, "1 1 kept\n");
+  ::setenv("OPENBLAS_NUM_THREADS", "3", 1);
+  out.clear();
+  ASSERT_EQ(data::run_capture(show, &out), 0);
+  EXPECT_EQ(out, "3 1 kept\n");
+  ::unsetenv("OPENBLAS_NUM_THREADS");
+  ::unsetenv("SETTLE_TEST_MARK");
+  out.clear();
+  EXPECT_EQ(data::run_capture({"/nonexistent/program"}, &out), 127);
+}
