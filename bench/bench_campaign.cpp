@@ -66,7 +66,8 @@ BENCHMARK(BM_CampaignRanks)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iter
 void BM_CampaignTwoProcesses(benchmark::State& st) {
   const std::string stem = "/tmp/settle_bench_campaign_pair_" + std::to_string(::getpid());
   const std::string one = std::string(SETTLE_BINARY) + " campaign " + campaign_file() + " -q --no-figures --threads 1 -o ";
-  const std::string cmd = "(" + one + stem + "a.h5 & " + one + stem + "b.h5; wait) > /dev/null 2>&1";
+  // Fails when either campaign fails (wait alone would report success).
+  const std::string cmd = "(" + one + stem + "a.h5 & p=$!; " + one + stem + "b.h5; rb=$?; wait $p; ra=$?; exit $((ra || rb))) > /dev/null 2>&1";
   for (auto _ : st)
     if (std::system(cmd.c_str()) != 0) st.SkipWithError("a campaign failed");
   std::remove((stem + "a.h5").c_str());

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdlib>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -35,6 +36,7 @@ class Ranks final : public Remote {
   explicit Ranks(int size) : held_(static_cast<std::size_t>(size), 0), leaving_(static_cast<std::size_t>(size), false) {}
   bool serve(const std::function<std::optional<std::size_t>()>& take,
              const std::function<void(std::size_t, const Row&)>& put) override {
+    reap();
     // The ranks that ran dry in an earlier call (an adaptive grid's earlier level) first.
     for (std::size_t r = 1; r < held_.size(); ++r)
       if (held_[r] == 0) top_up(static_cast<int>(r), take);
@@ -60,26 +62,51 @@ class Ranks final : public Remote {
     }
     return std::any_of(held_.begin(), held_.end(), [](int h) { return h > 0; });
   }
-  // Every rank waits for work or stop once it holds nothing: stop them all (the end of the run).
+  // Every rank waits for work or stop once it holds nothing: stop them all (the end of the run),
+  // and complete every send.
   void finish() {
-    for (std::size_t r = 1; r < held_.size(); ++r)
-      check(MPI_Send(nullptr, 0, MPI_BYTE, static_cast<int>(r), kStop, MPI_COMM_WORLD), "MPI_Send");
+    for (std::size_t r = 1; r < held_.size(); ++r) send(static_cast<int>(r), kStop, 0);
+    for (auto& p : sends_) check(MPI_Wait(&p->request, MPI_STATUS_IGNORE), "MPI_Wait");
+    sends_.clear();
   }
 
  private:
+  // Rank 0's sends do not block (MPI_Isend): a worker may itself be in a blocking send of its
+  // result, and a blocking send both ways is only safe while MPI buffers the messages.
+  struct Pending {
+    MPI_Request request;
+    std::uint64_t value;
+  };
+  void send(int r, int tag, std::uint64_t value) {
+    sends_.push_back(std::make_unique<Pending>());
+    Pending& p = *sends_.back();
+    p.value = value;
+    if (tag == kWork) check(MPI_Isend(&p.value, 1, MPI_UINT64_T, r, kWork, MPI_COMM_WORLD, &p.request), "MPI_Isend");
+    else check(MPI_Isend(nullptr, 0, MPI_BYTE, r, tag, MPI_COMM_WORLD, &p.request), "MPI_Isend");
+  }
+  // Drop the sends that completed.
+  void reap() {
+    std::vector<std::unique_ptr<Pending>> still;
+    for (auto& p : sends_) {
+      int done = 0;
+      check(MPI_Test(&p->request, &done, MPI_STATUS_IGNORE), "MPI_Test");
+      if (!done) still.push_back(std::move(p));
+    }
+    sends_ = std::move(still);
+  }
   // Send rank r samples until it holds the window or take() has none.
   void top_up(int r, const std::function<std::optional<std::size_t>()>& take) {
     const auto k = static_cast<std::size_t>(r);
     while (!leaving_[k] && held_[k] < kWindow) {
       const auto next = take();
       if (!next) break;
-      const std::uint64_t v = *next;
-      check(MPI_Send(&v, 1, MPI_UINT64_T, r, kWork, MPI_COMM_WORLD), "MPI_Send");
+      send(r, kWork, *next);
       ++held_[k];
     }
   }
   std::vector<int> held_;       // per rank: samples sent and not yet returned
   std::vector<bool> leaving_;   // per rank: interrupted
+  std::vector<std::unique_ptr<Pending>> sends_;  // not yet complete
 };
 
 // A worker rank: evaluate each index as it comes (the next one is already queued) until stop,
@@ -106,13 +133,18 @@ std::string work_for_rank0(const Spec& spec) {
 
 }  // namespace
 
-// Open MPI's mpirun, PMIx launchers (Open MPI 4+, Slurm's srun --mpi=pmix) and PMI-1/2 ones
-// (MPICH's Hydra, srun --mpi=pmi2) each set one of these in every rank.
-bool mpi_launched() {
-  for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_SIZE"})
-    if (std::getenv(v) != nullptr) return true;
-  return false;
+namespace {
+// The number of processes the launcher says it started (0: none said): Open MPI's mpirun sets
+// OMPI_COMM_WORLD_SIZE; PMI-1/2 launchers (MPICH's Hydra, srun --mpi=pmi2) set PMI_SIZE. A PMI
+// size of 1 is any single srun task, not a campaign over ranks.
+long launched_size() {
+  if (const char* v = std::getenv("OMPI_COMM_WORLD_SIZE")) return std::max(1L, std::strtol(v, nullptr, 10));
+  if (const char* v = std::getenv("PMI_SIZE"); v && std::strtol(v, nullptr, 10) > 1) return std::strtol(v, nullptr, 10);
+  return 0;
 }
+}  // namespace
+
+bool mpi_launched() { return launched_size() > 0; }
 
 MpiSession::MpiSession() {
   int provided = 0;
@@ -120,6 +152,13 @@ MpiSession::MpiSession() {
   if (provided < MPI_THREAD_FUNNELED) throw std::runtime_error("MPI does not allow threads beside its calls (MPI_THREAD_FUNNELED)");
   MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &size_);
+  // A launcher of another MPI (Hydra for this Open MPI build) starts N singletons of size 1,
+  // each of which would run the whole campaign into the same file.
+  if (const long n = launched_size(); n > 0 && n != size_) {
+    MPI_Finalize();
+    throw std::runtime_error("the launcher started " + std::to_string(n) + " processes, but MPI sees a world of " +
+                             std::to_string(size_) + ": launch settle with the mpirun of the MPI it was built with (Open MPI)");
+  }
 }
 
 MpiSession::~MpiSession() { MPI_Finalize(); }

@@ -103,13 +103,14 @@ std::string Shard::text() const { return fmt::format("{}/{}", k, of); }
 
 namespace {
 
-
-double robustness_of_check(const verify::CheckResult& c) {
+// A check's robustness; reaching.theorem1's is its margin to eq 36's bound [s] (the check
+// measures the absolute time V1 enters its band, and its bound is a duration from t0).
+double robustness_of_check(const verify::CheckResult& c, double t0) {
   using verify::Status;
   if (c.status == Status::NA) return NAN;
   if (c.id == "reaching.theorem1" && std::isfinite(c.measured.value) && std::isfinite(c.bound.value) &&
       (c.status == Status::Pass || c.status == Status::Fail))
-    return c.bound.value - c.measured.value;  // the margin to eq 36's bound [s]
+    return t0 + c.bound.value - c.measured.value;
   return c.status == Status::Pass ? 1.0 : c.status == Status::Warn ? 0.0 : -1.0;
 }
 
@@ -229,7 +230,7 @@ void simulate_and_judge(const Spec& spec, Row& row) {
       case Claim::Kind::Check: {
         if (!eta) eta = S.has_aso ? verify::lyapunov_eta(S, v) : verify::Eta{};
         const verify::Context ctx{S, v, v, run, *eta};
-        r = robustness_of_check(verify::run_check(k.check, ctx));
+        r = robustness_of_check(verify::run_check(k.check, ctx), v.t0);
         break;
       }
       case Claim::Kind::StatusOk: break;

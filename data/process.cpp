@@ -6,6 +6,7 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <filesystem>
@@ -26,11 +27,29 @@ int run_capture(const std::vector<std::string>& argv, std::string* out) {
   // the simulations on the other core. A value the user set is kept.
   std::vector<std::string> env_text;
   for (char** e = environ; *e; ++e) env_text.emplace_back(*e);
-  for (const char* name : {"OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"})
-    if (!std::getenv(name)) env_text.push_back(std::string(name) + "=1");
+  // (OpenBLAS reads OPENBLAS_NUM_THREADS before OMP_NUM_THREADS: a user's OMP_NUM_THREADS alone
+  // is kept by setting neither.)
+  if (!std::getenv("OPENBLAS_NUM_THREADS") && !std::getenv("OMP_NUM_THREADS"))
+    for (const char* kv : {"OPENBLAS_NUM_THREADS=1", "OMP_NUM_THREADS=1"}) env_text.emplace_back(kv);
   std::vector<char*> envp;
   for (auto& e : env_text) envp.push_back(e.data());
   envp.push_back(nullptr);
+  // The program's path is resolved here too: the child calls execve, which is
+  // async-signal-safe, where execvp's PATH search is not.
+  std::string program = argv.empty() ? std::string() : argv[0];
+  if (program.find('/') == std::string::npos) {
+    const char* path = std::getenv("PATH");
+    std::string dirs = path ? path : "/usr/local/bin:/usr/bin:/bin";
+    for (std::size_t at = 0; at <= dirs.size();) {
+      const std::size_t end = std::min(dirs.find(':', at), dirs.size());
+      const std::string cand = (end > at ? dirs.substr(at, end - at) : std::string(".")) + "/" + argv[0];
+      if (access(cand.c_str(), X_OK) == 0) {
+        program = cand;
+        break;
+      }
+      at = end + 1;
+    }
+  }
   // Close-on-exec, so that a child forked by another thread does not hold this pipe's write
   // end open (dup2 onto stdout and stderr clears the flag for this child's own copies).
   int pipefd[2];
@@ -46,7 +65,7 @@ int run_capture(const std::vector<std::string>& argv, std::string* out) {
     dup2(pipefd[1], STDERR_FILENO);
     close(pipefd[0]);
     close(pipefd[1]);
-    execvpe(args[0], args.data(), envp.data());
+    execve(program.c_str(), args.data(), envp.data());
     _exit(127);
   }
   close(pipefd[1]);

@@ -359,6 +359,29 @@ TEST(Campaign, TheoremOneMeasuresAreEq36FromEachSamplesOwnStart) {
     EXPECT_GE(r.measure[eta][i], sup - 1e-6 * std::abs(sup));
     EXPECT_EQ(r.robustness[i * r.claims], r.measure[bound][i] - t_reach);
   }
+  // Where eq 36's hypothesis holds (data/campaigns/case2_eq36_exact.toml): verify's own check
+  // reaching.theorem1 passes as a claim, and its margin is the one reaches_by_eq36 computes
+  // from the campaign's measures.
+  {
+    const Spec exact = load_spec(std::string(SETTLE_SOURCE_DIR) + "/data/campaigns/case2_eq36_exact.toml");
+    std::string set;
+    for (const auto& o : exact.base_overrides) {
+      std::string q;
+      for (char ch : o) q += ch == '"' ? std::string("\\\"") : std::string(1, ch);
+      set += (set.empty() ? "\"" : ", \"") + q + "\"";
+    }
+    const Spec both = campaign("th1_check", set,
+                               "[sampling]\nsamples = 2\n[[input]]\nkey = \"plant.q0\"\ncomponent = 1\nlow = 0.15\nhigh = 0.25\n"
+                               "[[claim]]\nname = \"th1\"\nkind = \"check\"\nid = \"reaching.theorem1\"\n");
+    const Results rt = run_all(both, (scratch() / "th1_check.h5").string(), 2);
+    for (std::size_t i = 0; i < rt.n; ++i) {
+      ASSERT_EQ(rt.status[i], 0) << rt.message[i];
+      EXPECT_LE(rt.measure[eta][i], 0.0);
+      const double by_check = rt.robustness[i * rt.claims + 0], by_eq36 = rt.robustness[i * rt.claims + 1];
+      EXPECT_GT(by_check, 0);
+      EXPECT_NEAR(by_check, by_eq36, 1e-9);
+    }
+  }
   // k1 = 0: kappa = 0, eq 36 gives no bound, and the claim does not apply.
   const Spec none = campaign("th1_k0", "\"solver.t_final=0.5\", \"controller.aso.k1=[0.0, 0.0]\"",
                              "[sampling]\nsamples = 1\n[[input]]\nkey = \"plant.q0\"\ncomponent = 1\nlow = 0.19\nhigh = 0.21\n");

@@ -97,11 +97,21 @@ TEST(Processes, FigureProcessesGetOneBlasThreadUnlessTheUserChose) {
   std::string out;
   ASSERT_EQ(data::run_capture(show, &out), 0);
   EXPECT_EQ(out, "1 1 kept\n");
+  // A user's choice of either is kept, and then neither is set (OpenBLAS reads its own first).
   ::setenv("OPENBLAS_NUM_THREADS", "3", 1);
   out.clear();
   ASSERT_EQ(data::run_capture(show, &out), 0);
-  EXPECT_EQ(out, "3 1 kept\n");
+  EXPECT_EQ(out, "3  kept\n");
   ::unsetenv("OPENBLAS_NUM_THREADS");
+  ::setenv("OMP_NUM_THREADS", "4", 1);
+  out.clear();
+  ASSERT_EQ(data::run_capture(show, &out), 0);
+  EXPECT_EQ(out, " 4 kept\n");
+  ::unsetenv("OMP_NUM_THREADS");
+  // A program named without a directory is found on the PATH.
+  out.clear();
+  ASSERT_EQ(data::run_capture({"sh", "-c", "echo found"}, &out), 0);
+  EXPECT_EQ(out, "found\n");
   ::unsetenv("SETTLE_TEST_MARK");
   out.clear();
   EXPECT_EQ(data::run_capture({"/nonexistent/program"}, &out), 127);

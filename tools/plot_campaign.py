@@ -191,8 +191,13 @@ def main():
         ax.legend(loc="lower right", fontsize=8)
     if theorem1:
         ax = axes[0][1]
-        have = done & np.isfinite(bound36)
+        # The runs that finished (the claim counts the others as failures, robustness -inf, and
+        # so does not compare their times); a time at t0 = 0 is drawn at the axis' left end.
+        have = done & np.isfinite(bound36) & (status == 0)
         r, b = reach_v1[have], bound36[have]
+        positive = np.concatenate([r[np.isfinite(r) & (r > 0)], b[b > 0]])
+        floor = positive.min() / 2 if len(positive) else 1e-3
+        r, b = np.where(r > 0, r, floor), np.where(b > 0, b, floor)
         n = len(r)
         reached = np.sort(r[np.isfinite(r)])
         ax.step(*ecdf(reached, n), where="post", color="tab:blue", label=f"V1 reaches its band: {len(reached)} of {n}")
@@ -202,7 +207,9 @@ def main():
         ax.set_xlabel("time [s] (log)")
         ax.set_ylabel("fraction of the samples")
         ax.set_ylim(0, 1.02)
-        ax.set_title(f"Theorem 1: {within} of {n} reach within their own bound", fontsize=10)
+        stopped = int((done & np.isfinite(bound36) & (status != 0)).sum())
+        ax.set_title(f"Theorem 1: {within} of {n} finished runs reach within their own bound"
+                     + (f" ({stopped} stopped early)" if stopped else ""), fontsize=10)
         ax.legend(loc="lower right", fontsize=8)
         drew = True
     if drew:
