@@ -1,5 +1,7 @@
 #include "data/process.hpp"
 
+#include <pthread.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <fcntl.h>
 #include <unistd.h>
@@ -9,66 +11,88 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdlib>
+#include <string>
 #include <filesystem>
+#include <memory>
+#include <mutex>
 #include <stdexcept>
 
 namespace settle::data {
 
-int run_capture(const std::vector<std::string>& argv, std::string* out) {
-  // The argument vector is built before fork(): the child of a multithreaded process (the
-  // reproduction renders figures from a background thread) calls only async-signal-safe
-  // functions before exec.
-  std::vector<char*> args;
-  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  // The figure processes run beside simulations: one BLAS thread each. numpy's OpenBLAS
-  // otherwise starts a thread per core that spins in sched_yield between calls, and a plot job
-  // then costs 5.1 s of CPU instead of 2.9 s (measured on Case 2's report figures), taken from
-  // the simulations on the other core. A value the user set is kept.
+namespace {
+
+// A program to start, everything built before fork(): the child of a multithreaded process (the
+// reproduction renders figures from background threads) calls only async-signal-safe functions
+// (dup2, close, execve, _exit) before exec.
+struct Launch {
+  std::string program;
   std::vector<std::string> env_text;
-  for (char** e = environ; *e; ++e) env_text.emplace_back(*e);
-  // (OpenBLAS reads OPENBLAS_NUM_THREADS before OMP_NUM_THREADS: a user's OMP_NUM_THREADS alone
-  // is kept by setting neither.)
-  if (!std::getenv("OPENBLAS_NUM_THREADS") && !std::getenv("OMP_NUM_THREADS"))
-    for (const char* kv : {"OPENBLAS_NUM_THREADS=1", "OMP_NUM_THREADS=1"}) env_text.emplace_back(kv);
-  std::vector<char*> envp;
-  for (auto& e : env_text) envp.push_back(e.data());
-  envp.push_back(nullptr);
-  // The program's path is resolved here too: the child calls execve, which is
-  // async-signal-safe, where execvp's PATH search is not.
-  std::string program = argv.empty() ? std::string() : argv[0];
-  if (program.find('/') == std::string::npos) {
+  std::vector<char*> args, envp;
+  explicit Launch(const std::vector<std::string>& argv) {
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    // The figure processes run beside simulations: one BLAS thread each. numpy's OpenBLAS
+    // otherwise starts a thread per core that spins in sched_yield between calls, and a plot
+    // job then costs 5.1 s of CPU instead of 2.9 s (measured on Case 2's report figures), taken
+    // from the simulations on the other core. OpenBLAS reads OPENBLAS_NUM_THREADS before
+    // OMP_NUM_THREADS: a user's value of either is kept by setting neither.
+    for (char** e = environ; *e; ++e) env_text.emplace_back(*e);
+    if (!std::getenv("OPENBLAS_NUM_THREADS") && !std::getenv("OMP_NUM_THREADS"))
+      for (const char* kv : {"OPENBLAS_NUM_THREADS=1", "OMP_NUM_THREADS=1"}) env_text.emplace_back(kv);
+    for (auto& e : env_text) envp.push_back(e.data());
+    envp.push_back(nullptr);
+    // The program's path is resolved here: the child calls execve, which is async-signal-safe,
+    // where execvp's PATH search is not.
+    program = argv.empty() ? std::string() : argv[0];
+    if (program.find('/') != std::string::npos) return;
     const char* path = std::getenv("PATH");
-    std::string dirs = path ? path : "/usr/local/bin:/usr/bin:/bin";
+    const std::string dirs = path ? path : "/usr/local/bin:/usr/bin:/bin";
     for (std::size_t at = 0; at <= dirs.size();) {
       const std::size_t end = std::min(dirs.find(':', at), dirs.size());
       const std::string cand = (end > at ? dirs.substr(at, end - at) : std::string(".")) + "/" + argv[0];
       if (access(cand.c_str(), X_OK) == 0) {
         program = cand;
-        break;
+        return;
       }
       at = end + 1;
     }
   }
-  // Close-on-exec, so that a child forked by another thread does not hold this pipe's write
-  // end open (dup2 onto stdout and stderr clears the flag for this child's own copies).
+  // Start it with `in` as its stdin (-1: inherited) and `out` as its stdout and stderr; -1 when
+  // fork fails. The pipes are close-on-exec, so that a child forked by another thread does not
+  // hold them open (dup2 clears the flag on this child's own copies).
+  pid_t start(int in, int out, const int* close_in_child, int n_close) {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      if (in >= 0) dup2(in, STDIN_FILENO);
+      dup2(out, STDOUT_FILENO);
+      dup2(out, STDERR_FILENO);
+      for (int k = 0; k < n_close; ++k) close(close_in_child[k]);
+      execve(program.c_str(), args.data(), envp.data());
+      _exit(127);
+    }
+    return pid;
+  }
+};
+
+int wait_status(pid_t pid) {
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace
+
+int run_capture(const std::vector<std::string>& argv, std::string* out) {
+  Launch l(argv);
   int pipefd[2];
   if (pipe2(pipefd, O_CLOEXEC) != 0) return -1;
-  const pid_t pid = fork();
+  const pid_t pid = l.start(-1, pipefd[1], pipefd, 2);
+  close(pipefd[1]);
   if (pid < 0) {
     close(pipefd[0]);
-    close(pipefd[1]);
     return -1;
   }
-  if (pid == 0) {
-    dup2(pipefd[1], STDOUT_FILENO);
-    dup2(pipefd[1], STDERR_FILENO);
-    close(pipefd[0]);
-    close(pipefd[1]);
-    execve(program.c_str(), args.data(), envp.data());
-    _exit(127);
-  }
-  close(pipefd[1]);
   char buf[4096];
   ssize_t n;
   while ((n = read(pipefd[0], buf, sizeof buf)) != 0) {
@@ -79,10 +103,164 @@ int run_capture(const std::vector<std::string>& argv, std::string* out) {
     out->append(buf, static_cast<std::size_t>(n));
   }
   close(pipefd[0]);
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  return wait_status(pid);
+}
+
+// --- JobServer ---------------------------------------------------------------------------
+
+namespace {
+constexpr const char* kDone = "\x1esettle-job-done ";
+}  // namespace
+
+JobServer::JobServer(std::vector<std::string> argv) : argv_(std::move(argv)) {}
+
+JobServer::~JobServer() { stop(); }
+
+void JobServer::stop() {
+  if (pid_ <= 0) return;
+  close(in_);  // end of its input: the server returns
+  close(out_);
+  wait_status(pid_);
+  pid_ = -1;
+}
+
+bool JobServer::start() {
+  Launch l(argv_);
+  int to[2], from[2];
+  if (pipe2(to, O_CLOEXEC) != 0) return false;
+  if (pipe2(from, O_CLOEXEC) != 0) {
+    close(to[0]);
+    close(to[1]);
+    return false;
   }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const int both[4] = {to[0], to[1], from[0], from[1]};
+  pid_ = l.start(to[0], from[1], both, 4);
+  close(to[0]);
+  close(from[1]);
+  if (pid_ < 0) {
+    close(to[1]);
+    close(from[0]);
+    return false;
+  }
+  in_ = to[1];
+  out_ = from[0];
+  return true;
+}
+
+namespace {
+// write() without SIGPIPE when the server has gone: the signal is blocked in this thread for
+// the call, and one it raised is taken before the mask is restored.
+bool write_all(int fd, const std::string& s) {
+  sigset_t pipe_set, old;
+  sigemptyset(&pipe_set);
+  sigaddset(&pipe_set, SIGPIPE);
+  pthread_sigmask(SIG_BLOCK, &pipe_set, &old);
+  bool ok = true;
+  for (std::size_t at = 0; at < s.size();) {
+    const ssize_t n = write(fd, s.data() + at, s.size() - at);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      ok = false;
+      break;
+    }
+    at += static_cast<std::size_t>(n);
+  }
+  if (!ok && errno == EPIPE) {
+    const timespec zero{0, 0};
+    sigtimedwait(&pipe_set, nullptr, &zero);
+  }
+  pthread_sigmask(SIG_SETMASK, &old, nullptr);
+  return ok;
+}
+
+std::string json_string(const std::string& s) {
+  std::string o = "\"";
+  for (const unsigned char c : s) {
+    if (c == '"' || c == '\\') o += '\\', o += static_cast<char>(c);
+    else if (c < 0x20) o += fmt::format("\\u{:04x}", c);
+    else o += static_cast<char>(c);
+  }
+  return o + "\"";
+}
+}  // namespace
+
+int JobServer::run(const std::vector<std::string>& args, std::string* out) {
+  if (pid_ <= 0 && !start()) return -1;
+  std::string line = "[";
+  for (std::size_t k = 0; k < args.size(); ++k) line += (k ? ", " : "") + json_string(args[k]);
+  line += "]\n";
+  if (!write_all(in_, line)) {
+    stop();
+    return -1;
+  }
+  // Its output up to the line that ends the job.
+  std::string got;
+  char buf[4096];
+  for (;;) {
+    const std::size_t end = got.find(kDone);
+    if (end != std::string::npos) {
+      const std::size_t eol = got.find('\n', end);
+      if (eol != std::string::npos) {
+        *out += got.substr(0, end);
+        const int rc = std::atoi(got.c_str() + end + std::char_traits<char>::length(kDone));
+        if (eol + 1 != got.size()) {  // output after the end of a job: the protocol broke
+          stop();
+          return -1;
+        }
+        return rc;
+      }
+    }
+    const ssize_t n = read(out_, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {  // the server has gone
+      *out += got;
+      stop();
+      return -1;
+    }
+    got.append(buf, static_cast<std::size_t>(n));
+  }
+}
+
+struct JobPool::Impl {
+  std::vector<std::string> server_argv, oneshot_argv;
+  std::mutex mu;
+  std::vector<std::unique_ptr<JobServer>> idle;
+  bool servers_work = true;  // false once a server failed: every job runs alone from then on
+};
+
+JobPool::JobPool(std::vector<std::string> server_argv, std::vector<std::string> oneshot_argv)
+    : impl_(new Impl{std::move(server_argv), std::move(oneshot_argv), {}, {}, true}) {}
+
+JobPool::~JobPool() { delete impl_; }
+
+int JobPool::run(const std::vector<std::string>& args, std::string* out) {
+  std::unique_ptr<JobServer> server;
+  {
+    std::lock_guard<std::mutex> lock(impl_->mu);
+    if (impl_->servers_work) {
+      if (impl_->idle.empty()) {
+        server = std::make_unique<JobServer>(impl_->server_argv);
+      } else {
+        server = std::move(impl_->idle.back());
+        impl_->idle.pop_back();
+      }
+    }
+  }
+  if (server) {
+    std::string got;
+    const int rc = server->run(args, &got);
+    if (rc >= 0) {
+      *out += got;
+      std::lock_guard<std::mutex> lock(impl_->mu);
+      impl_->idle.push_back(std::move(server));
+      return rc;
+    }
+    std::lock_guard<std::mutex> lock(impl_->mu);
+    impl_->servers_work = false;
+  }
+  std::vector<std::string> argv = impl_->oneshot_argv;
+  argv.insert(argv.end(), args.begin(), args.end());
+  return run_capture(argv, out);
 }
 
 namespace {

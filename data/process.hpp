@@ -10,6 +10,42 @@ namespace settle::data {
 // when the program could not be started.
 int run_capture(const std::vector<std::string>& argv, std::string* out);
 
+// A long-lived process that runs jobs one after another: a figure script's `--serve` mode, which
+// saves starting Python and importing matplotlib, numpy and h5py for every figure job (0.65 s
+// each on this machine). A job is its argument vector, written as one JSON array on a line; its
+// output runs to a line "\x1esettle-job-done RC". Started at the first job; its input is closed
+// (and it is waited for) when the object goes. Not thread-safe: one job at a time (JobPool).
+class JobServer {
+ public:
+  explicit JobServer(std::vector<std::string> argv);
+  ~JobServer();
+  JobServer(const JobServer&) = delete;
+  JobServer& operator=(const JobServer&) = delete;
+  // The job's exit status, its output appended to `out`; -1 when the server could not be
+  // started or has gone (it is then stopped; the next job starts it again).
+  int run(const std::vector<std::string>& args, std::string* out);
+
+ private:
+  bool start();
+  void stop();
+  std::vector<std::string> argv_;
+  int pid_ = -1, in_ = -1, out_ = -1;
+};
+
+// Jobs of one program over servers (`server_argv`, each running one job at a time: as many
+// servers as jobs run at once), or, when a server fails, as a process of their own
+// (`oneshot_argv` + args, run_capture). Thread-safe.
+class JobPool {
+ public:
+  JobPool(std::vector<std::string> server_argv, std::vector<std::string> oneshot_argv);
+  ~JobPool();
+  int run(const std::vector<std::string>& args, std::string* out);
+
+ private:
+  struct Impl;
+  Impl* impl_;
+};
+
 // The interpreter with h5py and matplotlib: $SETTLE_PYTHON3, else /usr/bin/python3 (Debian's,
 // where python3-h5py and python3-matplotlib install), else python3 on the PATH.
 std::string python3();

@@ -116,3 +116,41 @@ TEST(Processes, FigureProcessesGetOneBlasThreadUnlessTheUserChose) {
   out.clear();
   EXPECT_EQ(data::run_capture({"/nonexistent/program"}, &out), 127);
 }
+
+// A job server runs its jobs in one process, one after another (the arguments as one JSON
+// array per line, escaped), returns each job's status and output, and says -1 once the process
+// has gone; a pool then runs the job as a process of its own.
+TEST(Processes, AJobServerRunsJobsInOneProcessAndThePoolFallsBack) {
+  const std::string loop =
+      "while IFS= read -r line; do printf '%s %s\\n' \"$$\" \"$line\"; printf '\\036settle-job-done %s\\n' \"${#line}\"; done";
+  data::JobServer server({"/bin/sh", "-c", loop});
+  std::string a, b;
+  const int ra = server.run({"x", "q\"uo\\te"}, &a);
+  const int rb = server.run({"y"}, &b);
+  const std::string line_a = "[\"x\", \"q\\\"uo\\\\te\"]";
+  EXPECT_EQ(ra, static_cast<int>(line_a.size()));
+  ASSERT_NE(a.find(' '), std::string::npos);
+  EXPECT_EQ(a.substr(a.find(' ') + 1), line_a + "\n");
+  EXPECT_EQ(rb, static_cast<int>(std::string("[\"y\"]").size()));
+  EXPECT_EQ(a.substr(0, a.find(' ')), b.substr(0, b.find(' '))) << "the same process ran both jobs";
+
+  data::JobServer gone({"/bin/sh", "-c", "read -r line; echo partial"});
+  std::string g;
+  EXPECT_EQ(gone.run({"z"}, &g), -1);
+
+  data::JobPool pool({"/bin/sh", "-c", "exit 0"}, {"/bin/sh", "-c", "echo alone \"$@\"; exit 4", "sh"});
+  std::string p;
+  EXPECT_EQ(pool.run({"u", "v"}, &p), 4);
+  EXPECT_EQ(p, "alone u v\n");
+}
+
+// plot_run.py --serve: a job's error is that job's (its status and one line), and the server
+// goes on to the next.
+TEST(Processes, ThePlotServerSurvivesAFailingJob) {
+  data::JobServer server({SETTLE_PYTHON3, std::string(SETTLE_SOURCE_DIR) + "/tools/plot_run.py", "--serve"});
+  std::string a, b;
+  EXPECT_EQ(server.run({"/nonexistent/run.h5", "/tmp"}, &a), 2);
+  EXPECT_NE(a.find("plot_run.py: /nonexistent/run.h5: cannot open"), std::string::npos) << a;
+  EXPECT_EQ(server.run({"only_one_argument"}, &b), 2);
+  EXPECT_NE(b.find("usage"), std::string::npos) << b;
+}

@@ -29,6 +29,11 @@ top-level object "plot" is read; every field may be missing or null:
   phi_min             horizontal "Phi threshold" line on the max-Phi axes
 A field of the wrong type is ignored with a warning on stderr. Errors (unreadable run file,
 unreadable or unparsable report, bad arguments) are one line "plot_run.py: ..." and exit 2.
+
+    tools/plot_run.py --serve
+
+runs jobs from stdin for settle (data::JobServer): one JSON array of the arguments above per
+line; each job's output, then a line "\x1esettle-job-done RC" with its exit status.
 """
 import argparse
 import json
@@ -591,15 +596,22 @@ class Parser(argparse.ArgumentParser):
         die(f"{message} (usage: {PROG} RUN.h5 OUTDIR [--report REPORT.json])")
 
 
-def main():
+def main(argv=None):
     ap = Parser(prog=PROG, description="Figures (PNG and SVG) of one settle run file.")
     ap.add_argument("run", metavar="RUN.h5", help="run file written by `settle simulate -o`")
     ap.add_argument("outdir", metavar="OUTDIR", help="directory for the figures (created if missing)")
     ap.add_argument("--report", metavar="REPORT.json",
                     help="verify report whose \"plot\" object adds bands, settling times and bounds")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     rep = Report(args.report)
     run = Run(args.run)
+    try:
+        draw_all(run, rep, args)
+    finally:
+        run.f.close()
+
+
+def draw_all(run, rep, args):
     try:
         os.makedirs(args.outdir, exist_ok=True)
     except OSError as e:
@@ -623,5 +635,30 @@ def main():
         draw(run, rep, args.outdir)
 
 
+DONE = "\x1esettle-job-done"
+
+
+def serve():
+    """settle's figure server (data::JobServer): one job per line of stdin, a JSON array of the
+    arguments main() takes; each job's output, then a line DONE RC. One Python for every job of
+    a reproduction, instead of starting Python and importing matplotlib for each."""
+    for line in sys.stdin:
+        rc = 0
+        try:
+            main([str(a) for a in json.loads(line)])
+        except SystemExit as e:
+            rc = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+        except Exception as e:  # a job's failure is its own: the server goes on
+            print(f"{PROG}: {type(e).__name__}: {e}", file=sys.stderr)
+            rc = 1
+        finally:
+            plt.close("all")
+        sys.stderr.flush()
+        print(f"{DONE} {rc}", flush=True)
+
+
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:] == ["--serve"]:
+        serve()
+    else:
+        main()

@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
+#include <mutex>
 
 #include <fmt/format.h>
 
@@ -48,6 +50,20 @@ std::string write_run(const Input& input, const Report& r, const std::string& di
   return run_file;
 }
 
+namespace {
+// The figure servers of one interpreter and script (their environment names them): a
+// reproduction's 27 figure jobs share one Python per job running at once instead of starting
+// one each.
+data::JobPool& plot_jobs(const std::string& python, const std::string& script) {
+  static std::mutex mu;
+  static std::map<std::pair<std::string, std::string>, std::unique_ptr<data::JobPool>> pools;
+  std::lock_guard<std::mutex> lock(mu);
+  auto& p = pools[{python, script}];
+  if (!p) p = std::make_unique<data::JobPool>(std::vector<std::string>{python, script, "--serve"}, std::vector<std::string>{python, script});
+  return *p;
+}
+}  // namespace
+
 Outputs write_outputs(const Report& r, const std::string& dir, const std::string& run_file, bool figures,
                       const std::function<bool()>& stop) {
   Outputs o;
@@ -59,7 +75,7 @@ Outputs write_outputs(const Report& r, const std::string& dir, const std::string
     int rc = 0;
     try {
       data::write_file_atomic(plot_json.string(), nlohmann::json{{"plot", r.plot}}.dump() + "\n");
-      rc = data::run_capture({python, script, run_file, dir, "--report", plot_json.string()}, &out);
+      rc = plot_jobs(python, script).run({run_file, dir, "--report", plot_json.string()}, &out);
     } catch (const std::exception& e) {  // the figures' input: without it, no figures, still the reports
       rc = -1;
       out = e.what();
