@@ -417,6 +417,15 @@ TEST(Campaign, EveryShippedCampaignLoads) {
   EXPECT_GE(n, 9u);
 }
 
+// Every measure of the table has its row in docs/campaign.md (the list is measures(), one place).
+TEST(Campaign, EveryMeasureIsDocumented) {
+  std::ifstream in(fs::path(SETTLE_SOURCE_DIR) / "docs" / "campaign.md");
+  ASSERT_TRUE(in);
+  const std::string docs((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const auto& m : measures())
+    EXPECT_NE(docs.find(std::string("`") + m.name + "`"), std::string::npos) << m.name << " has no row in docs/campaign.md";
+}
+
 // An input may be a field of an array of tables: the whole array becomes one override, the
 // other entries and fields as the base has them.
 TEST(Campaign, AnInputMayBeAFieldOfAnArrayOfTables) {
