@@ -104,7 +104,8 @@ add_library(settle_data STATIC
   ${SETTLE_REV_CPP})
 add_dependencies(settle_data settle_git_revision)
 target_include_directories(settle_data PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<INSTALL_INTERFACE:${SETTLE_INCLUDE_INSTALL}/settle>)
-target_link_libraries(settle_data PUBLIC settle_models tomlplusplus::tomlplusplus fmt::fmt HDF5::HDF5 ${CMAKE_DL_LIBS})
+target_link_libraries(settle_data PUBLIC settle_models tomlplusplus::tomlplusplus fmt::fmt HDF5::HDF5 ${CMAKE_DL_LIBS}
+                                  PRIVATE nlohmann_json::nlohmann_json)
 # Where settle finds its shipped files (tools/, data/scenarios/, data/tuning/): installed, the
 # share/settle beside its bin/; in the build tree (the executable in CMAKE_BINARY_DIR), the
 # source tree (data/process.cpp).

@@ -55,6 +55,12 @@ std::size_t measure_column(std::string_view name) {
   throw std::logic_error("no campaign measure " + std::string(name));
 }
 
+double bytes_per_sample(std::size_t inputs, std::size_t joints, std::size_t claims) {
+  std::size_t doubles = 2 * inputs + claims + 1;
+  for (const auto& m : measures()) doubles += m.per_joint ? joints : 1;
+  return 8.0 * static_cast<double>(doubles) + 2;
+}
+
 void clopper_pearson(std::size_t failures, std::size_t n, double confidence, double* lower, double* upper,
                      double* upper_one_sided) {
   using boost::math::binomial_distribution;
@@ -228,7 +234,7 @@ void simulate_and_judge(const Spec& spec, Row& row) {
       }
       case Claim::Kind::SaturatedBelow: r = k.max - one(kSaturated); break;
       case Claim::Kind::Check: {
-        if (!eta) eta = S.has_aso ? verify::lyapunov_eta(S, v) : verify::Eta{};
+        if (!eta) eta = verify::Eta{};  // set above with the ASO
         const verify::Context ctx{S, v, v, run, *eta};
         r = robustness_of_check(verify::run_check(k.check, ctx), v.t0);
         break;

@@ -34,6 +34,9 @@ struct MeasureInfo {
 const std::vector<MeasureInfo>& measures();
 // The column of measures() named `name` (std::logic_error when there is none).
 std::size_t measure_column(std::string_view name);
+// The bytes one sample takes in the results table (Results): its unit point and inputs, every
+// measure, the robustness of every claim, the wall time, the status and the done flag.
+double bytes_per_sample(std::size_t inputs, std::size_t joints, std::size_t claims);
 
 // Claim statistics over the evaluated samples.
 struct ClaimStats {

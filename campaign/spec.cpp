@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "campaign/run.hpp"
 #include "verify/checks.hpp"
 
 namespace settle::campaign {
@@ -364,10 +365,10 @@ Spec load_spec(const std::string& path) {
     s.claims.push_back(c);
   }
 
-  // The declared memory holds the results table: per sample the inputs, the measures (IAE,
-  // ITAE and ISV per joint, the others one each), the robustness of every claim and the status.
+  // The declared memory holds the results table (its row, and 64 bytes for the message's
+  // string and the table's own overhead per sample).
   {
-    const double per_sample = 8.0 * (2.0 * static_cast<double>(s.inputs.size()) + 3.0 * s.joints() + 8 + s.claims.size()) + 64;
+    const double per_sample = bytes_per_sample(s.inputs.size(), static_cast<std::size_t>(s.joints()), s.claims.size()) + 64;
     const double mb = per_sample * static_cast<double>(s.samples) / (1024.0 * 1024.0);
     if (mb > s.max_memory_mb)
       r.fail(sa && smp.get(gridded ? "points" : "samples") ? smp.get(gridded ? "points" : "samples") : &root,

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <fmt/core.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cerrno>
@@ -173,22 +174,16 @@ bool write_all(int fd, const std::string& s) {
   return ok;
 }
 
-std::string json_string(const std::string& s) {
-  std::string o = "\"";
-  for (const unsigned char c : s) {
-    if (c == '"' || c == '\\') o += '\\', o += static_cast<char>(c);
-    else if (c < 0x20) o += fmt::format("\\u{:04x}", c);
-    else o += static_cast<char>(c);
-  }
-  return o + "\"";
-}
 }  // namespace
 
 int JobServer::run(const std::vector<std::string>& args, std::string* out) {
+  std::string line;
+  try {
+    line = nlohmann::json(args).dump() + "\n";
+  } catch (const nlohmann::json::exception&) {  // an argument that is not UTF-8: run it alone
+    return -1;
+  }
   if (pid_ <= 0 && !start()) return -1;
-  std::string line = "[";
-  for (std::size_t k = 0; k < args.size(); ++k) line += (k ? ", " : "") + json_string(args[k]);
-  line += "]\n";
   if (!write_all(in_, line)) {
     stop();
     return -1;
@@ -231,7 +226,7 @@ struct JobPool::Impl {
 JobPool::JobPool(std::vector<std::string> server_argv, std::vector<std::string> oneshot_argv)
     : impl_(new Impl{std::move(server_argv), std::move(oneshot_argv), {}, {}, true}) {}
 
-JobPool::~JobPool() { delete impl_; }
+JobPool::~JobPool() = default;
 
 int JobPool::run(const std::vector<std::string>& args, std::string* out) {
   std::unique_ptr<JobServer> server;

@@ -1,6 +1,7 @@
 // settle/data: the programs settle runs (the Python figure scripts) and the shipped files it reads.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -43,7 +44,7 @@ class JobPool {
 
  private:
   struct Impl;
-  Impl* impl_;
+  std::unique_ptr<Impl> impl_;
 };
 
 // The interpreter with h5py and matplotlib: $SETTLE_PYTHON3, else /usr/bin/python3 (Debian's,

@@ -127,7 +127,7 @@ TEST(Processes, AJobServerRunsJobsInOneProcessAndThePoolFallsBack) {
   std::string a, b;
   const int ra = server.run({"x", "q\"uo\\te"}, &a);
   const int rb = server.run({"y"}, &b);
-  const std::string line_a = "[\"x\", \"q\\\"uo\\\\te\"]";
+  const std::string line_a = "[\"x\",\"q\\\"uo\\\\te\"]";
   EXPECT_EQ(ra, static_cast<int>(line_a.size()));
   ASSERT_NE(a.find(' '), std::string::npos);
   EXPECT_EQ(a.substr(a.find(' ') + 1), line_a + "\n");
