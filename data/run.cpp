@@ -157,12 +157,12 @@ void record_events(const solver::Summary& summary, const std::vector<solver::Roo
     out.push_back({e.t, solver::event_kind(specs[e.root], e), specs[e.root].component, e.direction, e.located});
 }
 
-RunResult simulate_approach(const Scenario& sc, RowSink& sink) {
+RunResult simulate_approach(const Scenario& sc, const std::vector<models::Threshold>& thresholds, RowSink& sink) {
   RunResult run;
   run.scenario = sc;
   models::ApproachParams ap = sc.approach;
   if (ap.sta_hold == 0.0) ap.sta_hold = 1e3 * ap.k2 * sc.solver.atol;  // the resolvable level
-  models::ApproachLawSystem sys(ap);
+  models::ApproachLawSystem sys(ap, {thresholds, sc.diverge_e1});
   ApproachRecorder rec(sys, sink);
   run.summary = solver::integrate(sys, sc.solver, &rec);
   run.quadrature_names = {"IAE_s", "ISV_u"};
@@ -190,9 +190,7 @@ RunResult simulate(const Scenario& sc, const std::vector<models::Threshold>& thr
   RowSink& sink = rows ? static_cast<RowSink&>(*forward) : memory;
   auto keep = [&](RunResult& run) { run.trajectory = std::move(kept); };
   if (sc.model == Model::ApproachLaw) {
-    if (!thresholds.empty())
-      throw std::invalid_argument("thresholds are defined for the closed loop only");
-    RunResult run = simulate_approach(sc, sink);
+    RunResult run = simulate_approach(sc, thresholds, sink);
     keep(run);
     run.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     return run;
@@ -202,6 +200,7 @@ RunResult simulate(const Scenario& sc, const std::vector<models::Threshold>& thr
   models::LoopOptions lo;
   lo.power_zero_events = sc.power_zero_events;
   lo.thresholds = thresholds;
+  lo.diverge_e1 = sc.diverge_e1;
   if (sc.arrival) lo.arrival_level = sc.arrival_level > 0 ? sc.arrival_level : 1e3 * sc.solver.atol;
   const auto owned = closed_loop(sc, lo);
   models::ClosedLoop& loop = *owned;

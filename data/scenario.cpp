@@ -129,7 +129,9 @@ const std::vector<KeyInfo>& schema() {
       {"solver.max_events", "int", "200000", "> 0", "total located events over the run", "SOLVER.md item 3"},
       {"solver.zeno_events", "int", "100", ">= 2", "this many events within zeno_window is a Zeno burst: stop", "SOLVER.md item 3"},
       {"solver.zeno_window", "double", "1e-9", "> 0", "time span of a Zeno burst [s]", "SOLVER.md item 3"},
-      {"solver.max_wall_seconds", "double", "0", ">= 0", "wall-clock limit [s]; 0 = unlimited", "SOLVER.md"},
+      {"solver.max_rhs_evals", "int", "0", ">= 0", "right-hand-side evaluations over the run (Jacobians' included); reaching it stops the run with status step_limit, at the same point on every machine; 0 = unlimited", "-"},
+      {"solver.diverge_e1", "double", "0", ">= 0", "divergence bound [rad]: the located instant |e1| of any joint reaches it (|s| on the approach-law model) ends the run with status diverged, a run that has lost the reference; 0 = none", "-"},
+      {"solver.max_wall_seconds", "double", "0", ">= 0", "wall-clock safety net [s]: a run it stops is undecided (status wall_limit; a campaign records no measure of it, a tuning evaluation fails), since where it stops depends on the machine; use max_steps, max_rhs_evals or diverge_e1 for limits that decide; 0 = unlimited", "SOLVER.md"},
       {"solver.power_zero_events", "bool", "false", "", "restart at zero crossings of fractional-power arguments", "SOLVER.md item 2"},
       {"solver.arrival", "bool", "true", "", "hold a finite-time arrival: once e1, e1' and the controller's s of a joint enter the arrival band, put the joint on e1 = e1' = 0 and evaluate its fractional powers there, if the field keeps it in the band to t_final (continuous mode; docs/sliding.md)", "issue 12, SOLVER.md item 2"},
       {"solver.arrival_level", "double", "0 (= 1e3 atol)", ">= 0", "half-width of the arrival band in e1 [rad], e1' [rad/s] and s; 0 = 1e3 solver.atol, the smallest level whose crossing the integrator resolves before it crawls", "issue 12"},
@@ -967,7 +969,9 @@ void Loader::read_solver(Scenario& sc) {
     S.max_events = integer("solver.max_events", d.max_events, 1, LONG_MAX);
     S.zeno_events = static_cast<int>(integer("solver.zeno_events", d.zeno_events, 2, INT_MAX));
     S.zeno_window = number("solver.zeno_window", d.zeno_window, gt(0));
+    S.max_rhs_evals = integer("solver.max_rhs_evals", d.max_rhs_evals, 0, LONG_MAX);
     S.max_wall_seconds = number("solver.max_wall_seconds", d.max_wall_seconds, ge(0));
+    sc.diverge_e1 = number("solver.diverge_e1", 0.0, ge(0));
     sc.power_zero_events = boolean("solver.power_zero_events", false);
     sc.arrival = boolean("solver.arrival", true);
     sc.arrival_level = number("solver.arrival_level", 0.0, ge(0));

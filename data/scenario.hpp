@@ -44,6 +44,9 @@ struct Scenario {
   bool power_zero_events = false;
   // Hold finite-time arrivals (issue 12) in a band of this half-width (0: 1e3 solver.atol).
   bool arrival = true;
+  // The divergence bound solver.diverge_e1 [rad] on every joint's |e1| (|s| on the approach-law
+  // model): its located crossing ends the run, status diverged; 0 = none.
+  double diverge_e1 = 0.0;
   double arrival_level = 0.0;
   // The fully resolved scenario (every key, defaults filled in, overrides applied) as TOML.
   std::string resolved_toml;
@@ -61,6 +64,11 @@ Scenario load_scenario(const std::string& path,
 // Same, from text (path is used in messages only).
 Scenario parse_scenario(const std::string& text, const std::string& path,
                         const std::vector<std::string>& overrides = {});
+
+// The first key that two overrides of one list both set ("" when none does): a list the user
+// wrote (--set, a file's set = [...]) gives each key once, since one of the two would silently
+// have no effect.
+std::string repeated_key(const std::vector<std::string>& overrides);
 
 // "did you mean X?" (or "X or Y"), naming the candidates nearest to an unknown dotted key
 // (same leaf in another table first, then edit distance); "" when none is close.

@@ -5,11 +5,13 @@
 #include <limits>
 #include <stdexcept>
 
+#include <fmt/format.h>
+
 #include "models/functions.hpp"
 
 namespace settle::models {
 
-ApproachLawSystem::ApproachLawSystem(const ApproachParams& p) : p_(p) {
+ApproachLawSystem::ApproachLawSystem(const ApproachParams& p, const ApproachOptions& o) : p_(p), o_(o) {
   if (twisting() && !(p_.sta_hold > 0))
     throw std::invalid_argument("approach.sta_hold must be > 0 for the super-twisting system");
   solver::RootSpec sg{"sign", 0, "s (sign(s) of the law; Filippov sliding on s = 0)"};
@@ -43,6 +45,20 @@ ApproachLawSystem::ApproachLawSystem(const ApproachParams& p) : p_(p) {
     r.terminal = true;
     r.plant = true;  // a level of the state: located between samples too
     root_band_ = static_cast<int>(roots_.size());
+    roots_.push_back(r);
+  }
+  root_thr_ = static_cast<int>(roots_.size());
+  for (const auto& th : o_.thresholds) {
+    if (th.signal != "s" || th.component != 0 || !(th.level > 0))
+      throw std::invalid_argument("a threshold of the approach-law system is |s| = level > 0, component 0");
+    solver::RootSpec r{"threshold_s", 0, fmt::format("|s| - {:g} (verification level)", th.level)};
+    r.plant = true;  // a level of the state: located between samples too
+    roots_.push_back(r);
+  }
+  if (o_.diverge > 0) {
+    solver::RootSpec r{"diverged", 0, fmt::format("|s| reached solver.diverge_e1 = {:g}", o_.diverge)};
+    r.terminal = r.diverges = r.plant = true;
+    root_diverge_ = static_cast<int>(roots_.size());
     roots_.push_back(r);
   }
 }
@@ -147,6 +163,9 @@ void ApproachLawSystem::root_values(double t, const double* x, const int* sides,
   }
   if (root_band_ >= 0) g[root_band_] = std::abs(x[0]) - p_.band;
   if (root_hold_ >= 0) g[root_hold_] = twisting_level(t, x) - p_.sta_hold;
+  for (std::size_t k = 0; k < o_.thresholds.size(); ++k)
+    g[root_thr_ + static_cast<int>(k)] = std::abs(x[0]) - o_.thresholds[k].level;
+  if (root_diverge_ >= 0) g[root_diverge_] = std::abs(x[0]) - o_.diverge;
 }
 
 void ApproachLawSystem::root_rates(double t, const double* x, const int* sides, double* gdot) {

@@ -23,9 +23,16 @@
 
 namespace settle::models {
 
+// What a run adds to the law's own roots: located levels |s| = level (Threshold, signal "s",
+// events "threshold_s") and a divergence criterion |s| = diverge (0: none) that ends the run.
+struct ApproachOptions {
+  std::vector<Threshold> thresholds;
+  double diverge = 0.0;
+};
+
 class ApproachLawSystem final : public solver::HybridSystem {
  public:
-  explicit ApproachLawSystem(const ApproachParams& p);
+  explicit ApproachLawSystem(const ApproachParams& p, const ApproachOptions& o = {});
   std::size_t num_states() const override { return twisting() ? 2 : 1; }
   // The integrals of |s| (IAE) and of u^2 (ISV of the applied law, its equivalent value while
   // s slides or super-twisting holds).
@@ -70,8 +77,9 @@ class ApproachLawSystem final : public solver::HybridSystem {
 
  private:
   ApproachParams p_;
+  ApproachOptions o_;
   std::vector<solver::RootSpec> roots_;
-  int root_xi_ = -1, root_band_ = -1, root_sat_ = -1, root_hold_ = -1;
+  int root_xi_ = -1, root_band_ = -1, root_sat_ = -1, root_hold_ = -1, root_thr_ = -1, root_diverge_ = -1;
   bool sampling_ = false;          // sampled-data: the input is the held sample
   double held_u_ = 0.0;            // the held sample of the limited law
   double pending_v_ = 0.0;         // super-twisting: v_{k+1} - v_k, applied at the next sample

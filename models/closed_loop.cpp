@@ -7,6 +7,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <fmt/format.h>
+
 #include "models/functions.hpp"
 
 namespace settle::models {
@@ -119,6 +121,15 @@ ClosedLoop::ClosedLoop(const PlantParams& plant, std::unique_ptr<Reference> ref,
                        "|" + th.signal + "| - " + std::to_string(th.level) + " (verification level)"};
     r.plant = th.signal == "e1";  // e1 is the plant's and the reference's: located between samples
     roots_.add(r);
+  }
+  if (opts_.diverge_e1 > 0) {
+    root_diverge_ = static_cast<int>(roots_.specs.size());
+    for (int i = 0; i < n_; ++i) {
+      solver::RootSpec r{"diverged", i, fmt::format("|e1| reached solver.diverge_e1 = {:g} rad", opts_.diverge_e1)};
+      r.terminal = r.diverges = true;
+      r.plant = true;  // e1 is the plant's: located between samples too
+      roots_.add(r);
+    }
   }
   if (const Block* b = signals_.find("F_hat")) sig_Fhat_ = b->offset;
   held_signals_.assign(signals_.size(), 0.0);
@@ -295,6 +306,8 @@ void ClosedLoop::root_values(double t, const double* x, const int* sides, double
     else if (controller_->tracked(th.signal, v)) val = v[th.component];
     g[root_thr_ + static_cast<int>(k)] = std::abs(val) - th.level;
   }
+  for (int i = 0; i < n_ && root_diverge_ >= 0; ++i)
+    g[root_diverge_ + i] = std::abs(ctx_.qr[i] - ctx_.q[i]) - opts_.diverge_e1;
   controller_->root_values(ctx_, x, sides, g);
 }
 

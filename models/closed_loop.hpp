@@ -108,6 +108,9 @@ class Controller {
 struct LoopOptions {
   bool power_zero_events = false;  // restart at zero crossings of fractional-power arguments
   std::vector<Threshold> thresholds;
+  // A divergence criterion [rad]: the located |e1_i| = diverge_e1 ends the run as diverged
+  // (solver::RootSpec::diverges); 0 = none.
+  double diverge_e1 = 0.0;
   // Half-width of the finite-time arrival band in e1 [rad], e1' [rad/s] and the controller's
   // own arguments; 0: no arrival roots (data::simulate sets 1e3 atol, solver.arrival_level).
   double arrival_level = 0.0;
@@ -180,6 +183,7 @@ class ClosedLoop final : public solver::HybridSystem {
   std::vector<int> root_limit_;      // per joint: its q_upper root (q_lower follows), -1 when unlimited
   std::vector<int> root_coulomb_;    // per joint, -1 when no Coulomb friction
   int root_thr_ = -1;                // first threshold root
+  int root_diverge_ = -1;            // first divergence root (one per joint), -1: none
   int root_arrival_ = -1;            // first arrival root (joint-major, one per level), -1 when none
   int arrival_levels_ = 0;
   // Evaluation workspace (no allocation in the right-hand side).

@@ -34,6 +34,10 @@ Driver::Driver(HybridSystem& sys, const Options& opts, Observer* obs)
 
 int Driver::field(double t, const double* x, double* xd) {
   if (stop_requested()) return -1;  // unrecoverable: the integrator returns at once
+  if (opts_.max_rhs_evals > 0 && ++rhs_calls_ > opts_.max_rhs_evals) {
+    rhs_budget_hit_ = true;  // deterministic: the same inputs stop at the same evaluation
+    return -1;
+  }
   const int r = rec_.rhs(t, x, xd);
   if (r == 1 && rec_.any_sliding()) {  // sliding weights not solvable here: a smaller step
     sliding_fail_time_ = t;
@@ -110,7 +114,7 @@ std::string Driver::failure_message(int flag, double t) {
 }
 
 Summary Driver::run() {
-  const auto wall0 = std::chrono::steady_clock::now();
+  const double wall0 = wall_clock_now();
   nx_ = sys_.num_states();
   nq_ = sys_.num_quadratures();
   nr_ = sys_.roots().size();
@@ -172,6 +176,10 @@ Summary Driver::run() {
           rec_.summary.status = Status::Interrupted;
           rec_.summary.message = "interrupted by signal " + std::to_string(stop_requested()) +
                                  " at t = " + std::to_string(tc) + " s";
+        } else if (rhs_budget_hit_) {
+          rec_.summary.status = Status::StepLimit;
+          rec_.summary.message = "right-hand-side budget of " + std::to_string(opts_.max_rhs_evals) +
+                                 " evaluations (solver.max_rhs_evals) reached at t = " + std::to_string(tc) + " s";
         } else if (too_much_work(flag)) {
           rec_.summary.status = Status::StepLimit;
           rec_.summary.message = "step limit of " + std::to_string(opts_.max_steps) +
@@ -213,12 +221,11 @@ Summary Driver::run() {
         rec_.summary.status = Status::StepLimit;
         rec_.summary.message = "step limit of " + std::to_string(opts_.max_steps) + " reached at t = " + std::to_string(t);
       }
-      if (opts_.max_wall_seconds > 0) {
-        const double w = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-        if (w > opts_.max_wall_seconds) {
-          rec_.summary.status = Status::WallLimit;
-          rec_.summary.message = "wall-time limit of " + std::to_string(opts_.max_wall_seconds) + " s reached at t = " + std::to_string(t);
-        }
+      if (opts_.max_wall_seconds > 0 && rec_.summary.status == Status::Ok &&
+          wall_clock_now() - wall0 > opts_.max_wall_seconds) {
+        rec_.summary.status = Status::WallLimit;
+        rec_.summary.message = "wall-time limit of " + std::to_string(opts_.max_wall_seconds) +
+                               " s reached at t = " + std::to_string(t) + " (undecided: where it stops depends on the machine)";
       }
     }
   } catch (const NotTheModel& e) {
@@ -233,8 +240,7 @@ Summary Driver::run() {
     if (rec_.summary.status == Status::Ok) sys_.sample_commit(rec_.x.data());  // z at t_f
   }
   finish_guarded(rec_, t, model_threw);
-  rec_.summary.stats.wall_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  rec_.summary.stats.wall_seconds = wall_clock_now() - wall0;
   if (warnings_ > 0 && rec_.summary.message.empty() && !last_warning_.empty())
     rec_.summary.message = std::to_string(warnings_) + " " + integrator_name() +
                            " warning(s), last: " + last_warning_;

@@ -95,6 +95,8 @@ class Driver {
   bool integrated_ = false;  // advance() has run since the last (re)start
   double bad_time_ = 0.0;
   double sliding_fail_time_ = -1.0;  // last time the Filippov weights could not be solved
+  long rhs_calls_ = 0;               // field() calls over the run (Options::max_rhs_evals)
+  bool rhs_budget_hit_ = false;
 };
 
 std::unique_ptr<Driver> make_cvodes_driver(HybridSystem& sys, const Options& opts, Observer* obs);

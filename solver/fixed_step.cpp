@@ -33,7 +33,7 @@ class FixedStep {
   }
 
   Summary run() {
-    const auto wall0 = std::chrono::steady_clock::now();
+    const double wall0 = wall_clock_now();
     const double t0 = opts_.t0, tf = opts_.t_final, h = opts_.step;
     const std::size_t na = nx_ + nq_;
     std::vector<double> xa(na), k1(na), k2(na), k3(na), k4(na), tmp(na);
@@ -96,11 +96,17 @@ class FixedStep {
           rec_.summary.message = "interrupted by signal " + std::to_string(stop_requested()) +
                                  " at t = " + std::to_string(t) + " s";
         }
-        if (opts_.max_wall_seconds > 0 &&
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count() >
-                opts_.max_wall_seconds) {
+        if (opts_.max_wall_seconds > 0 && rec_.summary.status == Status::Ok &&
+            wall_clock_now() - wall0 > opts_.max_wall_seconds) {
           rec_.summary.status = Status::WallLimit;
-          rec_.summary.message = "wall-time limit reached at t = " + std::to_string(t);
+          rec_.summary.message = "wall-time limit reached at t = " + std::to_string(t) +
+                                 " (undecided: where it stops depends on the machine)";
+        }
+        if (opts_.max_rhs_evals > 0 && rec_.summary.stats.rhs_evals >= opts_.max_rhs_evals && k + 1 < nsteps &&
+            rec_.summary.status == Status::Ok) {
+          rec_.summary.status = Status::StepLimit;
+          rec_.summary.message = "right-hand-side budget of " + std::to_string(opts_.max_rhs_evals) +
+                                 " evaluations (solver.max_rhs_evals) reached at t = " + std::to_string(t) + " s";
         }
         if (rec_.summary.stats.steps >= opts_.max_steps && k + 1 < nsteps) {
           rec_.summary.status = Status::StepLimit;
@@ -114,8 +120,7 @@ class FixedStep {
       model_threw = true;
     }
     finish_guarded(rec_, t, model_threw);
-    rec_.summary.stats.wall_seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    rec_.summary.stats.wall_seconds = wall_clock_now() - wall0;
     return std::move(rec_.summary);
   }
 

@@ -2,6 +2,7 @@
 #include "solver/hybrid.hpp"
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -11,7 +12,14 @@ namespace settle::solver {
 namespace {
 std::atomic<int> g_stop{0};
 static_assert(std::atomic<int>::is_always_lock_free, "the stop flag is set from a signal handler");
+std::atomic<WallClock> g_clock{nullptr};
 }  // namespace
+
+void set_wall_clock(WallClock clock) { g_clock.store(clock); }
+double wall_clock_now() {
+  if (const WallClock c = g_clock.load(std::memory_order_relaxed)) return c();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 void request_stop(int signal_number) { g_stop.store(signal_number == 0 ? -1 : signal_number); }
 int stop_requested() { return g_stop.load(std::memory_order_relaxed); }
@@ -93,6 +101,7 @@ const char* to_string(Status s) {
     case Status::StepLimit: return "step_limit";
     case Status::WallLimit: return "wall_limit";
     case Status::Interrupted: return "interrupted";
+    case Status::Diverged: return "diverged";
   }
   return "?";
 }
@@ -111,6 +120,7 @@ bool Options::IsValid(std::string* error) const {
   if (zeno_events < 2) return fail("zeno_events must be at least 2");
   if (!(zeno_window > 0)) return fail("zeno_window must be positive");
   if (!(max_wall_seconds >= 0)) return fail("max_wall_seconds must be >= 0");
+  if (max_rhs_evals < 0) return fail("max_rhs_evals must be >= 0");
   if (!(sliding_stabilisation >= 0 && std::isfinite(sliding_stabilisation)))
     return fail("sliding_stabilisation must be >= 0");
   if (output_dt > 0 && (t_final - t0) / output_dt > 1e8)

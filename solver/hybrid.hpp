@@ -58,6 +58,11 @@ struct RootSpec {
   int latch_side = -1;
   // A terminal root stops the run when it fires (e.g. a reaching band for Theorem 2).
   bool terminal = false;
+  // A divergence criterion the scenario declares (|e1| above a bound): a terminal root whose
+  // firing means the run has lost its reference. The run ends with Status::Diverged at the
+  // located instant, a limit that depends on the inputs alone (unlike the wall clock). Its
+  // description completes "diverged: ... at t = T" (e.g. "|e1| reached 2 rad").
+  bool diverges = false;
   // Monitored between samples in sampled-data mode too: surfaces that do not depend on the
   // held control (Coulomb friction, a reference step, a level of e1). The controller's own
   // surfaces are evaluated at the samples instead.
@@ -233,6 +238,10 @@ struct Options {
   long max_events = 200000;        // total located events over the run
   int zeno_events = 100;           // this many events ...
   double zeno_window = 1e-9;       // ... within this time span is a Zeno burst: stop
+  long max_rhs_evals = 0;          // right-hand sides over the run (Jacobians' included); 0 = none
+  // A safety net only: a run it stops is undecided (its numbers would depend on the machine's
+  // speed), never a result. Deterministic limits are max_steps, max_rhs_evals and a declared
+  // divergence root (RootSpec::diverges).
   double max_wall_seconds = 0.0;   // 0 = unlimited
   // Filippov sliding holds g' = -sliding_stabilisation * g instead of g' = 0, so that the
   // integration error cannot make a sliding root drift off its surface (Baumgarte; the exact
@@ -267,9 +276,20 @@ class NotTheModel : public std::runtime_error {
   std::exception_ptr inner_;
 };
 
+// The values are stored in campaign files: new ones go at the end.
 enum class Status { Ok, Terminated, SolverFailure, Zeno, EventLimit, StepLimit, WallLimit,
-                    Interrupted };
+                    Interrupted, Diverged };
 const char* to_string(Status s);
+// A run whose end depends on the machine rather than on its inputs (the wall clock, a signal):
+// whatever it measured up to its stop is no answer.
+inline bool undecided(Status s) { return s == Status::WallLimit || s == Status::Interrupted; }
+
+// The clock that wall-time limits read, in seconds from any fixed origin: the steady clock
+// unless a test injects another (a slow clock makes a limit fire where the test wants,
+// without timing anything). Set it before runs start; nullptr restores the steady clock.
+using WallClock = double (*)();
+void set_wall_clock(WallClock clock);
+double wall_clock_now();
 
 // Ask every running integration to stop at its next right-hand side or step (from a signal
 // handler: only an atomic store). The run ends with Status::Interrupted, keeping what it had.

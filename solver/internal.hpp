@@ -123,6 +123,9 @@ class Recorder {
   void settle_all(double t);
   void settle(double t, bool keep_on_zero, bool skip_plant);
   void zeno_check(double t);
+  // A terminal root has fired at t: the run ends, Diverged for a divergence criterion
+  // (RootSpec::diverges), Terminated otherwise, named by the latest terminal event.
+  void stop_at_terminal(double t);
   void suspect(const char* kind, double t, const std::string& detail);
   // Finite-time arrival (RootSpec::hold): put the state on the equilibrium, hold, settle;
   // kept only if the held field keeps the state in the band to t_final, else undone.

@@ -164,6 +164,15 @@ void Recorder::start(double t0) {
   const std::vector<double> g1 = g_;
   for (std::size_t i = 0; i < nr_; ++i)
     if (sys_.roots()[i].hold && g1[i] < 0.0 && vs(0)[i] > 0) try_hold(t0, i);
+  // A start already beyond a divergence bound has diverged: no crossing would ever say so.
+  for (std::size_t i = 0; i < nr_ && summary.status == Status::Ok; ++i) {
+    const RootSpec& r = sys_.roots()[i];
+    if (r.diverges && g1[i] >= 0.0) {
+      summary.status = Status::Diverged;
+      summary.message = "diverged at the start: " + r.description + " at t = " + std::to_string(t0) +
+                        (r.component >= 0 ? " (component " + std::to_string(r.component + 1) + ")" : "");
+    }
+  }
 }
 
 // ------------------------------------------------------------------ arrival holds -------
@@ -650,6 +659,24 @@ void Recorder::settle_all(double t) {
   reconcile_sliding(t);
 }
 
+void Recorder::stop_at_terminal(double t) {
+  if (summary.status != Status::Ok) return;
+  const auto& specs = sys_.roots();
+  for (auto it = summary.events.rbegin(); it != summary.events.rend(); ++it) {
+    const RootSpec& r = specs[static_cast<std::size_t>(it->root)];
+    if (!r.terminal) continue;
+    if (r.diverges) {
+      summary.status = Status::Diverged;
+      summary.message = "diverged: " + r.description + " at t = " + std::to_string(t) +
+                        (r.component >= 0 ? " (component " + std::to_string(r.component + 1) + ")" : "");
+    } else {
+      summary.status = Status::Terminated;
+      summary.message = "terminal root " + r.kind + " at t = " + std::to_string(t);
+    }
+    return;
+  }
+}
+
 void Recorder::zeno_check(double t) {
   recent_.push_back(t);
   while (recent_.size() > static_cast<std::size_t>(opts_.zeno_events)) recent_.pop_front();
@@ -753,15 +780,7 @@ bool Recorder::handle_roots(double t, const int* found) {
   skip_.assign(nr_, 0);
   emit(t, 2);
   zeno_check(t);
-  if (terminal && summary.status == Status::Ok) {
-    summary.status = Status::Terminated;
-    for (auto it = summary.events.rbegin(); it != summary.events.rend(); ++it) {
-      if (specs[static_cast<std::size_t>(it->root)].terminal) {
-        summary.message = "terminal root " + specs[static_cast<std::size_t>(it->root)].kind + " at t = " + std::to_string(t);
-        break;
-      }
-    }
-  }
+  if (terminal) stop_at_terminal(t);
   return true;
 }
 
@@ -784,7 +803,17 @@ void Recorder::do_sample(double t, double h) {
   if (held) settle_all(t);
 }
 
-void Recorder::update_sides_fixed_step(double t) { settle(t, false, false); }
+void Recorder::update_sides_fixed_step(double t) {
+  const std::size_t before = summary.events.size();
+  settle(t, false, false);
+  // A divergence criterion whose branch changed in this step ends the run, as a located one
+  // does (the other terminal roots keep their fixed-step meaning: a branch, no stop).
+  for (std::size_t k = before; k < summary.events.size(); ++k)
+    if (sys_.roots()[static_cast<std::size_t>(summary.events[k].root)].diverges) {
+      stop_at_terminal(t);
+      break;
+    }
+}
 
 // ------------------------------------------------------------------------- output -------
 

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "data/run.hpp"
 #include "data/scenario.hpp"
 
@@ -207,4 +209,70 @@ TEST(Loop, RunsAreBitIdentical) {
     ASSERT_EQ(a.events.size(), b.events.size());
     for (std::size_t k = 0; k < a.events.size(); ++k) EXPECT_EQ(a.events[k].t, b.events[k].t);
   }
+}
+
+// solver.diverge_e1: the run ends at the located instant |e1| of a joint reaches the bound,
+// status diverged, at the time the same level is located as a threshold in a run without the
+// bound; a start beyond the bound has diverged at t0. Deterministic limits only.
+TEST(Loop, ADivergenceBoundEndsTheRunAtItsLocatedCrossing) {
+  // Case 1 started on its reference, whose error then rises (the uncertainty and the
+  // disturbance) to a peak: a bound halfway is crossed upwards.
+  std::vector<std::string> base = {"solver.t_final=2.0", "solver.rtol=1e-10", "solver.atol=1e-12"};
+  {
+    const auto ref = data::simulate(scenario(base));
+    const auto *qr = ref.trajectory.find("q_r"), *qrd = ref.trajectory.find("q_r_dot");
+    ASSERT_TRUE(qr && qrd);
+    base.push_back(fmt::format("plant.q0=[{:.17g},{:.17g}]", qr->data[0], qr->data[1]));
+    base.push_back(fmt::format("plant.qd0=[{:.17g},{:.17g}]", qrd->data[0], qrd->data[1]));
+  }
+  const auto probe = data::simulate(scenario(base));
+  const auto* pe = probe.trajectory.find("e1");
+  ASSERT_NE(pe, nullptr);
+  double peak = 0, start = 0;
+  for (int j = 0; j < 2; ++j) start = std::max(start, std::abs(pe->data[static_cast<std::size_t>(j)]));
+  for (double v : pe->data) peak = std::max(peak, std::abs(v));
+  ASSERT_GT(peak, 2 * start + 1e-6) << "the error does not rise: no crossing to test";
+  const double bound = start + 0.5 * (peak - start);
+  const auto free = data::simulate(scenario(base), {{"e1", 0, bound}, {"e1", 1, bound}});
+  ASSERT_TRUE(free.summary.ok()) << free.summary.message;
+  double first = INFINITY;
+  int joint = -1;
+  for (const auto& e : free.events)
+    if (e.kind == "threshold_e1" && e.direction > 0 && e.t < first) first = e.t, joint = e.component;
+  ASSERT_TRUE(std::isfinite(first)) << "no located crossing of the bound to compare with";
+  auto with = base;
+  with.push_back(fmt::format("solver.diverge_e1={:.17g}", bound));
+  const auto cut = data::simulate(scenario(with));
+  EXPECT_EQ(cut.summary.status, solver::Status::Diverged) << cut.summary.message;
+  EXPECT_NEAR(cut.summary.t_end, first, 1e-9);
+  EXPECT_NE(cut.summary.message.find(fmt::format("(component {})", joint + 1)), std::string::npos) << cut.summary.message;
+  // The last row is on the bound.
+  const auto* e1 = cut.trajectory.find("e1");
+  ASSERT_NE(e1, nullptr);
+  const std::size_t last = cut.trajectory.size() - 1;
+  EXPECT_NEAR(std::abs(e1->data[last * 2 + static_cast<std::size_t>(joint)]), bound, 1e-9);
+  // A start beyond the bound: diverged at t0, without a step.
+  auto beyond = base;
+  beyond.push_back("plant.q0=[1.0,2.8]");
+  beyond.push_back("solver.diverge_e1=0.5");
+  const auto at0 = data::simulate(scenario(beyond));
+  EXPECT_EQ(at0.summary.status, solver::Status::Diverged) << at0.summary.message;
+  EXPECT_EQ(at0.summary.t_end, 0.0);
+  EXPECT_NE(at0.summary.message.find("diverged at the start"), std::string::npos) << at0.summary.message;
+}
+
+// solver.max_rhs_evals stops the run at the same evaluation on every machine: twice the same
+// point, status step_limit, and below the budget an unlimited run's numbers unchanged.
+TEST(Loop, ARightHandSideBudgetStopsWhereTheInputsSay) {
+  const std::vector<std::string> base = {"solver.t_final=1.0", "solver.max_rhs_evals=5000"};
+  const auto a = data::simulate(scenario(base)), b = data::simulate(scenario(base));
+  EXPECT_EQ(a.summary.status, solver::Status::StepLimit) << a.summary.message;
+  EXPECT_NE(a.summary.message.find("solver.max_rhs_evals"), std::string::npos) << a.summary.message;
+  EXPECT_EQ(a.summary.t_end, b.summary.t_end);
+  EXPECT_EQ(a.metrics.iae, b.metrics.iae);
+  EXPECT_LT(a.summary.t_end, 1.0);
+  const auto free = data::simulate(scenario({"solver.t_final=1.0"}));
+  const auto roomy = data::simulate(scenario({"solver.t_final=1.0", "solver.max_rhs_evals=100000000"}));
+  EXPECT_TRUE(roomy.summary.ok());
+  EXPECT_EQ(free.metrics.iae, roomy.metrics.iae);
 }
