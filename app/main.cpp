@@ -46,7 +46,12 @@ void print_summary(const RunResult& r) {
   for (const auto& s : r.summary.suspicions)
     fmt::print("WARNING    suspect run: {} ({} time{}, first at t = {:.9g} s): {}\n", s.kind, s.count,
                s.count == 1 ? "" : "s", s.t_first, s.detail);
-  if (approach) {
+  if (r.summary.status == settle::solver::Status::WallLimit) {
+    // Where the wall clock stopped the run depends on the machine: its numbers are no answer.
+    fmt::print("\nmetrics    not printed: the wall clock stopped the run (undecided; the numbers would depend on the\n"
+               "           machine's speed); solver.max_steps, solver.max_rhs_evals or solver.diverge_e1 stop it where\n"
+               "           the inputs say\n");
+  } else if (approach) {
     fmt::print("\nintegral of |s|  {:.9g} s   integral of u^2  {:.9g} 1/s   s(t_end) = {:.9g}\n",
                r.metrics.iae.at(0), r.metrics.isv_m.at(0),
                r.summary.x_end.empty() ? 0.0 : r.summary.x_end.front());
@@ -259,7 +264,7 @@ int main(int argc, char** argv) {
     }
     // Check the output path before spending a run on it.
     if (!out_path.empty()) {
-      if (const std::string why = settle::data::output_path_problem(out_path, scenario_path, "scenario"); !why.empty()) {
+      if (const std::string why = settle::data::output_path_problem(out_path, scenario_path, "scenario", "settle-run"); !why.empty()) {
         fmt::print(stderr, "settle: -o {}: cannot write the run there ({})\n", out_path, why);
         return 2;
       }

@@ -165,8 +165,8 @@ int run_reproduce(const ReproduceArgs& a) {
     va.figures = a.figures && !a.quick;
     va.quiet = true;
     va.table = false;
-    // Reruns are bounded so that a crawling rerun cannot hold the whole reproduction.
-    va.tolerances = {"numerics.rerun_wall=60"};
+    // Reruns are bounded by verify's step budget (numerics.rerun_steps), the same on every
+    // machine, so that a crawling rerun cannot hold the whole reproduction.
     va.finish_later = [&, k](std::function<int()> task) {
       while (pending.size() >= 2) join_oldest();
       pending.emplace_back(k, std::async(std::launch::async, std::move(task)));

@@ -180,10 +180,15 @@ int tune_main(const TuneArgs& a) {
     return 2;
   }
   const std::string out = !a.out.empty() ? a.out : !a.resume.empty() ? a.resume : "tune.h5";
-  if (const std::string why = data::output_path_problem(out, a.tuning, "tuning"); !why.empty()) {
-    fmt::print(stderr, "settle: -o {}: cannot write the tuning record there ({})\n", out, why);
-    return 2;
-  }
+  // The record to resume is read first: what is wrong with it is said as such.
+  auto check_output = [&] {
+    if (const std::string why = data::output_path_problem(out, a.tuning, "tuning", "settle-tune"); !why.empty()) {
+      fmt::print(stderr, "settle: -o {}: cannot write the tuning record there ({})\n", out, why);
+      return false;
+    }
+    return true;
+  };
+  if (a.resume.empty() && !check_output()) return 2;
   std::vector<Evaluation> replay;
   Record rec;
   if (!a.resume.empty()) {
@@ -199,6 +204,7 @@ int tune_main(const TuneArgs& a) {
       return 2;
     }
     replay = rec.evaluations;
+    if (!check_output()) return 2;
   }
 
   Evaluator ev(spec, replay);
@@ -283,6 +289,20 @@ int tune_main(const TuneArgs& a) {
     fmt::print(stderr, "settle: {} after {} evaluations; wrote {} (resume with --resume {})\n", outcome.stop_reason,
                ev.history().size(), out, out);
     return 128 + sig;
+  }
+  if (outcome.wall_stopped) {
+    // Where a wall budget ends depends on the machine: the best so far is no answer. The
+    // record is kept, and a resume (with a larger max_wall, or none) finishes the search.
+    try {
+      write_record(out, spec, ev, outcome, "stopped", {});
+    } catch (const std::exception& e) {
+      fmt::print(stderr, "settle: {}\n", e.what());
+      return 1;
+    }
+    fmt::print(stderr, "settle: {} after {} evaluations: the search is unfinished, so no best point is reported (it would "
+                       "depend on the machine's speed); wrote {} (continue with --resume {})\n",
+               outcome.stop_reason, ev.history().size(), out, out);
+    return 3;
   }
   const std::string status = outcome.stopped ? "stopped" : "complete";
 

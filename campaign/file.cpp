@@ -54,9 +54,10 @@ class Writer : public CampaignWriter {
       Handle g = create_group(f, "samples", "/samples");
       write_vector(g.get(), "status", r.status, "/samples/status", n > 1);
       std::string legend;
-      for (std::int8_t s : {kNotRun, std::int8_t{0}, std::int8_t{1}, std::int8_t{2}, std::int8_t{3}, std::int8_t{4},
-                            std::int8_t{5}, std::int8_t{6}, std::int8_t{7}, kBuildError})
-        legend += fmt::format("{}{} {}", legend.empty() ? "" : ", ", s, status_name(s));
+      std::vector<std::int8_t> codes = {kNotRun};
+      for (int s = 0; s <= static_cast<int>(solver::Status::Diverged); ++s) codes.push_back(static_cast<std::int8_t>(s));
+      codes.push_back(kBuildError);
+      for (std::int8_t s : codes) legend += fmt::format("{}{} {}", legend.empty() ? "" : ", ", s, status_name(s));
       attr_string(g.get(), "status_legend", legend, "/samples");
       write_strings(g.get(), "message", r.message, "/samples/message", n > 1);
       std::vector<std::int8_t> done(r.done.begin(), r.done.end());
@@ -83,22 +84,27 @@ class Writer : public CampaignWriter {
       write_strings(g.get(), "kind", kinds, "/claims/kind", false);
       write_strings(g.get(), "description", text, "/claims/description", false);
       matrix(g.get(), "robustness", {n, C}, r.robustness, "/claims/robustness",
-             "signed margin of each claim per sample (>= 0 holds, < 0 fails, NaN not applicable)");
+             "signed margin of each claim per sample (>= 0 holds, < 0 fails, NaN not applicable or undecided)");
       const auto stats = claim_stats(spec, r);
-      std::vector<std::int64_t> ev, fail, worst_i;
-      std::vector<double> frac, lo, hi, one, worst;
+      std::vector<std::int64_t> ev, fail, undecided, worst_i;
+      std::vector<double> frac, lo, hi, one, one_failed, worst;
       for (const auto& s : stats) {
         ev.push_back(static_cast<std::int64_t>(s.evaluated));
         fail.push_back(static_cast<std::int64_t>(s.failures));
+        undecided.push_back(static_cast<std::int64_t>(s.undecided));
         frac.push_back(s.fraction), lo.push_back(s.lower), hi.push_back(s.upper), one.push_back(s.upper_one_sided);
+        one_failed.push_back(s.upper_if_failed);
         worst.push_back(s.worst), worst_i.push_back(s.worst_sample);
       }
       write_vector(g.get(), "evaluated", ev, "/claims/evaluated", false);
       write_vector(g.get(), "failures", fail, "/claims/failures", false);
+      write_vector(g.get(), "undecided", undecided, "/claims/undecided", false);
       matrix(g.get(), "fraction", {C}, frac, "/claims/fraction", "failures / evaluated");
       matrix(g.get(), "lower", {C}, lo, "/claims/lower", "two-sided Clopper-Pearson lower bound at /confidence");
       matrix(g.get(), "upper", {C}, hi, "/claims/upper", "two-sided Clopper-Pearson upper bound at /confidence");
       matrix(g.get(), "upper_one_sided", {C}, one, "/claims/upper_one_sided", "one-sided upper bound on the failure probability at /confidence");
+      matrix(g.get(), "upper_if_failed", {C}, one_failed, "/claims/upper_if_failed",
+             "the one-sided upper bound with every undecided sample counted as a failure");
       matrix(g.get(), "worst", {C}, worst, "/claims/worst", "smallest robustness over the samples");
       write_vector(g.get(), "worst_sample", worst_i, "/claims/worst_sample", false);
       close(g, "H5Gclose /claims");

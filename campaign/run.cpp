@@ -31,13 +31,19 @@ std::string status_name(std::int8_t s) {
   return solver::to_string(static_cast<solver::Status>(s));
 }
 
+namespace {
+constexpr std::size_t kMaxMessage = 400;  // a sample's message in the table and the file
+}  // namespace
+
+bool undecided_status(std::int8_t s) { return s == static_cast<std::int8_t>(solver::Status::WallLimit); }
+
 const std::vector<MeasureInfo>& measures() {
   static const std::vector<MeasureInfo> list = {
       {"iae", true, "rad s", "integral of |e1| per joint (|s| on the approach-law model), MODEL.md §10"},
       {"itae", true, "rad s^2", "integral of t |e1| per joint (NaN on the approach-law model), MODEL.md §10"},
       {"isv", true, "N^2 m^2 s", "integral of tau_m^2 per joint (u^2 on the approach-law model), MODEL.md §10"},
       {"settle_e1", false, "s", "located settling time of |e1| into measures.e1_band, the latest over the joints (inf: ends outside; NaN on the approach-law model)"},
-      {"settle_s", false, "s", "settling time of |s| into measures.s_band, the latest over the joints: located on an arm, from the rows on the approach-law model (inf: ends outside; NaN without a surface)"},
+      {"settle_s", false, "s", "located settling time of |s| into measures.s_band, the latest over the joints (inf: ends outside; NaN without a surface)"},
       {"peak_e1", false, "rad", "max |e1| over the joints and the recorded rows at t >= measures.peak_after (|s| on the approach-law model)"},
       {"saturated", false, "1", "largest time fraction of a joint with |tau_c| > tau_max (NaN on the approach-law model)"},
       {"t_end", false, "s", "where the run ended (t_final unless it failed or hit a limit)"},
@@ -71,6 +77,11 @@ void clopper_pearson(std::size_t failures, std::size_t n, double confidence, dou
   *lower = binomial_distribution<>::find_lower_bound_on_p(N, k, alpha / 2, exact);
   *upper = binomial_distribution<>::find_upper_bound_on_p(N, k, alpha / 2, exact);
   *upper_one_sided = binomial_distribution<>::find_upper_bound_on_p(N, k, alpha, exact);
+}
+
+double table_bytes_per_sample(std::size_t inputs, std::size_t joints, std::size_t claims) {
+  return 2 * (bytes_per_sample(inputs, joints, claims) + static_cast<double>(sizeof(std::string))) +
+         static_cast<double>(kMaxMessage + 1);
 }
 
 Results::Results(const Spec& spec)
@@ -160,13 +171,22 @@ void simulate_and_judge(const Spec& spec, Row& row) {
   tol.set(fmt::format("reaching.band={:.17g}", spec.v1_band));
   const data::Scenario sc = spec.scenario(row.x);
   const verify::Setup S(sc, tol);
-  const data::RunResult run = data::simulate(sc, verify::located_levels(S));
+  std::vector<models::Threshold> levels = verify::located_levels(S);
+  // The approach-law model's settling time is located too: |s| = measures.s_band as a root.
+  if (spec.approach()) levels.push_back({"s", 0, spec.s_band});
+  const data::RunResult run = data::simulate(sc, levels);
   if (run.summary.status == solver::Status::Interrupted) {
     row.interrupted = true;
     return;
   }
   row.status = static_cast<std::int8_t>(run.summary.status);
   if (!run.summary.ok()) row.message = run.summary.message;
+  if (undecided_status(row.status)) {
+    // Stopped by the wall clock: where it stopped depends on the machine, so nothing it
+    // measured is recorded and it decides no claim.
+    std::fill(row.robustness.begin(), row.robustness.end(), NAN);
+    return;
+  }
   const verify::View v = verify::make_view(run);
   const bool arm = !spec.approach();
   const std::string e = arm ? "e1" : "s";
@@ -184,7 +204,7 @@ void simulate_and_judge(const Spec& spec, Row& row) {
   per_joint(row.measure[kItae], m.itae);
   per_joint(row.measure[kIsv], m.isv_m);
   if (arm) one(kSettleE1) = verify::settling_time(v, "e1", "threshold_e1", spec.e1_band);
-  if (!arm) one(kSettleS) = verify::settling_time(v, "s", "", spec.s_band);
+  if (!arm) one(kSettleS) = verify::settling_time(v, "s", "threshold_s", spec.s_band);
   else if (S.has_s) one(kSettleS) = verify::settling_time(v, "s", "threshold_s", spec.s_band);
   one(kPeak) = verify::peak_abs_after(v, e, spec.peak_after);
   if (arm && !m.saturated_fraction.empty())
@@ -246,8 +266,6 @@ void simulate_and_judge(const Spec& spec, Row& row) {
 }  // namespace
 
 namespace {
-
-constexpr std::size_t kMaxMessage = 400;
 
 void store(Results& res, std::size_t i, const Row& row) {
   std::copy(row.u.begin(), row.u.end(), res.u.begin() + static_cast<std::ptrdiff_t>(i * res.d));
@@ -519,6 +537,10 @@ std::vector<ClaimStats> claim_stats(const Spec& spec, const Results& r) {
     ClaimStats& s = out[c];
     for (std::size_t i = 0; i < r.n; ++i) {
       if (!r.done[i]) continue;
+      if (undecided_status(r.status[i])) {
+        ++s.undecided;
+        continue;
+      }
       const double v = r.robustness[i * r.claims + c];
       if (std::isnan(v)) continue;
       ++s.evaluated;
@@ -527,6 +549,12 @@ std::vector<ClaimStats> claim_stats(const Spec& spec, const Results& r) {
     }
     if (s.evaluated > 0) s.fraction = static_cast<double>(s.failures) / static_cast<double>(s.evaluated);
     clopper_pearson(s.failures, s.evaluated, spec.confidence, &s.lower, &s.upper, &s.upper_one_sided);
+    if (s.undecided == 0) {
+      s.upper_if_failed = s.upper_one_sided;
+    } else {
+      double lo = NAN, hi = NAN;
+      clopper_pearson(s.failures + s.undecided, s.evaluated + s.undecided, spec.confidence, &lo, &hi, &s.upper_if_failed);
+    }
   }
   return out;
 }
@@ -556,6 +584,9 @@ std::string summary_table(const Spec& spec, const Results& r) {
     o += fmt::format("{:<28} {:>9} {:>9.4g} {:>22} {:>12.4g} {:>12.4g}\n", spec.claims[c].name,
                      fmt::format("{}/{}", s.failures, s.evaluated), s.fraction, fmt::format("[{:.4g}, {:.4g}]", s.lower, s.upper),
                      s.upper_one_sided, s.worst);
+    if (s.undecided > 0)
+      o += fmt::format("{:<28}   {} undecided (stopped by the wall clock, not counted above); counted as failures, the "
+                       "one-sided upper bound is {:.4g}\n", "", s.undecided, s.upper_if_failed);
     if (s.failures == 0) {
       o += fmt::format("{:<28}   {}: holds on every sample that applies\n", "", spec.claims[c].describe());
     } else {

@@ -37,13 +37,23 @@ std::size_t measure_column(std::string_view name);
 // The bytes one sample takes in the results table (Results): its unit point and inputs, every
 // measure, the robustness of every claim, the wall time, the status and the done flag.
 double bytes_per_sample(std::size_t inputs, std::size_t joints, std::size_t claims);
+// What one sample costs at the peak of a run: the table and the copy a checkpoint writes from
+// (bytes_per_sample and its message string each), and the file's fixed-length message
+// column at its widest. A campaign's declared sampling.max_memory_mb is checked against it.
+double table_bytes_per_sample(std::size_t inputs, std::size_t joints, std::size_t claims);
 
-// Claim statistics over the evaluated samples.
+// A recorded sample whose run the wall clock stopped: it decides no claim (its numbers would
+// depend on the machine's speed), and its measures are NaN.
+bool undecided_status(std::int8_t s);
+
+// Claim statistics over the decided samples.
 struct ClaimStats {
-  std::size_t evaluated = 0, failures = 0;  // samples whose robustness is a number; of those, < 0
+  std::size_t evaluated = 0, failures = 0;  // decided samples whose robustness is a number; of those, < 0
+  std::size_t undecided = 0;                // samples the wall clock stopped (undecided_status)
   double fraction = NAN;                    // failures / evaluated
-  double lower = NAN, upper = NAN;          // two-sided Clopper-Pearson interval at the confidence
-  double upper_one_sided = NAN;             // one-sided upper bound on the failure probability
+  double lower = NAN, upper = NAN;          // two-sided Clopper-Pearson interval at the confidence (decided samples)
+  double upper_one_sided = NAN;             // one-sided upper bound on the failure probability (decided samples)
+  double upper_if_failed = NAN;             // the same bound with every undecided sample counted as a failure
   double worst = NAN;                       // the smallest robustness
   std::int64_t worst_sample = -1;           // and where (-1: none)
 };

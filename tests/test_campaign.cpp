@@ -7,6 +7,7 @@
 #include <boost/random/sobol.hpp>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -729,4 +730,95 @@ TEST(CampaignCli, BadInputIsOneLineNamingTheKeyAndWritesNothing) {
   const auto s = settle_test::sh(settle_test::bin() + " campaign " + kApproach + " --shard 2/2 -o " + (scratch() / "x.h5").string());
   EXPECT_EQ(s.code, 2) << s.text;
   EXPECT_NE(s.text.find("--shard"), std::string::npos) << s.text;
+}
+
+namespace {
+// A slow machine, injected: every reading of the wall clock is one second after the last on
+// this thread, so a run's "wall time" is the number of readings it made (one per integrator
+// return: output rows and events), whatever the real machine does.
+thread_local double g_fake_seconds = 0;
+double slow_clock() { return g_fake_seconds += 1.0; }
+}  // namespace
+
+// A number that depends on wall time is a wrong answer: a sample that the wall clock stops
+// is undecided (NaN measures and robustness, counted apart), and every other sample's row is
+// the unlimited run's bit for bit, on two threads.
+TEST(Campaign, AWallLimitedSampleIsUndecidedAndTheRestUnchanged) {
+  const std::string body = R"(
+[sampling]
+method = "latin_hypercube"
+samples = 24
+seed = 3
+[measures]
+s_band = 1e-3
+[[input]]
+key = "approach.rho1"
+distribution = "log_uniform"
+low = 0.2
+high = 5.0
+[[claim]]
+name = "reaches_by_1s"
+kind = "settles_by"
+by = 1.0
+[[claim]]
+name = "runs"
+kind = "status_ok"
+)";
+  // The runs end at the located band |s| = 1e-3, so that a smaller rho1 makes a longer run,
+  // with more output rows, and more readings of the clock.
+  const std::string set = "set = [\"approach.band=1e-3\", \"solver.output_rate=100.0\"";
+  const Spec free = load_spec(write_campaign("wall_free", set + "]\n" + body));
+  const Spec limited = load_spec(write_campaign("wall_limited", set + ", \"solver.max_wall_seconds=100.0\"]\n" + body));
+  const Results a = run_all(free, (scratch() / "wall_free.h5").string(), 1);
+  solver::set_wall_clock(slow_clock);
+  const Results b = run_all(limited, (scratch() / "wall_limited.h5").string(), 2);
+  solver::set_wall_clock(nullptr);
+  std::size_t undecided = 0;
+  const auto wall = static_cast<std::int8_t>(solver::Status::WallLimit);
+  auto same = [](double x, double y) { return std::memcmp(&x, &y, sizeof x) == 0; };
+  for (std::size_t i = 0; i < a.n; ++i) {
+    ASSERT_TRUE(a.done[i] && b.done[i]) << i;
+    EXPECT_NE(a.status[i], wall) << i;
+    if (b.status[i] == wall) {
+      ++undecided;
+      for (std::size_t c = 0; c < b.claims; ++c) EXPECT_TRUE(std::isnan(b.robustness[i * b.claims + c])) << i;
+      for (const auto& m : b.measure)
+        for (std::size_t j = 0; j < m.size() / b.n; ++j) EXPECT_TRUE(std::isnan(m[i * (m.size() / b.n) + j])) << i;
+      continue;
+    }
+    EXPECT_EQ(a.status[i], b.status[i]) << i;
+    for (std::size_t c = 0; c < a.claims; ++c) EXPECT_TRUE(same(a.robustness[i * a.claims + c], b.robustness[i * b.claims + c])) << i;
+    for (std::size_t m = 0; m < a.measure.size(); ++m)
+      for (std::size_t k = 0; k < a.measure[m].size() / a.n; ++k) {
+        const std::size_t at = i * (a.measure[m].size() / a.n) + k;
+        EXPECT_TRUE(same(a.measure[m][at], b.measure[m][at])) << measures()[m].name << " " << i;
+      }
+  }
+  // The slow clock stops some samples, not all: the test decides something either way.
+  EXPECT_GT(undecided, 0u);
+  EXPECT_LT(undecided, a.n);
+  // The claims: the decided samples counted as the unlimited run counts them, the undecided
+  // apart, and the bound that counts them as failures at least the decided one.
+  const auto sa = claim_stats(free, a), sb = claim_stats(limited, b);
+  for (std::size_t c = 0; c < sa.size(); ++c) {
+    EXPECT_EQ(sa[c].undecided, 0u);
+    EXPECT_EQ(sb[c].undecided, undecided);
+    std::size_t evaluated = 0, failures = 0;
+    for (std::size_t i = 0; i < a.n; ++i) {
+      const double r = a.robustness[i * a.claims + c];
+      if (b.status[i] == wall || std::isnan(r)) continue;
+      ++evaluated;
+      failures += r < 0;
+    }
+    EXPECT_EQ(sb[c].evaluated, evaluated);
+    EXPECT_EQ(sb[c].failures, failures);
+    double lo, hi, one, lo_u, hi_u, one_u;
+    clopper_pearson(failures, evaluated, free.confidence, &lo, &hi, &one);
+    clopper_pearson(failures + undecided, evaluated + undecided, free.confidence, &lo_u, &hi_u, &one_u);
+    EXPECT_EQ(sb[c].upper_one_sided, one);
+    EXPECT_EQ(sb[c].upper_if_failed, one_u);
+    EXPECT_GT(sb[c].upper_if_failed, sb[c].upper_one_sided);
+  }
+  // The terminal summary says so.
+  EXPECT_NE(summary_table(limited, b).find(fmt::format("{} undecided", undecided)), std::string::npos);
 }

@@ -471,7 +471,8 @@ TEST(TuneCli, InterruptedRunResumesToTheSameResult) {
   // interrupted (exit 130); --resume finishes it with the uninterrupted run's best point.
   std::string text = analytic("name = \"LN_SBPLX\"\nmax_evaluations = 120\nthreads = 1", kTwoCases);
   text = std::regex_replace(text, std::regex("\"solver.rtol=1e-10\", \"solver.atol=1e-12\""),
-                            "\"solver.rtol=1e-12\", \"solver.atol=1e-14\", \"solver.t_final=40.0\"");
+                            "\"solver.rtol=1e-12\", \"solver.atol=1e-14\"");
+  text = std::regex_replace(text, std::regex("\"solver.t_final=4.0\""), "\"solver.t_final=40.0\"");
   const std::string t = write_file("int.toml", text);
   const std::string full = scratch("full.h5").string(), part = scratch("part.h5").string();
   ASSERT_EQ(sh(bin() + " tune " + t + " -o " + full + " -q --no-figures").code, 0);
@@ -764,3 +765,34 @@ TEST(TuneCli, FairCompareRanksOnTheHeldOutCasesAgainstOneReference) {
 }
 
 }  // namespace
+
+namespace {
+thread_local double g_fake_seconds = 0;
+double slow_clock() { return g_fake_seconds += 1.0; }  // every reading one second after the last
+}  // namespace
+
+// algorithm.max_wall is a safety net: under an injected slow clock it stops the search, which
+// is then unfinished (wall_stopped, no result), and a resume finishes it with the history of a
+// search that no clock stopped, bit for bit.
+TEST(Tuning, AWallStoppedSearchIsUnfinishedAndResumesToTheSameResult) {
+  const std::string alg = "name = \"LN_BOBYQA\"\nmax_evaluations = 30\nthreads = 1";
+  const Spec free = spec_of("wall_free", analytic(alg, kTwoCases));
+  const auto full = uninterrupted(free);
+  ASSERT_GT(full.size(), 5u);
+  const Spec limited = spec_of("wall_limited", analytic(alg + "\nmax_wall = 10.0", kTwoCases));
+  settle::solver::set_wall_clock(slow_clock);
+  Evaluator ev(limited);
+  ev.measure_start();
+  const RunOutcome out = run_tuning(limited, ev);
+  settle::solver::set_wall_clock(nullptr);
+  ASSERT_TRUE(out.stopped);
+  EXPECT_TRUE(out.wall_stopped) << out.stop_reason;
+  ASSERT_LT(ev.history().size(), full.size());
+  ASSERT_GT(ev.history().size(), 0u);
+  // The resume runs without the slow clock: max_wall counts this process's evaluations only.
+  Evaluator resumed(limited, ev.history());
+  resumed.measure_start();
+  const RunOutcome done = run_tuning(limited, resumed);
+  EXPECT_FALSE(done.stopped) << done.stop_reason;
+  expect_same_history(full, resumed.history());
+}

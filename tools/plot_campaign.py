@@ -240,7 +240,7 @@ def main():
     conf = float(attrs.get("confidence", 0.95))
     counts = {}
     legend = {-1: "not_run", 0: "ok", 1: "terminated", 2: "solver_failure", 3: "zeno", 4: "event_limit", 5: "step_limit",
-              6: "wall_limit", 7: "interrupted", 100: "build_error"}
+              6: "wall_limit", 7: "interrupted", 8: "diverged", 100: "build_error"}
     for st in status[done]:
         counts[legend.get(int(st), str(st))] = counts.get(legend.get(int(st), str(st)), 0) + 1
     rows = []

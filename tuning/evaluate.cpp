@@ -79,12 +79,12 @@ double part_value(const Spec& spec, const data::Metrics& m, const Part& p) {
   return s;
 }
 
-// Settling time into |e| <= band: from the located threshold events on the arm, from the
-// output rows on the approach-law system. A run that ends outside the band counts as 2 t_f.
+// Settling time into |e| <= band, from the located threshold events (|e1| on the arm, |s| on
+// the approach-law system). A run that ends outside the band counts as 2 t_f.
 double settling_time(const Spec& spec, const data::RunResult& run, const verify::View& view, const Signals& sig, double band) {
   if (!sig.e || run.trajectory.size() == 0) return 2 * run.scenario.solver.t_final;
   const bool arm = spec.base.model == data::Model::Arm;
-  const double t = verify::settling_time(view, sig.e->name, arm ? "threshold_e1" : "", band);
+  const double t = verify::settling_time(view, sig.e->name, arm ? "threshold_e1" : "threshold_s", band);
   return std::isfinite(t) ? t : 2 * run.scenario.solver.t_final;
 }
 
@@ -101,10 +101,13 @@ CaseResult run_case(const Spec& spec, const Case& c, const std::vector<double>& 
     return out;
   }
   std::vector<models::Threshold> thresholds;
-  if (sc.model == data::Model::Arm)
-    for (const auto& k : spec.constraints)
-      if (k.kind == Constraint::Kind::SettlingTime)
+  for (const auto& k : spec.constraints)
+    if (k.kind == Constraint::Kind::SettlingTime) {
+      if (sc.model == data::Model::Arm)
         for (int i = 0; i < sc.plant.joints; ++i) thresholds.push_back({"e1", i, k.band});
+      else
+        thresholds.push_back({"s", 0, k.band});
+    }
   data::RunResult run;
   try {
     run = data::simulate(sc, thresholds);
@@ -326,8 +329,8 @@ std::vector<const Evaluation*> Evaluator::evaluate(const std::vector<std::vector
     if (solver::stop_requested()) throw Stop{fmt::format("interrupted by signal {}", solver::stop_requested())};
     const double budget = spec_.settings.max_wall;
     if (budget > 0 && wall_used() >= budget)
-      throw Stop{fmt::format("max_wall reached ({:g} s of evaluations)", budget)};
-    const auto t0 = std::chrono::steady_clock::now();
+      throw Stop{fmt::format("max_wall reached ({:g} s of evaluations)", budget), true};
+    const double t0 = solver::wall_clock_now();  // the clock a test may inject
     const std::size_t S = spec_.training.size();
     std::vector<std::vector<CaseResult>> res(todo.size(), std::vector<CaseResult>(S));
     parallel_for(todo.size() * S, threads_, [&](std::size_t j) {
@@ -341,8 +344,7 @@ std::vector<const Evaluation*> Evaluator::evaluate(const std::vector<std::vector
     });
     // An interrupted simulation is not an evaluation: nothing of the batch is recorded.
     if (solver::stop_requested()) throw Stop{fmt::format("interrupted by signal {}", solver::stop_requested())};
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
-                        static_cast<double>(todo.size());
+    const double wall = (solver::wall_clock_now() - t0) / static_cast<double>(todo.size());
     for (std::size_t j = 0; j < todo.size(); ++j) {
       Evaluation ev = finish(zs[todo[j]], res[j], wall);
       if (want_residuals && ev.status != EvalStatus::Failed) {
@@ -364,8 +366,9 @@ std::vector<const Evaluation*> Evaluator::evaluate(const std::vector<std::vector
 }
 
 double Evaluator::wall_used() const {
+  // This process's evaluations only: a resumed search gets the whole safety net again.
   double w = 0;
-  for (const auto& e : history_) w += e.wall;
+  for (std::size_t i = replayed_; i < history_.size(); ++i) w += history_[i].wall;
   return w;
 }
 

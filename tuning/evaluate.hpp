@@ -70,6 +70,7 @@ void parallel_for(std::size_t n, int threads, const std::function<void(std::size
 // run whose next point differs from the record.
 struct Stop {
   std::string reason;
+  bool wall = false;  // the wall-time budget (algorithm.max_wall): where it ends depends on the machine
 };
 
 class Evaluator {
@@ -95,7 +96,8 @@ class Evaluator {
 
   const std::vector<Evaluation>& history() const { return history_; }
   std::size_t replayed() const { return replayed_; }
-  // Wall time of the evaluations, this session plus the recorded ones replayed.
+  // Wall time of this process's evaluations (the replayed ones not counted: a resumed search
+  // gets the whole algorithm.max_wall again).
   double wall_used() const;
   // The best feasible evaluation of the current phase set (nullptr: none yet).
   const Evaluation* best(int from_phase = 0) const;

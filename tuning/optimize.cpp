@@ -348,6 +348,7 @@ RunOutcome run_tuning(const Spec& spec, Evaluator& ev, int pareto_points) {
       pr.termination = is_ceres(alg) ? run_phase(spec, ev, alg, z, cap) : run_phase(spec, ev, alg, z, budget);
     } catch (const Stop& s) {
       out.stopped = true;
+      out.wall_stopped = s.wall;
       out.stop_reason = s.reason;
       pr.termination = "stopped: " + s.reason;
     }

@@ -27,6 +27,7 @@ struct PhaseResult {
 struct RunOutcome {
   std::vector<PhaseResult> phases;
   bool stopped = false;        // interrupted, wall budget, or nothing left to run
+  bool wall_stopped = false;   // by the wall budget: the search is unfinished, its best no result
   std::string stop_reason;
   int signal = 0;              // SIGINT / SIGTERM when interrupted
 };

@@ -30,8 +30,8 @@ const std::vector<CheckInfo>& check_catalog() {
       {"nn.health", "ARBFNN widths, outputs and estimate", {"nn.phi_min", "nn.rel_rms", "nn.window"}},
       {"chattering", "total variation and high-frequency power of the applied input", {"chattering.f_hz", "chattering.hf_max"}},
       {"saturation", "time in saturation and its depth", {"saturation.max_fraction"}},
-      {"numerics.self_convergence", "agreement with a rerun at tighter tolerances", {"numerics.digits", "numerics.factor", "numerics.fail_rel", "numerics.rerun_wall"}, false},
-      {"numerics.fixed_step_gap", "the paper's 1 ms settings against the accurate run", {"gap.part", "gap.rel", "gap.step", "numerics.rerun_wall"}, false},
+      {"numerics.self_convergence", "agreement with a rerun at tighter tolerances", {"numerics.digits", "numerics.factor", "numerics.fail_rel", "numerics.rerun_steps", "numerics.rerun_wall"}, false},
+      {"numerics.fixed_step_gap", "the paper's 1 ms settings against the accurate run", {"gap.part", "gap.rel", "gap.step", "numerics.rerun_steps", "numerics.rerun_wall"}, false},
       {"numerics.trusted", "the hybrid solve's own account (sliding solves, mode cycles, located events)", {}},
   };
   return all;
@@ -877,6 +877,15 @@ CheckResult check_self_convergence(const Setup& S, const View& v, const Sim* tig
   const double conv = 0.5 * std::pow(10.0, -digits);
   c.inputs = {{"rerun_mode", solver::to_string(o.mode)}, {"rerun_rtol", o.rtol}, {"rerun_atol", o.atol}, {"rerun_step", o.step},
               {"digits", digits}, {"fail_rel", fail_rel}};
+  if (solver::undecided(tight->run.summary.status)) {
+    c.status = Status::NA;
+    c.measured = q(NAN, "rerun undecided");
+    c.evidence = fmt::format("the rerun was stopped by the wall clock at t = {}: {}", sec(tight->run.summary.t_end),
+                             tight->run.summary.message);
+    c.explanation = "The rerun at tighter tolerances was stopped by the wall-clock safety net (numerics.rerun_wall), so no "
+                    "verdict is given: one would depend on the machine's speed.";
+    return c;
+  }
   if (!tight->ok()) {
     c.status = Status::Fail;
     c.measured = q(NAN, "rerun failed");
@@ -936,6 +945,10 @@ CheckResult check_gap(const Setup& S, const View& v, const data::Scenario& sc, c
   if (sc.solver.mode != solver::Mode::Continuous)
     return na(id, title, fmt::format("the run is in {} mode; the gap is measured from a continuous run", solver::to_string(sc.solver.mode)));
   if (!rk4) return na(id, title, "no comparison run");
+  for (const Sim* r : {rk4, sampled, half, quarter})
+    if (r && solver::undecided(r->run.summary.status))
+      return na(id, title, fmt::format("the {} run was stopped by the wall-clock safety net (numerics.rerun_wall): undecided, since "
+                                        "a verdict would depend on the machine's speed", r->purpose));
   CheckResult c;
   c.id = id;
   c.title = title;

@@ -60,7 +60,8 @@ const std::vector<TolInfo>& tolerance_schema() {
       {"chattering.f_hz", 200.0, "frequency above which τ_m power counts as chattering [Hz]"},
       {"chattering.hf_max", 0.01, "largest fraction of τ_m power (mean removed) above chattering.f_hz"},
       {"saturation.max_fraction", 0.01, "largest fraction of time a joint may saturate"},
-      {"numerics.rerun_wall", 0.0, "wall-clock limit of each rerun [s]; 0 = max(30 s, 20 × the primary run's wall time)"},
+      {"numerics.rerun_steps", 50.0, "step budget of each rerun, as a multiple of the primary run's steps (at least 1e5 steps, and 10 per sample or fixed step of the rerun): a rerun that crawls stops at the same step on every machine"},
+      {"numerics.rerun_wall", 0.0, "wall-clock safety net of each rerun [s]; a rerun it stops makes its checks n/a (undecided), never a verdict; 0 = none"},
       {"numerics.factor", 100.0, "tolerance tightening of the self-convergence rerun (fixed-step modes: step / 10)"},
       {"numerics.digits", 6.0, "significant digits the report prints; not converged to them is a warning"},
       {"numerics.fail_rel", 1e-3, "relative metric difference to the rerun that fails the check"},
@@ -98,6 +99,8 @@ void Tolerances::set(const std::string& kv) {
     throw data::InputError(fmt::format("--tol {}: expected a finite number (got \"{}\")", key, text));
   const bool may_be_zero = key == "lyapunov.eta" || key == "aso.sat_after_freeze" || key == "switching.jump" ||
                            key == "switching.tau_jump" || key == "numerics.rerun_wall";
+  if (key == "numerics.rerun_steps" && !(v >= 1))
+    throw data::InputError(fmt::format("--tol {}: expected a number >= 1 (got {})", key, text));
   if (key == "reaching.theta" && !(v > 0 && v < 1))
     throw data::InputError(fmt::format("--tol {}: expected a number in (0, 1) (got {})", key, text));
   if (may_be_zero ? v < 0 : !(v > 0)) {
@@ -119,6 +122,11 @@ Input load_input(const std::string& path, const std::vector<std::string>& overri
   in.path = path;
   char sig[8] = {0};
   {
+    // A FIFO or a device would block here: the loaders refuse what is not a regular file.
+    std::error_code ec;
+    const auto st = std::filesystem::status(path, ec);
+    if (std::filesystem::exists(st) && !std::filesystem::is_directory(st) && !std::filesystem::is_regular_file(st))
+      throw data::InputError(fmt::format("{}: cannot read the file (not a regular file)", path));
     std::ifstream f(path, std::ios::binary);
     if (f) f.read(sig, 8);
   }
@@ -221,14 +229,20 @@ Report verify(const Input& input, const Tolerances& tol, const std::function<voi
   const View primary = input.kind == Input::Kind::RunFile ? make_view(*input.loaded) : located;
   const Eta eta = S.has_aso ? lyapunov_eta(S, primary) : Eta{};
 
-  // The other runs, in parallel. Each gets a wall-clock limit (20 times the primary run, at
-  // least 30 s, never above the scenario's own): a rerun that crawls is reported, not waited on.
-  const double aux_wall = tol["numerics.rerun_wall"] > 0 ? tol["numerics.rerun_wall"]
-                                                          : std::max(30.0, 20.0 * R.located.wall_seconds);
+  // The other runs, in parallel. Each gets a budget of steps scaled from the primary run's
+  // (numerics.rerun_steps), so that a rerun that crawls is reported, not waited on, and stops
+  // at the same step on every machine; the wall clock (numerics.rerun_wall) is only a safety
+  // net whose stop decides nothing.
+  const double primary_steps = static_cast<double>(R.located.summary.stats.steps);
   std::vector<std::pair<std::string, std::future<data::RunResult>>> jobs;
   auto launch = [&](std::string purpose, data::Scenario s, std::vector<models::Threshold> th = {}) {
     say("verify: starting " + purpose);
-    if (!(s.solver.max_wall_seconds > 0) || s.solver.max_wall_seconds > aux_wall) s.solver.max_wall_seconds = aux_wall;
+    double budget = std::max(1e5, tol["numerics.rerun_steps"] * primary_steps);
+    if (s.solver.mode != solver::Mode::Continuous)
+      budget = std::max(budget, 10.0 * (s.solver.t_final - s.solver.t0) / s.solver.step);
+    s.solver.max_steps = std::min(s.solver.max_steps, static_cast<long>(std::min(budget, 9e18)));
+    const double wall = tol["numerics.rerun_wall"];
+    if (wall > 0 && (!(s.solver.max_wall_seconds > 0) || s.solver.max_wall_seconds > wall)) s.solver.max_wall_seconds = wall;
     // A rerun that throws is a failed, recorded simulation, not the end of the verification.
     jobs.emplace_back(purpose, std::async(std::launch::async, [s = std::move(s), th = std::move(th)] {
                         try {
