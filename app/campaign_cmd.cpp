@@ -47,7 +47,7 @@ struct Prepared {
 Prepared prepare(const CampaignArgs& a, const std::string& out, bool coordinator) {
   Prepared p{campaign::load_spec(a.campaign), parse_shard(a.shard), std::nullopt};
   // Before any simulation: an output that cannot be written is said now, not after the work.
-  if (const std::string why = data::output_path_problem(out, a.campaign, "campaign"); !why.empty())
+  if (const std::string why = data::output_path_problem(out, a.campaign, "campaign", a.falsify ? "settle-falsification" : "settle-campaign"); !why.empty())
     throw data::InputError(fmt::format("-o {}: cannot write the output there ({})", out, why));
   if (a.falsify) {
     if (!p.spec.falsify.present)
@@ -67,8 +67,6 @@ Prepared prepare(const CampaignArgs& a, const std::string& out, bool coordinator
     if (f.shard != p.shard.text())
       throw data::InputError(fmt::format("{}: written for shard {}, not {} (give the same --shard)", out, f.shard, p.shard.text()));
     p.results = campaign::results_for(p.spec, f, out);
-  } else if (std::filesystem::exists(out, ec)) {
-    (void)campaign::read_file(out);  // an old campaign file is replaced; another kind of file is not
   }
   return p;
 }

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "campaign/run.hpp"
+#include "data/process.hpp"
 #include "verify/checks.hpp"
 
 namespace settle::campaign {
@@ -145,7 +146,7 @@ data::Scenario Spec::scenario(const std::vector<double>& x) const { return data:
 namespace {
 
 Input read_input(const Reader& r, const toml::table& t, const data::Scenario& base, Sampler sampler, long grid_points,
-                 std::set<std::string>& seen) {
+                 const std::vector<Input>& seen, const std::vector<std::string>& sets) {
   r.only(t, "input.", {"key", "component", "distribution", "low", "high", "mean", "sd", "points"});
   Input in;
   in.key = r.str(t, "key", "input.key", "", true);
@@ -160,19 +161,23 @@ Input read_input(const Reader& r, const toml::table& t, const data::Scenario& ba
            fmt::format("\"{}\" is not a key of the base scenario{}", in.key, hint.empty() ? "" : " (" + hint + ")"));
   }
   if (base_v.empty()) r.fail(t.get("key"), "input.key", fmt::format("\"{}\" is not a numeric key", in.key));
-  const bool vec = data::is_vector_key(base, in.key);
-  in.width = static_cast<int>(base_v.size());
-  if (t.get("component") && !vec) r.fail(t.get("component"), "input.component", "the key is a scalar, not a vector");
-  const long comp = r.integer(t, "component", "input.component", 0, 1, vec ? in.width : 0);
-  in.component = comp > 0 ? static_cast<int>(comp - 1) : -1;
+  // The one element it names ("plant.q0[0]" is plant.q0's first component), so that two
+  // spellings of one element are seen to be the same input.
+  data::KeyRef ref;
+  try {
+    ref = data::canonical_ref(base, in.key, -1);
+  } catch (const InputError& e) {
+    r.fail(t.get("key"), "input.key", e.what());
+  }
+  const bool vec = ref.width > 1 || data::is_vector_key(base, ref.key);
+  if (t.get("component") && (!vec || ref.component >= 0))
+    r.fail(t.get("component"), "input.component",
+           ref.component >= 0 ? fmt::format("\"{}\" already names one component", in.key) : "the key is a scalar, not a vector");
+  const long comp = r.integer(t, "component", "input.component", 0, 1, vec ? ref.width : 0);
+  if (comp > 0) ref.component = static_cast<int>(comp - 1);
+  static_cast<data::KeyRef&>(in) = ref;
   if (!vec) in.width = 1;
-  // An input is varied once: as a whole, or by distinct components.
-  const std::string id = in.name();
-  bool twice = seen.count(id) > 0 || seen.count(in.key) > 0;
-  if (in.component < 0)
-    for (const auto& o : seen) twice = twice || o.rfind(in.key + "[", 0) == 0;
-  seen.insert(id);
-  if (twice) r.fail(t.get("key"), "input.key", fmt::format("\"{}\" is an input twice", id));
+  data::refuse_twice(r, t.get("key"), "input.key", in, std::vector<data::KeyRef>(seen.begin(), seen.end()), sets, "an input");
 
   in.distribution = parse_choice(r, t.get("distribution"), "input.distribution", kDistributions,
                                  r.str(t, "distribution", "input.distribution", "uniform"));
@@ -307,6 +312,10 @@ Spec load_spec(const std::string& path) {
   const long grid_points = r.integer(smp, "points", "sampling.points", 9, 2, 100000);
   s.seed = static_cast<std::uint64_t>(r.integer(smp, "seed", "sampling.seed", 1, 0, std::numeric_limits<long>::max()));
   s.max_memory_mb = r.num(smp, "max_memory_mb", "sampling.max_memory_mb", 1024, false, 0, true, 1e7, "> 0 (MiB)");
+  // A declared budget beyond the machine's memory is no budget: the run would die of it later.
+  if (const double machine = data::physical_memory_mb(); machine > 0 && s.max_memory_mb > machine)
+    r.fail(smp.get("max_memory_mb"), "sampling.max_memory_mb",
+           fmt::format("expected at most this machine's memory, {:.0f} MiB (got {:g})", machine, s.max_memory_mb));
 
   const toml::table* me = r.table(root, "measures", "measures");
   const toml::table& mt = me ? *me : empty;
@@ -321,11 +330,10 @@ Spec load_spec(const std::string& path) {
   const toml::node* in = root.get("input");
   if (!in) r.fail(&root, "input", "missing (required: at least one [[input]] with key and a distribution)");
   if (!in->is_array_of_tables()) r.fail(in, "input", "expected an array of tables [[input]]");
-  std::set<std::string> seen;
   std::vector<const toml::table*> input_tables;
   for (const auto& e : *in->as_array()) {
     input_tables.push_back(e.as_table());
-    s.inputs.push_back(read_input(r, *e.as_table(), s.base, s.sampler, grid_points, seen));
+    s.inputs.push_back(read_input(r, *e.as_table(), s.base, s.sampler, grid_points, s.inputs, s.base_overrides));
   }
   if (s.sampler == Sampler::Sobol && s.inputs.size() > 1000)
     r.fail(in, "input", fmt::format("{} inputs: Boost.Random's Sobol sequence has at most 1000 dimensions here", s.inputs.size()));
@@ -368,7 +376,7 @@ Spec load_spec(const std::string& path) {
   // The declared memory holds the results table (its row, and 64 bytes for the message's
   // string and the table's own overhead per sample).
   {
-    const double per_sample = bytes_per_sample(s.inputs.size(), static_cast<std::size_t>(s.joints()), s.claims.size()) + 64;
+    const double per_sample = table_bytes_per_sample(s.inputs.size(), static_cast<std::size_t>(s.joints()), s.claims.size());
     const double mb = per_sample * static_cast<double>(s.samples) / (1024.0 * 1024.0);
     if (mb > s.max_memory_mb)
       r.fail(sa && smp.get(gridded ? "points" : "samples") ? smp.get(gridded ? "points" : "samples") : &root,

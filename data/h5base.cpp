@@ -106,6 +106,7 @@ Handle ReaderBase::open_file(const char* format, const char* version,
   if (ec && ec != std::errc::no_such_file_or_directory) fail(ec.message());
   if (!fs::exists(st)) fail("no such file");
   if (fs::is_directory(st)) fail("is a directory");
+  if (!fs::is_regular_file(st)) fail("not a regular file");  // a FIFO or a device would block the probe
   const htri_t is_h5 = H5Fis_hdf5(path_.c_str());
   if (is_h5 < 0) fail_call("H5Fis_hdf5");
   if (is_h5 == 0) fail("not an HDF5 file");
@@ -132,6 +133,10 @@ Handle ReaderBase::open_file(const char* format, const char* version,
   }
   std::string found;
   if (!read_string_attr(f, "format", &found, "/")) fail("'format' is not a string");
+  if (!format) {  // a probe of the kind of file (settle_file_format)
+    (*attributes)["format"] = found;
+    return file;
+  }
   if (found != format) fail(fmt::format("format is '{}', expected '{}'", found, format));
 
   // A settle file from here on: problems are reported as a damaged one. The version is
@@ -152,3 +157,23 @@ Handle ReaderBase::open_file(const char* format, const char* version,
 }
 
 }  // namespace settle::data::h5
+
+namespace settle::data {
+
+std::string settle_file_format(const std::string& path) {
+  struct Probe : h5::ReaderBase {
+    explicit Probe(const std::string& p) : ReaderBase(p, "settle file") {}
+    std::string format() {
+      std::map<std::string, std::string> a;
+      const h5::Handle f = open_file(nullptr, nullptr, &a);
+      return a["format"];
+    }
+  };
+  try {
+    return Probe(path).format();
+  } catch (const std::exception&) {
+    return "";
+  }
+}
+
+}  // namespace settle::data

@@ -520,17 +520,26 @@ class ReaderBase : public Checked<InputError> {
     }
   }
 
-  // Reads a whole numeric dataset (HDF5 converts to T).
+  // Reads a whole numeric dataset of the type settle writes: floats for T = double (an
+  // integer dataset would be converted silently, truncating times), integers no wider than T
+  // (and signed when as wide) for an integer T, so that HDF5's conversion is exact.
   template <class T>
   std::vector<T> read_all(hid_t dset, const std::vector<hsize_t>& dims,
                           const std::string& where) const {
     Handle ftype = open(H5Dget_type(dset), H5Tclose, "H5Dget_type " + where);
     const H5T_class_t cls = H5Tget_class(ftype.get());
-    const bool ok = cls == H5T_INTEGER || (cls == H5T_FLOAT && std::is_floating_point_v<T>);
-    if (!ok) fail(fmt::format("{} is not {}", where,
-                              std::is_floating_point_v<T> ? "numeric" : "integer"));
     const std::size_t total = elements(dims, where), file_size = H5Tget_size(ftype.get());
     if (file_size == 0) fail_call("H5Tget_size " + where);
+    const char* kind = cls == H5T_INTEGER ? "integer" : cls == H5T_FLOAT ? "floating-point" : cls == H5T_STRING ? "string" : "non-numeric";
+    if constexpr (std::is_floating_point_v<T>) {
+      if (cls != H5T_FLOAT || file_size > sizeof(T))
+        fail(fmt::format("{} is a {}-byte {} dataset, expected 64-bit floating point", where, file_size, kind));
+    } else {
+      const bool is_signed = cls == H5T_INTEGER && H5Tget_sign(ftype.get()) == H5T_SGN_2;
+      if (cls != H5T_INTEGER || file_size > sizeof(T) || (file_size == sizeof(T) && !is_signed))
+        fail(fmt::format("{} is a {}-byte {}{} dataset, expected {}-bit signed integers", where, file_size,
+                         cls == H5T_INTEGER && !is_signed ? "unsigned " : "", kind, 8 * sizeof(T)));
+    }
     const std::size_t memory = total * std::max(sizeof(T), file_size);  // HDF5 converts in place
     if (memory > (std::size_t{1} << 34)) fail(fmt::format("{} declares {} bytes", where, memory));
     check_readable(dset, dims, total * file_size, where);

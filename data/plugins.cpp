@@ -94,11 +94,18 @@ const models::ControllerInfo& load_plugin(const std::string& path, const std::st
   const fs::path p = fs::path(path).is_absolute() || base_dir.empty() ? fs::path(path) : fs::path(base_dir) / path;
   const std::string file = canonical(p.string());
   if (file.empty()) throw InputError(fmt::format("cannot load plugin {}: no such file", p.string()));
+  // dlopen of a FIFO or a device would block or read forever.
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw InputError(fmt::format("cannot load plugin {}: not a regular file", file));
   std::lock_guard<std::mutex> lock(mutex());
-  if (!allowed(file))
-    throw InputError(fmt::format("refusing to load {}: loading a plugin runs its code, so a scenario or run file "
-                                         "cannot do it alone (allow it with --plugin {}, or put its directory in "
-                                         "SETTLE_PLUGIN_PATH)", file, file));
+  if (!allowed(file)) {
+    const std::string how = fmt::format(fmt::runtime(consent().how), file);
+    throw InputError(run_file_only
+        ? fmt::format("refusing to load {}: loading a plugin runs its code, so a run file cannot do it alone (allow it "
+                      "with {}; a run file's plugin must be named, SETTLE_PLUGIN_PATH does not apply to run files)", file, how)
+        : fmt::format("refusing to load {}: loading a plugin runs its code, so a scenario cannot do it alone (allow it "
+                      "with {}, or put its directory in SETTLE_PLUGIN_PATH)", file, how));
+  }
   if (auto it = loaded().find(file); it != loaded().end()) return *it->second.info;
 
   void* h = dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL);

@@ -18,6 +18,9 @@ namespace settle::data {
 struct PluginConsent {
   std::vector<std::string> libraries;    // plugin files the user named (settle --plugin LIB)
   std::vector<std::string> directories;  // directories whose plugins the user allows
+  // How the caller names a library, for the refusal's advice ("{}": the library's path): the
+  // command line's "--plugin {}", Python's "plugins=[\"{}\"]".
+  std::string how = "--plugin {}";
 };
 
 // Replace the process-wide consent.

@@ -314,14 +314,27 @@ std::string last_line(const std::string& out) {
   return last;
 }
 
-std::string output_path_problem(const std::string& out_path, const std::string& input, const std::string& input_noun) {
+double physical_memory_mb() {
+  const long pages = sysconf(_SC_PHYS_PAGES), size = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && size > 0 ? static_cast<double>(pages) * static_cast<double>(size) / (1024.0 * 1024.0) : 0.0;
+}
+
+std::string output_path_problem(const std::string& out_path, const std::string& input, const std::string& input_noun,
+                                const std::string& own_format) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::path out(out_path);
   const fs::path dir = out.has_parent_path() ? out.parent_path() : fs::path(".");
   if (fs::is_directory(out, ec)) return "is a directory";
   if (!fs::is_directory(dir, ec)) return "its directory " + dir.string() + " does not exist";
-  if (fs::exists(out, ec) && fs::equivalent(out, input, ec)) return "is the " + input_noun + " file itself";
+  const fs::file_status st = fs::symlink_status(out, ec);
+  if (!fs::exists(st)) return "";
+  if (fs::equivalent(out, input, ec)) return "is the " + input_noun + " file itself";
+  if (!fs::is_regular_file(fs::status(out, ec))) return "exists and is not a regular file";
+  const std::string found = settle_file_format(out_path);
+  if (found != own_format)
+    return fmt::format("exists and is not a {} file ({}); settle replaces only its own earlier output of that kind: "
+                       "remove it or choose another name", own_format, found.empty() ? "not a settle HDF5 file" : "it is a " + found + " file");
   return "";
 }
 

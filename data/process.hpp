@@ -63,9 +63,19 @@ std::string tool_script(const char* env_name, const std::string& file);
 std::vector<std::string> written_figures(const std::string& out);
 
 // Why an output file cannot be written at `out` ("" when it can): it is a directory, its
-// directory does not exist, or it is the input file itself (`input_noun`, e.g. "scenario").
-// Checked before any work is spent on the output.
-std::string output_path_problem(const std::string& out, const std::string& input, const std::string& input_noun);
+// directory does not exist, it is the input file itself (`input_noun`, e.g. "scenario"), or
+// it exists and is not settle's own output of the kind it would be replaced with (an HDF5
+// file whose root attribute `format` is `own_format`, e.g. "settle-run"). Checked before any
+// work is spent on the output: settle replaces nothing but its own earlier output.
+std::string output_path_problem(const std::string& out, const std::string& input, const std::string& input_noun,
+                                const std::string& own_format);
+
+// The root attribute `format` of a settle HDF5 file ("settle-run", "settle-tune",
+// "settle-campaign", ...); "" for anything else (no file, not HDF5, no such attribute).
+std::string settle_file_format(const std::string& path);
+
+// This machine's physical memory [MiB] (0 when unknown).
+double physical_memory_mb();
 
 // The last non-empty line of a program's output (for one-line error messages).
 std::string last_line(const std::string& out);

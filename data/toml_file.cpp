@@ -1,11 +1,14 @@
 // settle/data: TomlReader's file reading, and scenario keys as overrides (toml_file.hpp).
 #include "data/toml_file.hpp"
 
+#include <climits>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <algorithm>
 #include <map>
 #include <optional>
+#include <set>
 #include <sstream>
 
 namespace settle::data {
@@ -53,6 +56,89 @@ bool is_vector_key(const Scenario& sc, const std::string& key) {
   return t.at_path(key).is_array();
 }
 
+
+KeyRef canonical_ref(const Scenario& base, const std::string& key, int component) {
+  KeyRef r;
+  r.key = key;
+  r.component = component;
+  const toml::table doc = toml::parse(base.resolved_toml);
+  // A trailing [i] on an array of numbers is a component, not a part of the key.
+  if (!key.empty() && key.back() == ']') {
+    const auto open = key.rfind('[');
+    const std::string head = open == std::string::npos ? "" : key.substr(0, open);
+    const std::string index = open == std::string::npos ? "" : key.substr(open + 1, key.size() - open - 2);
+    const toml::node_view<const toml::node> v = doc.at_path(head);
+    if (!head.empty() && v.is_array() && !index.empty() && index.find_first_not_of("0123456789") == std::string::npos) {
+      bool numbers = true;
+      for (const auto& e : *v.as_array()) numbers = numbers && (e.is_integer() || e.is_floating_point());
+      if (numbers) {
+        if (component >= 0)
+          throw InputError(fmt::format("{}: names component [{}] and also gives a component: give one of them", key, index));
+        r.key = head;
+        r.component = index.size() > 9 ? INT32_MAX : std::stoi(index);
+      }
+    }
+  }
+  const toml::node_view<const toml::node> v = doc.at_path(r.key);
+  if (!v) throw InputError(fmt::format("{}: not a key of the base scenario", key));
+  if (v.is_array()) {
+    for (const auto& e : *v.as_array())
+      if (!e.is_integer() && !e.is_floating_point()) throw InputError(fmt::format("{}: not a numeric key", key));
+    r.width = static_cast<int>(v.as_array()->size());
+    if (r.component >= r.width)
+      throw InputError(fmt::format("{}: component {} (0-based) is out of range: the vector has {} components", key, r.component, r.width));
+  } else {
+    if (!v.is_integer() && !v.is_floating_point()) throw InputError(fmt::format("{}: not a numeric key", key));
+    if (r.component >= 0) throw InputError(fmt::format("{}: a scalar has no components", key));
+    r.width = 1;
+  }
+  return r;
+}
+
+bool overlaps(const KeyRef& a, const KeyRef& b) {
+  if (a.key != b.key) return false;
+  return a.component < 0 || b.component < 0 || a.component == b.component;
+}
+
+std::string override_key(const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos) return "";
+  const auto b = text.find_first_not_of(" \t");
+  const auto e = text.find_last_not_of(" \t", eq == 0 ? 0 : eq - 1);
+  return b == std::string::npos || e == std::string::npos || b >= eq ? "" : text.substr(b, e - b + 1);
+}
+
+std::string repeated_key(const std::vector<std::string>& overrides) {
+  std::set<std::string> seen;
+  for (const auto& ov : overrides) {
+    const std::string k = override_key(ov);
+    if (!k.empty() && !seen.insert(k).second) return k;
+  }
+  return "";
+}
+
+void refuse_twice(const TomlReader& r, const toml::node* at, const std::string& what, const KeyRef& ref,
+                  const std::vector<KeyRef>& seen, const std::vector<std::string>& sets, const std::string& noun) {
+  // Both spellings of a component: the file's 1-based component and toml++'s 0-based path.
+  auto spell = [](const KeyRef& k) {
+    return k.component < 0 ? fmt::format("\"{}\"", k.key)
+                           : fmt::format("\"{}\" component {} (\"{}[{}]\")", k.key, k.component + 1, k.key, k.component);
+  };
+  for (const KeyRef& o : seen)
+    if (overlaps(ref, o))
+      r.fail(at, what, o.name() == ref.name() ? fmt::format("{} is {} twice", spell(ref), noun)
+                                              : fmt::format("{} overlaps {}, declared before it: one element would be {} twice",
+                                                            spell(ref), spell(o), noun));
+  // An override sets a whole key. Under a component or a field of an array of tables it is
+  // the base the input changes one element of; on the whole key it would have no effect.
+  if (ref.component >= 0 || ref.key.find('[') != std::string::npos) return;
+  for (const std::string& ov : sets) {
+    const std::string k = override_key(ov);
+    if (!k.empty() && k == ref.key)
+      r.fail(at, what, fmt::format("\"{}\" is {} and also set (\"{}\"): one of them would have no effect; give it once", ref.name(),
+                                   noun, ov));
+  }
+}
 
 std::string KeyRef::name() const {
   return component < 0 ? key : fmt::format("{}[{}]", key, component + 1);

@@ -106,6 +106,8 @@ class TomlReader {
       if (!e.is_string()) fail(&e, key, "expected an array of strings \"key=value\"");
       out.push_back(e.as_string()->get());
     }
+    if (const std::string k = repeated_key(out); !k.empty())
+      fail(n, key, fmt::format("\"{}\" is set twice in this list: one of the two would have no effect; give it once", k));
     return out;
   }
 
@@ -157,5 +159,26 @@ struct KeyRef {
 // array, the other entries as the base has them.
 std::vector<std::string> key_overrides(const Scenario& base, const std::vector<KeyRef>& refs,
                                        const std::vector<double>& x);
+
+// The one canonical element a numeric key path names in `base`, so that two spellings of the
+// same element compare equal: "plant.q0[1]" (a component of a vector, 0-based as toml++'s
+// paths) is {"plant.q0", component 1}, the same as "plant.q0" with component 1 (0-based here);
+// a scalar or a whole vector keeps component -1, and a field of an array of tables keeps its
+// index in the key ("disturbance.terms[0].amplitude"). width: the vector's length (1 for a
+// scalar). InputError "KEY: WHY" when the key is not a numeric key of `base`, or names a
+// component twice or out of range (the caller adds the file and line).
+KeyRef canonical_ref(const Scenario& base, const std::string& key, int component);
+// Whether two canonical refs set overlapping elements: the same element, or a whole vector
+// and any of its components.
+bool overlaps(const KeyRef& a, const KeyRef& b);
+// The key of an override "key=value" (trimmed), "" when it has no '='.
+std::string override_key(const std::string& override_text);
+// A file's input, parameter or the like (`ref`, canonical) is declared once: fail at `at`,
+// key `what`, when it overlaps one declared before it (`seen`), or when it is a whole key that
+// an override of the file's `sets` also gives, which would then have no effect (an override of
+// a vector under one of its components is the base of the other components, and is kept).
+// `noun` names what is declared ("an input", "tuned").
+void refuse_twice(const TomlReader& r, const toml::node* at, const std::string& what, const KeyRef& ref,
+                  const std::vector<KeyRef>& seen, const std::vector<std::string>& sets, const std::string& noun);
 
 }  // namespace settle::data

@@ -19,7 +19,9 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <mutex>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -93,12 +95,42 @@ const char* type_name(int t) {
 KDL::Chain build(const UrdfSpec& spec, UrdfJoints* out) {
   const std::string& path = spec.path;
   const auto model = parse(path);
-  if (!model->getLink(spec.base)) bad(path, fmt::format("no link \"{}\" (plant.base_link)", spec.base));
+  // urdfdom links a link to its children by shared_ptr: a file whose joints close a loop makes
+  // a cycle that would never be freed. The links are unhooked when this returns or throws.
+  struct Unhook {
+    const urdf::ModelInterfaceSharedPtr& m;
+    ~Unhook() {
+      for (auto& [name, l] : m->links_)
+        if (l) l->child_links.clear();
+    }
+  } unhook{model};
+  // A URDF is a tree: a link that is the child of two joints closes a loop (urdfdom keeps one
+  // of them and would silently simulate an open chain).
+  std::map<std::string, std::string> parent_of;  // child link -> the joint above it
+  for (const auto& [name, j] : model->joints_) {
+    if (!j) continue;
+    const auto [it, fresh] = parent_of.emplace(j->child_link_name, name);
+    if (!fresh)
+      bad(path, fmt::format("joint \"{}\" closes a loop: link \"{}\" is already the child of joint \"{}\" (a URDF is a tree; "
+                            "closed chains are not supported)", std::max(name, it->second), j->child_link_name, std::min(name, it->second)));
+  }
+  auto links = [&] {
+    std::vector<std::string> names;
+    for (const auto& [name, l] : model->links_) names.push_back(name);
+    std::string t;
+    for (std::size_t i = 0; i < names.size() && i < 12; ++i) t += fmt::format("{}\"{}\"", i ? ", " : "", names[i]);
+    return t + (names.size() > 12 ? fmt::format(" and {} more", names.size() - 12) : "");
+  };
+  if (!model->getLink(spec.base)) bad(path, fmt::format("no link \"{}\" (plant.base_link); its links are {}", spec.base, links()));
   auto tip = model->getLink(spec.tip);
-  if (!tip) bad(path, fmt::format("no link \"{}\" (plant.tip_link)", spec.tip));
-  // From the tip up to the base, then reversed.
+  if (!tip) bad(path, fmt::format("no link \"{}\" (plant.tip_link); its links are {}", spec.tip, links()));
+  // From the tip up to the base, then reversed; a link met twice on the way is a loop.
   std::vector<urdf::JointConstSharedPtr> joints;
+  std::set<std::string> visited;
   for (urdf::LinkConstSharedPtr l = tip; l->name != spec.base;) {
+    if (!visited.insert(l->name).second)
+      bad(path, fmt::format("joint \"{}\" closes a loop: it leads back to link \"{}\" (a URDF is a tree; closed chains are not "
+                            "supported)", joints.front()->name, l->name));
     const auto j = l->parent_joint;
     if (!j) bad(path, fmt::format("link \"{}\" is not below link \"{}\": no chain between them", spec.tip, spec.base));
     joints.insert(joints.begin(), j);

@@ -80,7 +80,11 @@ std::vector<std::string> overrides(const py::object& set) {
 }
 
 // Plugins named here are the caller's consent (as --plugin), with SETTLE_PLUGIN_PATH's.
-void consent(const std::vector<std::string>& plugins) { data::set_plugin_consent(data::plugin_consent(plugins, true)); }
+void consent(const std::vector<std::string>& plugins) {
+  data::PluginConsent c = data::plugin_consent(plugins, true);
+  c.how = "plugins=[\"{}\"]";
+  data::set_plugin_consent(std::move(c));
+}
 
 py::dict scenario_dict(const data::Scenario& sc) {
   py::dict d;

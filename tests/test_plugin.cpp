@@ -131,6 +131,9 @@ TEST(Plugin, VerifyOfARunFileNeedsTheFlagEvenWithTheEnvironment) {
                     (s.dir / "rep").string());
   EXPECT_EQ(r.code, 2) << r.text;
   EXPECT_NE(r.text.find("refusing to load"), std::string::npos) << r.text;
+  // The way out that applies: the flag, not the environment it already has.
+  EXPECT_NE(r.text.find("allow it with --plugin " + fs::canonical(s.lib()).string() + "; a run file's plugin must be named, "
+                        "SETTLE_PLUGIN_PATH does not apply to run files"), std::string::npos) << r.text;
   EXPECT_FALSE(fs::exists(s.dir / "rep"));
   const auto ok = sh(bin() + " verify --plugin " + s.lib() + " " + run.string() + " -q --no-figures --report-dir " +
                      (s.dir / "rep").string());

@@ -6,6 +6,7 @@
 Each check compares against an independent truth or the command line, and fails loudly.
 """
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -101,6 +102,8 @@ with tempfile.TemporaryDirectory() as d:
         check(False, "a plugin loaded without consent")
     except settle.InputError as e:
         check("refusing to load" in str(e), str(e))
+        # The way out as Python spells it, not the command line's flag.
+        check(f'plugins=["{os.path.realpath(plugin)}"]' in str(e) and "--plugin" not in str(e), str(e))
     rp = settle.simulate(str(scen), plugins=[plugin])
     check(rp["scenario"]["controller"] == "plugin:computed_torque" and rp["summary"]["ok"], rp["summary"]["message"])
     check(rp["signals"]["e"].shape == (rp["t"].size, 2), "plugin signals")

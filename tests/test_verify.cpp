@@ -359,8 +359,8 @@ TEST(Verify, BadInputExitsTwoAndWritesNothing) {
 TEST(Verify, InterruptedWritesNoReport) {
   const auto d = tmpdir("sigint");
   fs::create_directories(d / "r");
-  std::ofstream(d / "r" / "report.json") << "{\"earlier\": true}\n";
+  std::ofstream(d / "r" / "report.json") << "{\"schema\": \"settle.verify.report/1\", \"earlier\": true}\n";
   EXPECT_EQ(run_interrupted({"verify", scen("paper_case2_aso"), "--report-dir", (d / "r").string(), "--no-figures"}, 700), 130);
-  EXPECT_EQ(slurp(d / "r" / "report.json"), "{\"earlier\": true}\n");
+  EXPECT_EQ(slurp(d / "r" / "report.json"), "{\"schema\": \"settle.verify.report/1\", \"earlier\": true}\n");
   fs::remove_all(d);
 }

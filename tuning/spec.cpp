@@ -52,13 +52,19 @@ constexpr AlgorithmName kAlgorithms[] = {
 };
 
 
-Case read_case(const Reader& r, const toml::node& n, const std::string& key, std::size_t index) {
+Case read_case(const Reader& r, const toml::node& n, const std::string& key, std::size_t index,
+               const std::vector<std::string>& base_set) {
   if (!n.is_table()) r.fail(&n, key, "expected a table [[" + key + "]]");
   const toml::table& t = *n.as_table();
   r.only(t, key + ".", {"name", "set"});
   Case c;
   c.name = r.str(t, "name", key + ".name", fmt::format("{}{}", key, index + 1));
   c.overrides = r.strings(t, "set", key + ".set");
+  // A case's set goes on top of tuning.set: the same key in both would silently replace it.
+  std::vector<std::string> both = base_set;
+  both.insert(both.end(), c.overrides.begin(), c.overrides.end());
+  if (const std::string k = data::repeated_key(both); !k.empty())
+    r.fail(t.get("set"), key + ".set", fmt::format("\"{}\" is also set in tuning.set: give it once, in one of them", k));
   c.line = static_cast<int>(t.source().begin.line);
   return c;
 }
@@ -153,7 +159,7 @@ Spec load_spec(const std::string& path) {
     if (const toml::node* n = root.get(set)) {
       if (!n->is_array_of_tables()) r.fail(n, set, fmt::format("expected an array of tables [[{}]]", set));
       std::size_t i = 0;
-      for (const auto& e : *n->as_array()) out.push_back(read_case(r, e, set, i++));
+      for (const auto& e : *n->as_array()) out.push_back(read_case(r, e, set, i++, s.base_overrides));
     }
   }
   if (s.training.empty()) s.training.push_back({"base", {}});
@@ -170,7 +176,12 @@ Spec load_spec(const std::string& path) {
   const toml::node* pn = root.get("param");
   if (!pn) r.fail(&root, "param", "missing (required: at least one [[param]] with key, lower, upper)");
   if (!pn->is_array_of_tables()) r.fail(pn, "param", "expected an array of tables [[param]]");
-  std::set<std::string> tuned;
+  // Every override of the file: a tuned key that one of them sets would silently lose to it
+  // or beat it.
+  std::vector<std::string> sets = s.base_overrides;
+  for (const auto* cases : {&s.training, &s.validation})
+    for (const auto& c : *cases) sets.insert(sets.end(), c.overrides.begin(), c.overrides.end());
+  std::vector<data::KeyRef> tuned;
   for (const auto& e : *pn->as_array()) {
     const toml::table& t = *e.as_table();
     r.only(t, "param.", {"key", "lower", "upper", "scale", "tie", "component", "start"});
@@ -178,7 +189,7 @@ Spec load_spec(const std::string& path) {
     p.key = r.str(t, "key", "param.key", "", true);
     p.line = static_cast<int>(t.source().begin.line);
     bool found = false;
-    const std::vector<double> base_v = resolved_numbers(s.base, p.key, &found);
+    std::vector<double> base_v = resolved_numbers(s.base, p.key, &found);
     if (!found) {
       std::vector<std::string> all;
       for (const auto& [k, doc] : data::schema_keys()) all.push_back(k);
@@ -187,6 +198,20 @@ Spec load_spec(const std::string& path) {
                                                     hint.empty() ? "" : " (" + hint + ")"));
     }
     if (base_v.empty()) r.fail(t.get("key"), "param.key", fmt::format("\"{}\" is not a numeric key", p.key));
+    // The one element it names: "controller.a3[1]" is controller.a3's second component.
+    data::KeyRef ref;
+    try {
+      ref = data::canonical_ref(s.base, p.key, -1);
+    } catch (const InputError& e) {
+      r.fail(t.get("key"), "param.key", e.what());
+    }
+    const int named = ref.component;
+    if (named >= 0) {
+      if (t.get("component") || t.get("tie"))
+        r.fail(t.get(t.get("component") ? "component" : "tie"), "param.key", fmt::format("\"{}\" already names one component", p.key));
+      p.key = ref.key;
+      base_v = resolved_numbers(s.base, p.key, &found);
+    }
     const bool vec = is_vector_key(s.base, p.key);
     p.width = static_cast<int>(base_v.size());
     p.lower = r.num(t, "lower", "param.lower", 0, true, -INFINITY, false, INFINITY, "a finite number");
@@ -204,6 +229,7 @@ Spec load_spec(const std::string& path) {
     // per component (tie = false).
     std::vector<int> comps;
     if (!vec) comps = {-1};
+    else if (named >= 0) comps = {named};
     else if (comp > 0) comps = {static_cast<int>(comp - 1)};
     else if (tie) comps = {-1};
     else for (int j = 0; j < p.width; ++j) comps.push_back(j);
@@ -220,12 +246,8 @@ Spec load_spec(const std::string& path) {
       if (!vec) q.width = 1;
       const std::string id = q.name();
       // A key is tuned once: as a whole, or by distinct components.
-      bool twice = tuned.count(id) > 0 || tuned.count(q.key) > 0;
-      if (q.component < 0)
-        for (const auto& o : tuned) twice = twice || o.rfind(q.key + "[", 0) == 0;
-      tuned.insert(id);
-      if (twice)
-        r.fail(t.get("key"), "param.key", fmt::format("\"{}\" is tuned twice", id));
+      data::refuse_twice(r, t.get("key"), "param.key", q, tuned, sets, "tuned");
+      tuned.push_back(q);
       if (!starts.empty()) q.start = starts[starts.size() == 1 ? 0 : k];
       else if (q.component >= 0) q.start = base_v[static_cast<std::size_t>(q.component)];
       else {

@@ -11,6 +11,7 @@
 #include <mutex>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "data/process.hpp"
 #include "data/run.hpp"
@@ -37,6 +38,22 @@ const std::map<std::string, std::string>& captions() {
 std::string prepare_report_dir(const std::string& dir) {
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) return "exists and is not a directory";
+  // Only settle's own earlier report is replaced: the run file must be a settle run file, and
+  // report files beside it must be those of a settle report.json.
+  const fs::path d(dir);
+  if (fs::exists(d / "run.h5", ec) && data::settle_file_format((d / "run.h5").string()) != "settle-run")
+    return "holds a run.h5 that is not a settle run file; settle replaces only its own earlier report: choose another directory";
+  bool own_report = false;
+  if (fs::is_regular_file(d / "report.json", ec)) {
+    std::ifstream in(d / "report.json");
+    const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+    own_report = j.is_object() && j.contains("schema") && j["schema"].is_string() &&
+                 j["schema"].get<std::string>().rfind("settle.verify.report/", 0) == 0;
+  }
+  for (const char* f : {"report.json", "report.md", "report.html"})
+    if (!own_report && fs::exists(d / f, ec))
+      return fmt::format("holds a {} that is not part of a settle report (no settle report.json); settle replaces only its own "
+                         "earlier report: choose another directory", f);
   fs::create_directories(dir, ec);
   if (ec || access(dir.c_str(), W_OK) != 0)
     return fmt::format("cannot create or write the directory ({})", ec ? ec.message() : std::strerror(errno));
