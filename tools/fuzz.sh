@@ -4,8 +4,9 @@
 # input as a regression case: tests/bad_input/ for a scenario, tests/hdf5_regressions/ for
 # an HDF5 file.
 #   tools/fuzz.sh [seconds] [target]
-#   target: fuzz_scenario (the scenario loader; default) or fuzz_hdf5 (the run-file and
-#   tuning-record readers). CI runs both.
+#   target: fuzz_scenario (the scenario loader; default), fuzz_hdf5 (the run-file, tuning-record
+#   and campaign-file readers), fuzz_campaign, fuzz_tuning (the campaign and tuning file loaders)
+#   or fuzz_urdf (a scenario's URDF). CI runs each.
 # The mutation seed is fixed (SETTLE_FUZZ_SEED, default 1) so that a CI run is repeatable;
 # set another to explore further by hand.
 set -euo pipefail
@@ -19,6 +20,9 @@ cmake --build build-fuzz -j2 --target "$target" >> build-fuzz.log 2>&1 || { tail
 case "$target" in
   fuzz_scenario) seeds=fuzz/corpus/scenario; extra=(-max_len=8192) ;;
   fuzz_hdf5) seeds=fuzz/corpus/hdf5; extra=() ;;
+  fuzz_campaign) seeds=fuzz/corpus/campaign; extra=(-max_len=8192) ;;
+  fuzz_tuning) seeds=fuzz/corpus/tuning; extra=(-max_len=8192) ;;
+  fuzz_urdf) seeds=fuzz/corpus/urdf; extra=(-max_len=16384) ;;
   *) echo "fuzz.sh: unknown target $target" >&2; exit 2 ;;
 esac
 work="$(mktemp -d)"
