@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -119,3 +121,51 @@ TEST(CheckLyapunov, DecidesOnEtaAndItsTolerance) {
 }
 
 }  // namespace
+
+namespace {
+// The gap check on a real continuous run against an rk4 run that is the same run with one
+// metric changed: only that metric can make the check fail.
+verify::CheckResult gap_with(double itae2, double changed, double floor) {
+  const data::Scenario sc = data::load_scenario(scen("paper_case1"), {"solver.t_final=0.5"});
+  data::RunResult run = data::simulate(sc);
+  run.metrics.itae.at(1) = itae2;
+  verify::Tolerances tol;
+  tol.set(fmt::format("gap.floor={:g}", floor));
+  const verify::Setup S(sc, tol);
+  const verify::View v = verify::make_view(run);
+  verify::Sim rk4{"rk4 at the paper's step", run};
+  rk4.run.metrics.itae.at(1) = itae2 * (1 + changed);
+  return verify::check_gap(S, v, sc, &rk4, nullptr, nullptr, nullptr);
+}
+}  // namespace
+
+// A metric that is tiny beside the other joint's (ITAE[2] = 1.9e-6 against ITAE[1] of about
+// 0.02) is judged on the metric's scale (gap.floor of its largest joint's value), not by a
+// relative difference that a negligible change makes large; the evidence says so.
+TEST(Checks, TheFixedStepGapJudgesATinyMetricOnItsScale) {
+  const auto tiny = gap_with(1.9e-6, 0.1, 0.01);
+  EXPECT_EQ(tiny.status, Status::Pass) << tiny.evidence;
+  EXPECT_NE(tiny.evidence.find("0.01 of its largest joint's"), std::string::npos) << tiny.evidence;
+  // Without the floor the same 10 % of 1.9e-6 fails: the floor is what decides.
+  EXPECT_EQ(gap_with(1.9e-6, 0.1, 0.0).status, Status::Fail);
+  // A metric of its joints' own scale is still judged relatively.
+  EXPECT_EQ(gap_with(0.02, 0.1, 0.01).status, Status::Fail);
+}
+
+// The printed Ξ jumps at |s| = ε whatever a run does: a run with no Ξ event that fails
+// switching.continuity says the jump is the law's, not the run's, and how to get the law
+// without it.
+TEST(Checks, AContinuityFailureWithoutXiEventsSaysTheJumpIsTheLaws) {
+  const data::Scenario sc = data::load_scenario(scen("paper_case1"), {"solver.t_final=0.001", "controller.xi_form=\"paper\""});
+  const data::RunResult run = data::simulate(sc);
+  for (const auto& e : run.events) ASSERT_NE(e.kind, "xi") << "the run was meant to have no Ξ event";
+  const verify::Tolerances tol;
+  const verify::Setup S(sc, tol);
+  const verify::View v = verify::make_view(run);
+  const verify::Context ctx{S, v, v, run, verify::Eta{}};
+  const auto c = verify::run_check("switching.continuity", ctx);
+  ASSERT_EQ(c.status, Status::Fail) << c.evidence;
+  EXPECT_NE(c.evidence.find("a property of the law as configured (xi_form), not of this run, which had no Ξ event"), std::string::npos)
+      << c.evidence;
+  EXPECT_NE(c.explanation.find("controller.xi_form = \"continuous\""), std::string::npos) << c.explanation;
+}

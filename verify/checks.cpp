@@ -31,7 +31,7 @@ const std::vector<CheckInfo>& check_catalog() {
       {"chattering", "total variation and high-frequency power of the applied input", {"chattering.f_hz", "chattering.hf_max"}},
       {"saturation", "time in saturation and its depth", {"saturation.max_fraction"}},
       {"numerics.self_convergence", "agreement with a rerun at tighter tolerances", {"numerics.digits", "numerics.factor", "numerics.fail_rel", "numerics.rerun_steps", "numerics.rerun_wall"}, false},
-      {"numerics.fixed_step_gap", "the paper's 1 ms settings against the accurate run", {"gap.part", "gap.rel", "gap.step", "numerics.rerun_steps", "numerics.rerun_wall"}, false},
+      {"numerics.fixed_step_gap", "the paper's 1 ms settings against the accurate run", {"gap.part", "gap.rel", "gap.floor", "gap.step", "numerics.rerun_steps", "numerics.rerun_wall"}, false},
       {"numerics.trusted", "the hybrid solve's own account (sliding solves, mode cycles, located events)", {}},
   };
   return all;
@@ -321,10 +321,17 @@ CheckResult check_switching(const Setup& S, const View& v) {
     c.explanation = "Θ and Ξ take the same value on both branches at |·| = ε, and no located Ξ switch moved the command.";
   } else {
     c.status = Status::Fail;
-    c.evidence = !analytic_ok ? worst_what + (xi_rows ? fmt::format("; {} jumps by {} {} at t = {} (component {})", channel, g6(xi_big), unit, g6(xi_t), xi_comp + 1) : "")
-                              : fmt::format("{} jumps by {} {} at a Ξ event at t = {}", channel, g6(xi_big), unit, g6(xi_t));
+    // The analytic jump is a property of the law as written, whatever the run did: say so, so
+    // that a run with no Ξ event does not look like the cause.
+    c.evidence = !analytic_ok
+                     ? worst_what +
+                           (xi_rows ? fmt::format("; {} jumps by {} {} at t = {} (component {})", channel, g6(xi_big), unit, g6(xi_t), xi_comp + 1)
+                                    : "; a property of the law as configured (xi_form), not of this run, which had no Ξ event")
+                     : fmt::format("{} jumps by {} {} at a Ξ event at t = {}", channel, g6(xi_big), unit, g6(xi_t));
     c.explanation = !analytic_ok
-                        ? "The law as configured is discontinuous at |s| = ε (the printed Ξ, MODEL.md §6), so the paper's 'continuous' claim does not hold for it."
+                        ? "The law as configured is discontinuous at |s| = ε (the printed Ξ, MODEL.md §6), so the paper's 'continuous' claim "
+                          "does not hold for it. The jump is the printed law's, evaluated at |·| = ε from its parameters: it fails "
+                          "whether or not this run crossed |s| = ε (controller.xi_form = \"continuous\" is the law without it)."
                         : "The command jumps at located Ξ switches although the functions are continuous.";
   }
   return c;
@@ -835,8 +842,11 @@ struct Diff {
   json metrics = json::array();
 };
 // Metrics are compared relative to max(|reference|, floor): values at the integrator's
-// absolute accuracy (10 atol over the span) carry no relative information.
-Diff compare(const Setup& S, const View& a, const View& ref, double part) {
+// absolute accuracy (10 atol over the span) carry no relative information. With share > 0,
+// also against `share` of the metric's largest joint value: a joint whose metric is tiny
+// beside the others' (ITAE 1.9e-6 beside 0.05) is judged by its absolute difference on that
+// scale, not by a relative one that a round-off-sized change makes large.
+Diff compare(const Setup& S, const View& a, const View& ref, double part, double share = 0.0) {
   Diff d;
   const double floor = 10.0 * S.sc.solver.atol * std::max(1.0, ref.t_end - ref.t0);
   const std::string name = S.arm ? "e1" : "s";
@@ -851,9 +861,13 @@ Diff compare(const Setup& S, const View& a, const View& ref, double part) {
     }
   }
   auto add = [&](const char* m, const std::vector<double>& x, const std::vector<double>& y) {
+    double largest = 0;
+    for (double v : y) largest = std::max(largest, std::abs(v));
     for (std::size_t i = 0; i < std::min(x.size(), y.size()); ++i) {
-      const double rel = std::abs(x[i] - y[i]) / std::max(std::abs(y[i]), floor);
-      d.metrics.push_back({{"metric", m}, {"component", i + 1}, {"value", num(x[i])}, {"reference", num(y[i])}, {"relative_difference", num(rel)}});
+      const double scale = std::max({std::abs(y[i]), floor, share * largest});
+      const double rel = std::abs(x[i] - y[i]) / scale;
+      d.metrics.push_back({{"metric", m}, {"component", i + 1}, {"value", num(x[i])}, {"reference", num(y[i])}, {"scale", num(scale)},
+                           {"relative_difference", num(rel)}});
       if (rel > d.metric_rel || std::isnan(rel)) { d.metric_rel = rel; d.metric_worst = fmt::format("{}[{}]", m, i + 1); }
     }
   };
@@ -968,7 +982,7 @@ CheckResult check_gap(const Setup& S, const View& v, const data::Scenario& sc, c
       worst_what = mode + " failed";
       continue;
     }
-    const Diff d = compare(S, make_view(s->run), v, part);
+    const Diff d = compare(S, make_view(s->run), v, part, S.tol["gap.floor"]);
     c.details[mode] = {{"status", solver::to_string(s->run.summary.status)}, {"max_abs_difference", d.e_max}, {"at", num(d.e_t)},
                        {"parts_at", num(d.part_t)}, {"metrics", d.metrics}};
     ev += fmt::format("{}{}: {} off by {:.3g} rel., {}", ev.empty() ? "" : "; ", mode, d.metric_worst, d.metric_rel,
@@ -979,7 +993,7 @@ CheckResult check_gap(const Setup& S, const View& v, const data::Scenario& sc, c
   }
   c.measured = q(worst, fmt::format("{:.3g} ({})", worst, worst_what));
   c.bound = q(rel, "≤ " + g6(rel));
-  c.evidence = ev;
+  c.evidence = ev + fmt::format(" (each metric relative to the larger of its value and {:g} of its largest joint's)", S.tol["gap.floor"]);
   c.status = ok ? Status::Pass : Status::Fail;
   c.explanation = ok ? "The 1 ms runs reproduce every metric of the accurate run within the accepted relative difference."
                      : "A 1 ms run differs from the accurate run by more than the accepted relative difference: results at the paper's fixed step are not trustworthy to that level.";

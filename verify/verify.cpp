@@ -67,6 +67,7 @@ const std::vector<TolInfo>& tolerance_schema() {
       {"numerics.fail_rel", 1e-3, "relative metric difference to the rerun that fails the check"},
       {"gap.step", 1e-3, "step of the rk4 and sampled-data comparison runs [s]"},
       {"gap.rel", 0.01, "largest relative metric difference of the 1 ms runs accepted"},
+      {"gap.floor", 0.01, "share of a metric's largest joint value that a joint's difference is judged against when its own value is smaller (a tiny ITAE beside the others' is judged on their scale)"},
       {"gap.part", 1e-4, "|Δe1| at which two trajectories count as parted [rad]"},
   };
   return rows;
@@ -98,7 +99,7 @@ void Tolerances::set(const std::string& kv) {
   if (used == 0 || used != text.size() || !std::isfinite(v))
     throw data::InputError(fmt::format("--tol {}: expected a finite number (got \"{}\")", key, text));
   const bool may_be_zero = key == "lyapunov.eta" || key == "aso.sat_after_freeze" || key == "switching.jump" ||
-                           key == "switching.tau_jump" || key == "numerics.rerun_wall";
+                           key == "switching.tau_jump" || key == "numerics.rerun_wall" || key == "gap.floor";
   if (key == "numerics.rerun_steps" && !(v >= 1))
     throw data::InputError(fmt::format("--tol {}: expected a number >= 1 (got {})", key, text));
   if (key == "reaching.theta" && !(v > 0 && v < 1))
@@ -125,7 +126,11 @@ Input load_input(const std::string& path, const std::vector<std::string>& overri
     // A FIFO or a device would block here: the loaders refuse what is not a regular file.
     std::error_code ec;
     const auto st = std::filesystem::status(path, ec);
-    if (std::filesystem::exists(st) && !std::filesystem::is_directory(st) && !std::filesystem::is_regular_file(st))
+    // Not yet known to be a scenario: a missing file is named as what verify reads.
+    if (!std::filesystem::exists(st))
+      throw data::InputError(fmt::format("{}: no such file (verify reads a scenario TOML file or a run file written by "
+                                         "settle simulate -o)", path));
+    if (!std::filesystem::is_directory(st) && !std::filesystem::is_regular_file(st))
       throw data::InputError(fmt::format("{}: cannot read the file (not a regular file)", path));
     std::ifstream f(path, std::ios::binary);
     if (f) f.read(sig, 8);
