@@ -13,6 +13,7 @@
 // "FILE:LINE" for a value from the file and "--set KEY" for a value from an override (the key
 // is then not repeated when it is the overridden key itself).
 #include "data/scenario.hpp"
+#include "data/toml_file.hpp"
 
 #include "data/plugins.hpp"
 #include "models/registry.hpp"
@@ -450,7 +451,9 @@ class Loader {
     return v;
   }
 
-  // An array of one number per joint, or of `len` numbers when len > 0.
+  // An array of one number per joint, or of `len` numbers when len > 0. A per-joint key also
+  // takes one number for every joint (as MATLAB users write a gain): the resolved scenario
+  // records it expanded.
   VecN vec(std::string_view key, std::optional<VecN> def, const Range& r, const Why& why = {}, int len = 0) {
     const int n_ = len > 0 ? len : this->n_;
     const toml::node* n = find(key);
@@ -459,9 +462,14 @@ class Loader {
     if (!n) {
       if (!def) fail(why.at, key, expected + ", " + why.reason, "nothing");
       v = *def;
+    } else if (len == 0 && n->is_number()) {
+      const double x = n->is_integer() ? static_cast<double>(n->as_integer()->get()) : n->as_floating_point()->get();
+      if (!std::isfinite(x)) fail(n, key, "a finite number", num_text(x));
+      if (!r.ok(x)) fail(n, key, "every element " + r.text, num_text(x));
+      v = VecN::Constant(n_, x);
     } else {
       const toml::array* a = n->as_array();
-      if (!a) fail(n, key, expected, describe(*n));
+      if (!a) fail(n, key, len > 0 ? expected : expected + " (one per joint) or one number for every joint", describe(*n));
       if (static_cast<int>(a->size()) != n_) fail(n, key, expected, describe(*n));
       v.resize(n_);
       for (int i = 0; i < n_; ++i) {
@@ -818,7 +826,7 @@ Scenario Loader::run() {
 
   std::ostringstream os;
   os << "# settle: fully resolved scenario (every key, defaults filled in, overrides applied)\n"
-     << resolved_ << "\n";
+     << toml_text(resolved_) << "\n";
   sc.resolved_toml = os.str();
   return sc;
 }
@@ -1016,6 +1024,13 @@ std::string apply_override(toml::table& root, const std::string& ov, const Loade
   try {
     parsed = toml::parse(std::string_view("v = " + value), std::string_view(tag));
   } catch (const toml::parse_error& e) {
+    // A bare word is a string without its quotes, which the shell took away or which were never
+    // written: say how to write it.
+    const bool word = std::isalpha(static_cast<unsigned char>(value.front())) &&
+                      value.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-.") == std::string::npos;
+    if (word)
+      throw InputError(fmt::format("{}: {} is not a TOML value: a string needs its quotes, which the shell removes unless the "
+                                   "whole argument is quoted: --set '{}=\"{}\"'", tag, quote(value), key, value));
     throw InputError(fmt::format("{}: expected a value in TOML syntax, e.g. 1.5, [1, 2] or \"text\" (got {}: {})", tag,
                                  quote(value), one_line(e.description())));
   }

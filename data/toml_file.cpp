@@ -13,6 +13,87 @@
 
 namespace settle::data {
 
+namespace {
+
+std::string float_text(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  std::string s = fmt::format("{}", v);  // the shortest text that reads back to v
+  if (s.find_first_of(".eE") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string key_text(const std::string& k) {
+  const bool bare = !k.empty() && k.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-") == std::string::npos;
+  if (bare) return k;
+  std::ostringstream o;
+  o << toml::value<std::string>(k);
+  return o.str();
+}
+
+bool is_array_of_tables(const toml::node& n) { return n.is_array() && !n.as_array()->empty() && n.as_array()->is_array_of_tables(); }
+
+void value_text(std::ostream& o, const toml::node& n) {
+  if (const auto* f = n.as_floating_point()) {
+    o << float_text(f->get());
+  } else if (const auto* a = n.as_array()) {
+    if (a->empty()) {
+      o << "[]";
+      return;
+    }
+    o << "[ ";
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      if (i) o << ", ";
+      value_text(o, (*a)[i]);
+    }
+    o << " ]";
+  } else if (const auto* t = n.as_table()) {
+    o << "{ ";
+    bool first = true;
+    for (const auto& [k, v] : *t) {
+      o << (first ? "" : ", ") << key_text(std::string(k.str())) << " = ";
+      value_text(o, v);
+      first = false;
+    }
+    o << (first ? "}" : " }");
+  } else {
+    n.visit([&](const auto& x) { o << x; });  // strings (quoted), integers, booleans, dates
+  }
+}
+
+void table_text(std::ostream& o, const toml::table& t, const std::string& path, int depth) {
+  const std::string indent(static_cast<std::size_t>(std::max(0, depth - 1)) * 4, ' ');
+  for (const auto& [k, v] : t)
+    if (!v.is_table() && !is_array_of_tables(v)) {
+      o << indent << key_text(std::string(k.str())) << " = ";
+      value_text(o, v);
+      o << "\n";
+    }
+  for (const auto& [k, v] : t) {
+    const std::string p = (path.empty() ? "" : path + ".") + key_text(std::string(k.str()));
+    const std::string sub(static_cast<std::size_t>(depth) * 4, ' ');
+    if (const auto* s = v.as_table()) {
+      o << "\n" << sub << "[" << p << "]\n";
+      table_text(o, *s, p, depth + 1);
+    } else if (is_array_of_tables(v)) {
+      for (const auto& e : *v.as_array()) {
+        o << "\n" << sub << "[[" << p << "]]\n";
+        table_text(o, *e.as_table(), p, depth + 1);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+std::string toml_text(const toml::table& t) {
+  std::ostringstream o;
+  table_text(o, t, "", 0);
+  std::string s = o.str();
+  if (!s.empty() && s.front() == '\n') s.erase(0, 1);
+  return s;
+}
+
 toml::table read_toml_file(const std::string& path, const std::string& noun, std::string* text) {
   namespace fs = std::filesystem;
   std::error_code ec;

@@ -135,6 +135,11 @@ class TomlReader {
   std::string path_;
 };
 
+// A TOML document as text, every float in the shortest form that reads back to the same double
+// (0.2, not 0.20000000000000001, which is how toml++ 3.3 built without float charconv prints
+// them), tables and arrays of tables as toml++ lays them out. It parses back to an equal table.
+std::string toml_text(const toml::table& t);
+
 // The text of a file and its TOML document; InputError "PATH: cannot read the NOUN file (why)"
 // or "PATH:LINE:COL: TOML syntax error: ..." when it cannot be read or parsed.
 toml::table read_toml_file(const std::string& path, const std::string& noun, std::string* text);

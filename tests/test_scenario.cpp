@@ -3,6 +3,10 @@
 // round trip.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
+#include <regex>
+
 #include <toml++/toml.h>
 
 #include <fstream>
@@ -371,8 +375,9 @@ TEST(Errors, WrongType) {
             "x.toml:2: solver.t_final: expected a number >= 1e-09 (got string \"10\")");
   EXPECT_EQ(parse_error("[controller.nn]\nnodes = 21.0\n"),
             "x.toml:2: controller.nn.nodes: expected an integer in 2..4096 (got float 21.0)");
-  EXPECT_EQ(parse_error("[controller]\na3 = 15\n"),
-            "x.toml:2: controller.a3: expected an array of 2 numbers (got integer 15)");
+  EXPECT_EQ(parse_error("[controller]\na3 = \"15\"\n"),
+            "x.toml:2: controller.a3: expected an array of 2 numbers (one per joint) or one number for every joint (got string \"15\")");
+  EXPECT_EQ(parse_error("[controller]\na3 = -15\n"), "x.toml:2: controller.a3: expected every element >= 0 (got -15.0)");
   EXPECT_EQ(parse_error("[controller]\np1 = [1, \"2\"]\n"),
             "x.toml:2: controller.p1: expected an array of 2 numbers (got string \"2\" at element 2)");
   EXPECT_EQ(parse_error("[controller]\nkind = 3\n"),
@@ -497,7 +502,8 @@ TEST(Overrides, AppliedBeforeValidation) {
 }
 
 TEST(Overrides, BadOverridesRejected) {
-  EXPECT_EQ(parse_error("", {"controller.a3=\"x\""}), "--set controller.a3: expected an array of 2 numbers (got string \"x\")");
+  EXPECT_EQ(parse_error("", {"controller.a3=\"x\""}),
+            "--set controller.a3: expected an array of 2 numbers (one per joint) or one number for every joint (got string \"x\")");
   EXPECT_EQ(parse_error("", {"controller.a3=[1, 2, 3]"}),
             "--set controller.a3: expected an array of 2 numbers (got array of 3 elements)");
   EXPECT_EQ(parse_error("", {"controller.sigma2=1.5"}), "--set controller.sigma2: expected a number in (0, 1) (got 1.5)");
@@ -593,5 +599,41 @@ TEST(Errors, NonRegularFileIsRejected) {
     FAIL() << "no error";
   } catch (const settle::data::InputError& e) {
     EXPECT_STREQ(e.what(), "/dev/zero: cannot read scenario file (not a regular file)");
+  }
+}
+
+// A per-joint key takes one number for every joint, as MATLAB users write a gain; the resolved
+// scenario records it expanded, and it loads as the array does.
+TEST(Scenario, AScalarForAPerJointKeyAppliesToEveryJoint) {
+  const Scenario a = parse_scenario("[controller]\na3 = 20.0\n", "x.toml");
+  const Scenario b = parse_scenario("[controller]\na3 = [20.0, 20.0]\n", "x.toml");
+  EXPECT_EQ(a.resolved_toml, b.resolved_toml);
+  EXPECT_NE(a.resolved_toml.find("a3 = [ 20.0, 20.0 ]"), std::string::npos) << a.resolved_toml;
+  // Integers too, and through --set; a fixed-length vector (not per joint) still wants its array.
+  const Scenario c = parse_scenario("", "x.toml", {"controller.a3=20"});
+  EXPECT_EQ(c.resolved_toml, b.resolved_toml);
+  EXPECT_NE(parse_error("[controller.anftsmc]\ngamma = 2.0\n").find("controller.anftsmc.gamma: expected an array of 3 numbers (got float 2.0)"),
+            std::string::npos);
+}
+
+// The resolved scenario prints every number in the shortest form that reads back exactly, and
+// reads back to the same scenario.
+TEST(Scenario, ResolvedNumbersAreTheShortestThatRoundTrip) {
+  for (const auto& name : kShipped) {
+    const Scenario s = load_scenario(shipped(name));
+    // No float with a run of 0s or 9s before its last digit (0.20000000000000001).
+    EXPECT_FALSE(std::regex_search(s.resolved_toml, std::regex(R"(\.[0-9]*(0{6,}|9{6,})[1-9])"))) << name << ":\n" << s.resolved_toml;
+    const Scenario again = parse_scenario(s.resolved_toml, "resolved.toml");
+    EXPECT_EQ(again.resolved_toml, s.resolved_toml) << name;
+  }
+  const Scenario p = parse_scenario("[controller]\neps1 = [0.2, 0.1]\n[plant]\ng = 9.8\n", "x.toml");
+  EXPECT_NE(p.resolved_toml.find("eps1 = [ 0.2, 0.1 ]"), std::string::npos) << p.resolved_toml;
+  EXPECT_NE(p.resolved_toml.find("g = 9.8\n"), std::string::npos) << p.resolved_toml;
+  // Every double survives: the shortest form is exact, not rounded.
+  const double hard[] = {0.1 + 0.2, 1.0 / 3.0, 5e-324, 1.7976931348623157e308, 1e-9, 123456789.0};
+  for (double x : hard) {
+    const Scenario q = parse_scenario(fmt::format("[plant]\ng = {:.17g}\n", x), "x.toml");
+    EXPECT_EQ(q.plant.nominal.g, x);
+    EXPECT_EQ(parse_scenario(q.resolved_toml, "r.toml").plant.nominal.g, x) << q.resolved_toml;
   }
 }
