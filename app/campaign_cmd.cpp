@@ -1,11 +1,13 @@
 // settle/app: `settle campaign CAMPAIGN.toml [-o campaign.h5] [--threads N] [--shard k/N]
-// [--resume]` and `settle campaign merge -o OUT.h5 CAMPAIGN.toml SHARD.h5...`.
+// [--resume [FILE]]` and `settle campaign merge -o OUT.h5 CAMPAIGN.toml SHARD.h5...`.
 #include "app/campaign_cmd.hpp"
 
 #include <fmt/core.h>
 
 #include <charconv>
 #include <cstdio>
+
+#include <unistd.h>
 #include <filesystem>
 #include <optional>
 
@@ -44,6 +46,14 @@ struct Prepared {
   std::optional<campaign::Results> results;
 };
 
+// The command that continues an interrupted or partial campaign file.
+std::string resume_command(const CampaignArgs& a, const std::string& out) {
+  return fmt::format("settle campaign {} --resume {}{}", a.campaign, out, a.shard.empty() ? "" : " --shard " + a.shard);
+}
+
+// The file --resume reads: its own argument, else the output file.
+std::string resume_file(const CampaignArgs& a, const std::string& out) { return a.resume_from.empty() ? out : a.resume_from; }
+
 Prepared prepare(const CampaignArgs& a, const std::string& out, bool coordinator) {
   Prepared p{campaign::load_spec(a.campaign), parse_shard(a.shard), std::nullopt};
   // Before any simulation: an output that cannot be written is said now, not after the work.
@@ -59,14 +69,19 @@ Prepared prepare(const CampaignArgs& a, const std::string& out, bool coordinator
   if (p.spec.sampler == campaign::Sampler::AdaptiveGrid && p.shard.of > 1)
     throw data::InputError(fmt::format("{}: sampling.method: an adaptive grid refines from all of its earlier levels; run it on "
                                        "threads or under mpirun, without --shard", a.campaign));
+  // A resume that finds nothing to resume is an error, not a fresh run.
+  const std::string from = resume_file(a, out);
+  std::error_code ec;
+  if (a.resume && !std::filesystem::exists(from, ec))
+    throw data::InputError(fmt::format("--resume {}: no such file: there is nothing to resume (run the campaign without "
+                                       "--resume to start it)", from));
   if (!coordinator) return p;
   p.results.emplace(p.spec);
-  std::error_code ec;
-  if (a.resume && std::filesystem::exists(out, ec)) {
-    const campaign::Loaded f = campaign::read_file(out);
+  if (a.resume) {
+    const campaign::Loaded f = campaign::read_file(from);
     if (f.shard != p.shard.text())
-      throw data::InputError(fmt::format("{}: written for shard {}, not {} (give the same --shard)", out, f.shard, p.shard.text()));
-    p.results = campaign::results_for(p.spec, f, out);
+      throw data::InputError(fmt::format("{}: written for shard {}, not {} (give the same --shard)", from, f.shard, p.shard.text()));
+    p.results = campaign::results_for(p.spec, f, from);
   }
   return p;
 }
@@ -115,7 +130,7 @@ int run_campaign(const CampaignArgs& a) {
     return 1;
   }
   const bool coordinator = !mpi || mpi->rank() == 0;
-  const std::string out = a.out.empty() ? (a.falsify ? "falsify.h5" : "campaign.h5") : a.out;
+  const std::string out = !a.out.empty() ? a.out : !a.resume_from.empty() ? a.resume_from : a.falsify ? "falsify.h5" : "campaign.h5";
   int code = 0;
   std::optional<Prepared> prep;
   try {
@@ -149,6 +164,10 @@ int run_campaign(const CampaignArgs& a) {
     opt.max_samples = static_cast<std::size_t>(a.max_samples);
     opt.shard = prep->shard;
     if (!a.quiet && coordinator) opt.progress = [](const std::string& s) { fmt::print(stderr, "{}\n", s); };
+    if (!::isatty(fileno(stderr))) {  // a log: a line every 30 s or 10 % of the samples, and the last
+      opt.progress_seconds = 30;
+      opt.progress_fraction = 0.1;
+    }
     if (!coordinator) {
       campaign::Results unused;
       return campaign::run_mpi(*mpi, spec, unused, out, opt) == "interrupted" ? 128 + std::max(2, solver::stop_requested()) : 0;
@@ -157,13 +176,15 @@ int run_campaign(const CampaignArgs& a) {
     const std::string state = mpi ? campaign::run_mpi(*mpi, spec, results, out, opt) : campaign::run(spec, results, out, opt);
     fmt::print("{}", campaign::summary_table(spec, results));
     if (state == "partial") {
-      fmt::print("\nwrote {} ({} of {} samples: --max-samples reached; continue with --resume)\n", out, results.completed(), results.n);
+      fmt::print("\nwrote {} ({} of {} samples: --max-samples reached; continue with: {})\n", out, results.completed(), results.n,
+                 resume_command(a, out));
       return 0;
     }
     if (state != "complete") {
       const int sig = solver::stop_requested();
-      fmt::print(stderr, "settle: interrupted by {}; {} holds {} samples: continue with --resume\n",
-                 sig > 0 ? fmt::format("signal {}", sig) : std::string("a signal to another rank"), out, results.completed());
+      fmt::print(stderr, "settle: interrupted by {}; {} holds {} samples: continue with: {}\n",
+                 sig > 0 ? fmt::format("signal {}", sig) : std::string("a signal to another rank"), out, results.completed(),
+                 resume_command(a, out));
       return 128 + (sig > 0 ? sig : 2);
     }
     fmt::print("\nwrote {}{}\n", out, mpi ? fmt::format(" ({} ranks)", mpi->size()) : "");

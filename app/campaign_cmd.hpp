@@ -9,7 +9,10 @@ namespace settle::app {
 struct CampaignArgs {
   std::string campaign;      // the campaign file
   std::string out;           // campaign.h5 ("" = campaign.h5)
-  bool resume = false;       // continue the samples `out` does not hold yet
+  // --resume [FILE]: continue the samples FILE holds (FILE "" = the output file), writing -o
+  // (default: FILE itself).
+  bool resume = false;
+  std::string resume_from;
   int threads = 0;           // 0: every core
   long max_samples = 0;      // run at most this many samples now (0: all)
   std::string shard;         // "k/N" (0 <= k < N): only the samples i with i % N == k

@@ -7,6 +7,7 @@
 #include <fmt/core.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cmath>
 #include <cstdio>
@@ -111,7 +112,8 @@ void install_signal_handlers() {
 int main(int argc, char** argv) {
   CLI::App app{"settle: high-accuracy offline verification of finite-time sliding-mode controllers"};
   app.footer(
-      "Exit codes: 0 ok, 1 other error (e.g. output not writable), 2 bad input, 3 solver failure,\n"
+      "Exit codes: 0 ok, 1 other error (after the work, e.g. a write that fails), 2 bad input (before\n"
+      "any work, an output path that cannot be written included), 3 the run stopped before its end,\n"
       "4 verify --strict found a failing check, 130 / 143 interrupted by SIGINT / SIGTERM (simulate\n"
       "keeps the run so far, written and marked incomplete; verify writes no report).");
   app.require_subcommand(1);
@@ -155,7 +157,10 @@ int main(int argc, char** argv) {
   ver->add_flag("--strict", va.strict, "exit 4 when any check fails");
   ver->add_option("--tol", va.tolerances, "a check tolerance, key=value (e.g. tracking.e1=0.005); keys in docs/verify.md");
   ver->add_option("--set", va.overrides, "override a scenario key, as for simulate (scenarios only)");
-  ver->add_flag("!--no-figures", va.figures, "do not render figures");
+  // The --no-* flags set their own bool (a "!" flag of CLI11 shows its default, {false}, in
+  // the help); the options' positive fields are set from them after the parse.
+  bool no_figures = false, no_verify = false;
+  ver->add_flag("--no-figures", no_figures, "do not render figures");
   ver->add_flag("-q,--quiet", va.quiet, "no progress lines");
   ver->add_option("--plugin", plugins, plugin_help + " (for a run file, only --plugin counts)")->check(CLI::ExistingFile)->allow_extra_args(false);
 
@@ -164,7 +169,7 @@ int main(int argc, char** argv) {
   settle::app::ReproduceArgs ra;
   rep->add_option("--out", ra.out, "output directory, replaced as a whole when the reproduction is complete (default reproduce)");
   rep->add_flag("--quick", ra.quick, "shortened variant for CI: arm experiments to t = 2 s, no per-run figures");
-  rep->add_flag("!--no-figures", ra.figures, "do not render figures");
+  rep->add_flag("--no-figures", no_figures, "do not render figures");
   rep->add_flag("-q,--quiet", ra.quiet, "no progress lines");
   rep->add_option("--fair", ra.fair, "include this ranking.csv of tools/fair_compare.sh (the fair comparison of the tuned controllers) as a table");
 
@@ -174,10 +179,12 @@ int main(int argc, char** argv) {
   tun->add_option("TUNING", ta.tuning, "tuning file (TOML; docs/tuning.md)")->required();
   tun->add_option("-o,--output", ta.out, "the tuning record (default tune.h5, or the --resume file); "
                                          "STEM.best.toml, STEM.summary.md and the plot go beside it");
-  tun->add_option("--resume", ta.resume, "continue an interrupted run from its record (same tuning file)");
+  auto* tun_resume = tun->add_option("--resume", ta.resume,
+                                     "continue an interrupted run from this record (default: the -o file; same tuning file)")
+                         ->expected(0, 1);
   tun->add_option("--pareto", ta.pareto, "trace the IAE-ISV front: N weight points, warm-started, each with the budget")
       ->check(CLI::Range(1, 1000));
-  tun->add_flag("!--no-figures", ta.figures, "do not render the plot");
+  tun->add_flag("--no-figures", no_figures, "do not render the plot");
   tun->add_flag("-q,--quiet", ta.quiet, "no progress lines");
   tun->add_option("--plugin", plugins, plugin_help)->check(CLI::ExistingFile)->allow_extra_args(false);
 
@@ -190,12 +197,15 @@ int main(int argc, char** argv) {
   cam->add_option("--shard", ca.shard, "k/N: run only the samples i with i mod N = k (0 <= k < N), for job arrays; merge them after");
   cam->add_option("--max-samples", ca.max_samples, "run at most N samples now; the file is resumable (--resume) for the rest")
       ->check(CLI::Range(1L, 100000000L));
-  cam->add_flag("--resume", ca.resume, "continue the campaign file given by -o: run only the samples it does not hold");
+  auto* cam_resume = cam->add_option("--resume", ca.resume_from,
+                                     "continue this campaign file (default: the -o file): run only the samples it does not hold; "
+                                     "written to -o if given, else back to it")
+                         ->expected(0, 1);
   cam->add_flag("-q,--quiet", ca.quiet, "no progress lines");
   cam->add_flag("--falsify", ca.falsify, "search the inputs' box for the worst case of the [falsify] claim (NLopt), against Monte Carlo "
                                          "on the same budget; write falsify.h5 (-o), STEM.counterexample.toml and its verify report");
-  cam->add_flag("!--no-verify", ca.verify_counterexample, "--falsify: do not verify the counterexample");
-  cam->add_flag("!--no-figures", ca.figures, "do not render STEM.map / .ecdf / .hist (PNG and SVG) beside the file");
+  cam->add_flag("--no-verify", no_verify, "--falsify: do not verify the counterexample");
+  cam->add_flag("--no-figures", no_figures, "do not render STEM.map / .ecdf / .hist (PNG and SVG) beside the file");
   cam->add_option("--plugin", plugins, plugin_help)->check(CLI::ExistingFile)->allow_extra_args(false);
   auto* mer = cam->add_subcommand("merge", "merge the shard files of one campaign into one (-o)");
   mer->fallthrough();  // -o and the others belong to campaign, wherever they stand
@@ -209,10 +219,38 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    // One line, like every other input error.
-    fmt::print(stderr, "settle: {} (see settle --help)\n", e.what());
+    // One line, like every other input error, pointing to the help of the command at hand and
+    // naming the nearest flag for a misspelled one.
+    const CLI::App* at = &app;
+    for (bool deeper = true; deeper;) {
+      deeper = false;
+      for (const CLI::App* s : at->get_subcommands())
+        if (s->parsed()) { at = s; deeper = true; break; }
+    }
+    std::string hint;
+    if (dynamic_cast<const CLI::ExtrasError*>(&e)) {
+      std::vector<std::string> flags;
+      for (const CLI::App* a = at; a; a = a->get_parent())
+        for (const CLI::Option* o : a->get_options())
+          for (const std::string& l : o->get_lnames()) flags.push_back("--" + l);
+      for (int i = 1; i < argc && hint.empty(); ++i) {
+        const std::string arg = argv[i];
+        if (arg.rfind("--", 0) != 0) continue;
+        const std::string name = arg.substr(0, arg.find('='));
+        if (std::find(flags.begin(), flags.end(), name) != flags.end()) continue;
+        if (const std::string s = settle::data::suggest_key(name, flags); !s.empty()) hint = fmt::format("; {}: {}", name, s);
+      }
+    }
+    const std::string help = at == &app ? "settle --help" : fmt::format("settle {} --help", at->get_name());
+    fmt::print(stderr, "settle: {}{} (see {})\n", e.what(), hint, help);
     return 2;
   }
+  va.figures = ra.figures = ta.figures = ca.figures = !no_figures;
+  ca.verify_counterexample = !no_verify;
+
+  // --resume alone continues the output file, for tune as for campaign.
+  ca.resume = cam_resume->count() > 0;
+  if (tun_resume->count() > 0 && ta.resume.empty()) ta.resume = ta.out.empty() ? "tune.h5" : ta.out;
 
   // Loading a plugin runs its code: only the user's command line or environment allows it.
   settle::data::set_plugin_consent(settle::data::plugin_consent(plugins, true));

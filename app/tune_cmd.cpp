@@ -192,6 +192,12 @@ int tune_main(const TuneArgs& a) {
   std::vector<Evaluation> replay;
   Record rec;
   if (!a.resume.empty()) {
+    std::error_code ec;
+    if (!std::filesystem::exists(a.resume, ec)) {
+      fmt::print(stderr, "settle: --resume {}: no such file: there is nothing to resume (run the tuning without --resume to "
+                         "start it)\n", a.resume);
+      return 2;
+    }
     try {
       rec = read_record(a.resume);
     } catch (const data::InputError& e) {
@@ -286,8 +292,8 @@ int tune_main(const TuneArgs& a) {
       fmt::print(stderr, "settle: {}\n", e.what());
       return 1;
     }
-    fmt::print(stderr, "settle: {} after {} evaluations; wrote {} (resume with --resume {})\n", outcome.stop_reason,
-               ev.history().size(), out, out);
+    fmt::print(stderr, "settle: {} after {} evaluations; wrote {}: continue with: settle tune {} --resume {}\n",
+               outcome.stop_reason, ev.history().size(), out, a.tuning, out);
     return 128 + sig;
   }
   if (outcome.wall_stopped) {
@@ -300,8 +306,8 @@ int tune_main(const TuneArgs& a) {
       return 1;
     }
     fmt::print(stderr, "settle: {} after {} evaluations: the search is unfinished, so no best point is reported (it would "
-                       "depend on the machine's speed); wrote {} (continue with --resume {})\n",
-               outcome.stop_reason, ev.history().size(), out, out);
+                       "depend on the machine's speed); wrote {}: continue with: settle tune {} --resume {}\n",
+               outcome.stop_reason, ev.history().size(), out, a.tuning, out);
     return 3;
   }
   const std::string status = outcome.stopped ? "stopped" : "complete";

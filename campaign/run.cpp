@@ -470,10 +470,17 @@ std::string coordinate(const Spec& spec, Results& results, const std::string& ou
 
   const auto t0 = std::chrono::steady_clock::now();
   auto last_write = t0, last_say = t0;
+  std::size_t said = 0;  // samples finished at the last line
+  const std::size_t step = opt.progress_fraction > 0
+                               ? std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(opt.progress_fraction * static_cast<double>(todo.size()))))
+                               : 0;
   auto say = [&](bool force) {
     const auto now = std::chrono::steady_clock::now();
-    if (!opt.progress || (!force && now - last_say < std::chrono::seconds(2))) return;
+    if (!opt.progress) return;
+    const bool due = now - last_say >= std::chrono::duration<double>(opt.progress_seconds) || (step > 0 && finished >= said + step);
+    if (!force && !due) return;
     last_say = now;
+    said = finished;
     const double el = std::chrono::duration<double>(now - t0).count();
     const double rate = el > 0 ? static_cast<double>(finished) / el : 0;
     const double left = rate > 0 ? static_cast<double>(todo.size() - finished) / rate : INFINITY;

@@ -91,6 +91,11 @@ struct RunOptions {
   const std::vector<std::uint8_t>* want = nullptr;  // only these samples (an adaptive grid's level)
   std::string finished_state = "complete";           // the file's state once every wanted sample is in
   std::function<void(const std::string&)> progress;  // progress lines
+  // A progress line at most every progress_seconds, and (when progress_fraction > 0) at every
+  // further fraction of the samples done; the last line always. A terminal gets one every 2 s,
+  // a log every 30 s or 10 % (settle campaign decides which).
+  double progress_seconds = 2.0;
+  double progress_fraction = 0.0;
 };
 
 // Run the samples of `shard` that `results` does not hold yet (an adaptive grid: level by level,

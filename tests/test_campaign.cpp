@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <set>
 
 #include <fmt/format.h>
@@ -821,4 +822,83 @@ kind = "status_ok"
   }
   // The terminal summary says so.
   EXPECT_NE(summary_table(limited, b).find(fmt::format("{} undecided", undecided)), std::string::npos);
+}
+
+// One --resume syntax for campaign and tune: --resume FILE continues FILE (written back to it,
+// or to -o), --resume alone continues the -o file, a resume with nothing to resume is an
+// error, and the message that stops a run gives the exact command that continues it.
+TEST(CampaignCli, ResumeTakesTheFileToContinueAndSaysHow) {
+  const std::string path = write_campaign("resume_forms", R"(
+[sampling]
+method = "latin_hypercube"
+samples = 12
+seed = 5
+[[input]]
+key = "approach.s0"
+low = 0.5
+high = 4.0
+)");
+  const std::string full = (scratch() / "rf_full.h5").string(), part = (scratch() / "rf_part.h5").string(),
+                    other = (scratch() / "rf_other.h5").string();
+  ASSERT_EQ(settle_test::sh(settle_test::bin() + " campaign " + path + " -o " + full + " -q --no-figures").code, 0);
+  const auto p = settle_test::sh(settle_test::bin() + " campaign " + path + " -o " + part + " -q --no-figures --max-samples 5");
+  ASSERT_EQ(p.code, 0) << p.text;
+  const std::string cmd = "settle campaign " + path + " --resume " + part;
+  EXPECT_NE(p.text.find("continue with: " + cmd), std::string::npos) << p.text;
+  // The printed command, as printed (settle's path in place of the word), finishes the table.
+  const auto r = settle_test::sh(settle_test::bin() + cmd.substr(6) + " -q --no-figures");
+  ASSERT_EQ(r.code, 0) << r.text;
+  EXPECT_TRUE(read_file(full).results.same_table(read_file(part).results));
+  // --resume FILE -o OTHER: read FILE, write OTHER.
+  ASSERT_EQ(settle_test::sh(settle_test::bin() + " campaign " + path + " -o " + other + " -q --no-figures --max-samples 4").code, 0);
+  const std::string moved = (scratch() / "rf_moved.h5").string();
+  const auto m = settle_test::sh(settle_test::bin() + " campaign " + path + " --resume " + other + " -o " + moved + " -q --no-figures");
+  ASSERT_EQ(m.code, 0) << m.text;
+  EXPECT_TRUE(read_file(full).results.same_table(read_file(moved).results));
+  EXPECT_EQ(read_file(other).results.completed(), 4u);  // the file resumed from is left as it was
+  // Nothing to resume: an error, and no fresh run into the default file.
+  const fs::path here = scratch() / "rf_cwd";
+  fs::create_directories(here);
+  const auto none = settle_test::sh("cd " + here.string() + " && " + settle_test::bin() + " campaign " + path + " -q --no-figures --resume");
+  EXPECT_EQ(none.code, 2) << none.text;
+  EXPECT_NE(none.text.find("campaign.h5: no such file: there is nothing to resume"), std::string::npos) << none.text;
+  EXPECT_FALSE(fs::exists(here / "campaign.h5"));
+}
+
+// Progress into a log: a line at every further 10 % of the samples (never more often, however
+// fast they come), and the last line always.
+TEST(Campaign, ProgressIntoALogIsThrottledAndEndsWithTheLastLine) {
+  const Spec spec = load_spec(write_campaign("progress", R"(
+[sampling]
+method = "latin_hypercube"
+samples = 40
+seed = 2
+[[input]]
+key = "approach.s0"
+low = 0.5
+high = 4.0
+)"));
+  Results r(spec);
+  RunOptions o;
+  o.threads = 2;
+  o.progress_seconds = 1e9;  // time never makes a line here: only the fraction and the end do
+  o.progress_fraction = 0.1;
+  std::vector<std::string> lines;
+  std::mutex mu;
+  o.progress = [&](const std::string& s) {
+    std::lock_guard<std::mutex> lock(mu);
+    lines.push_back(s);
+  };
+  ASSERT_EQ(run(spec, r, (scratch() / "progress.h5").string(), o), "complete");
+  ASSERT_FALSE(lines.empty());
+  EXPECT_LE(lines.size(), 11u);  // at most one per 10 % and the last
+  EXPECT_GE(lines.size(), 3u);   // and the 10 % lines do come (the coordinator may see several at once)
+  EXPECT_NE(lines.back().find("40/40 samples"), std::string::npos) << lines.back();
+  // Without a fraction and with a long period, the last line alone.
+  Results r2(spec);
+  o.progress_fraction = 0;
+  lines.clear();
+  ASSERT_EQ(run(spec, r2, (scratch() / "progress2.h5").string(), o), "complete");
+  ASSERT_EQ(lines.size(), 1u);
+  EXPECT_NE(lines.back().find("40/40 samples"), std::string::npos) << lines.back();
 }

@@ -10,6 +10,9 @@
 #include <fstream>
 #include <sstream>
 #include <algorithm>
+#include <regex>
+
+#include <fmt/format.h>
 
 namespace fs = std::filesystem;
 
@@ -215,5 +218,60 @@ TEST(Cli, FiguresRenderFromARealRun) {
   const auto bad = sh(std::string(SETTLE_PYTHON3) + " " + SETTLE_SOURCE_DIR + "/tools/plot_run.py " +
                       (d / "x.h5").string() + " " + figs.string());
   EXPECT_EQ(bad.code, 2) << bad.text;
+  fs::remove_all(d);
+}
+
+// The README's exit-code table is the code's: it lists exactly the codes settle returns, each
+// produced here by a command of its kind, and `settle --help` names each of them too.
+TEST(Cli, ExitCodesAreTheReadmeTable) {
+  std::ifstream in(std::string(SETTLE_SOURCE_DIR) + "/README.md");
+  std::string line;
+  bool in_table = false;
+  std::vector<int> codes;
+  while (std::getline(in, line)) {
+    if (line.find("Exit codes, of every command") != std::string::npos) in_table = true;
+    if (!in_table) continue;
+    std::smatch m;
+    if (std::regex_search(line, m, std::regex(R"(^\s*\| (\d+)( / (\d+))? \|)"))) {
+      codes.push_back(std::stoi(m[1]));
+      if (m[3].matched) codes.push_back(std::stoi(m[3]));
+    } else if (!codes.empty() && line.find('|') == std::string::npos) {
+      break;  // the end of the table
+    }
+  }
+  const std::vector<int> expected = {0, 1, 2, 3, 4, 130, 143};
+  ASSERT_EQ(codes, expected) << "the README's exit-code table";
+  const auto help = sh(bin() + " --help");
+  for (int c : {0, 1, 2, 3, 4})
+    EXPECT_TRUE(std::regex_search(help.text, std::regex(fmt::format(R"((^|\s){} )", c)))) << c << ": " << help.text;
+  EXPECT_NE(help.text.find("130 / 143"), std::string::npos) << help.text;
+  const auto d = tmpdir() / "exit_codes";
+  fs::create_directories(d);
+  const std::string fig3 = scen("approach_fig3");
+  EXPECT_EQ(sh(bin() + " simulate " + fig3 + " --t-final 0.1").code, 0);
+  EXPECT_EQ(sh(bin() + " simulate " + fig3 + " --t-final 0.1 -o /proc/settle_cannot_create.h5").code, 1);
+  EXPECT_EQ(sh(bin() + " simulate " + fig3 + " -o " + (d / "no_such_dir" / "run.h5").string()).code, 2);
+  EXPECT_EQ(sh(bin() + " simulate " + fig3 + " --set solver.max_steps=3").code, 3);
+  EXPECT_EQ(sh(bin() + " verify " + fig3 + " --strict -q --no-figures --report-dir " + (d / "strict").string()).code, 4);
+  EXPECT_EQ(run_and_signal("simulate " + scen("paper_case2_aso") + " --output-rate 100", "INT", 0.5), 130);
+  EXPECT_EQ(run_and_signal("simulate " + scen("paper_case2_aso") + " --output-rate 100", "TERM", 0.5), 143);
+  fs::remove_all(d);
+}
+
+// The help of every command shows each flag as the user types it: no default value of CLI11's
+// leaking through ("--no-figures{false}").
+TEST(Cli, HelpShowsFlagsWithoutTheirInternalDefaults) {
+  for (const char* cmd : {"", "simulate", "verify", "reproduce", "tune", "campaign"}) {
+    const auto h = sh(bin() + " " + cmd + " --help");
+    EXPECT_EQ(h.code, 0) << cmd;
+    EXPECT_EQ(h.text.find("{false}"), std::string::npos) << cmd << ": " << h.text;
+    EXPECT_EQ(h.text.find("{true}"), std::string::npos) << cmd << ": " << h.text;
+  }
+  // The flags still act: --no-figures writes no figure.
+  const auto d = tmpdir() / "nofig";
+  const auto r = sh(bin() + " verify " + scen("approach_fig3") + " -q --no-figures --report-dir " + d.string());
+  EXPECT_EQ(r.code, 0) << r.text;
+  EXPECT_FALSE(fs::exists(d / "tracking.png"));
+  EXPECT_NE(settle_test::slurp(d / "report.json").find("\"figures\": []"), std::string::npos);
   fs::remove_all(d);
 }
