@@ -284,6 +284,15 @@ int tune_main(const TuneArgs& a) {
   if (tty) fmt::print(stderr, "\n");
   if (!checkpoint_error.empty()) fmt::print(stderr, "settle: warning: a checkpoint failed: {}\n", checkpoint_error);
 
+  // Evaluations the wall clock stopped failed where the machine was slow: say so, since which
+  // ones did (and so the search's path) depends on the machine.
+  std::size_t walled = 0;
+  for (const auto& e : ev.history())
+    walled += e.status == EvalStatus::Failed && e.message.find(solver::to_string(solver::Status::WallLimit)) != std::string::npos;
+  if (walled > 0)
+    fmt::print(stderr, "settle: warning: {} evaluation{} stopped by the wall clock (solver.max_wall_seconds) and penalised as "
+                       "failed: which ones depends on the machine, and so may the result; a step budget (solver.max_steps) "
+                       "stops them the same way everywhere\n", walled, walled == 1 ? " was" : "s were");
   const int sig = solver::stop_requested();
   if (outcome.stopped && sig > 0) {
     try {
