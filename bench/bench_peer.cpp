@@ -1,8 +1,11 @@
-// settle against the first loop a C++ user writes by hand (issue 13), side by side in one run.
+// settle against the first loop a C++ user writes by hand, side by side in one run.
 //
-//   BM_Peer/<case>               Boost.Odeint's controlled Dormand-Prince 5(4) over the same
-//                                model code: the branches read from the state at every
-//                                right-hand side (no events, no modes), the quadratures appended
+//   BM_LeanPeer/Case1/lean       the lean peer: Boost.Odeint's controlled Dormand-Prince 5(4)
+//                                over its own right-hand side (lean_case1.hpp, written from the
+//                                model description, no settle code), branches from the state
+//   BM_Peer/<case>/shared_model  the same stepper over settle's own ClosedLoop (branches from
+//                                the state, quadratures appended): not a lean peer, it pays
+//                                settle's model overhead; Case 2 has no lean peer yet
 //   BM_Settle/<case>/<method>    settle's continuous mode with that method, events located
 //
 // Both at the scenario's tolerances (rtol 1e-8, atol 1e-10, or --benchmark_filter with the
@@ -25,6 +28,7 @@
 
 #include "data/run.hpp"
 #include "data/scenario.hpp"
+#include "lean_case1.hpp"
 #include "models/closed_loop.hpp"
 
 using namespace settle;
@@ -111,6 +115,34 @@ Outcome run_peer(const data::Scenario& sc) {
   return o;
 }
 
+// The lean peer of Case 1 (lean_case1.hpp: its own right-hand side, written from the model
+// description, no settle code) under the same odeint stepper and check times. Its quadratures
+// are IAE and ISV(tau_m), laid out as settle's (ITAE and the rest NaN).
+Outcome run_lean_case1(const data::Scenario& sc) {
+  namespace odeint = boost::numeric::odeint;
+  const lean::Case1 model;
+  using State = std::array<double, 10>;
+  State y;
+  model.initial(y.data());
+  Outcome o;
+  auto f = [&](const State& s, State& ds, double t) {
+    ++o.rhs;
+    model.rhs(t, s.data(), ds.data());
+  };
+  std::vector<double> times = {0.0};
+  times.insert(times.end(), kCheckTimes.begin(), kCheckTimes.end());
+  auto observe = [&](const State& s, double t) {
+    if (t <= 0.0) return;
+    double r[2], rd[2], rdd[2];
+    lean::Case1::reference(t, r, rd, rdd);
+    for (int i = 0; i < 2; ++i) o.e1.push_back(r[i] - s[static_cast<std::size_t>(i)]);
+  };
+  auto stepper = odeint::make_controlled(sc.solver.atol, sc.solver.rtol, odeint::runge_kutta_dopri5<State>());
+  o.steps = static_cast<long>(odeint::integrate_times(stepper, f, y, times.begin(), times.end(), 1e-6, observe));
+  o.quad = {y[6], y[7], NAN, NAN, y[8], y[9]};
+  return o;
+}
+
 // The tight reference of a case, once per process.
 const Outcome& reference(const std::string& name) {
   static std::map<std::string, Outcome> refs;
@@ -157,8 +189,14 @@ void measure(benchmark::State& st, const char* name, const data::Scenario& sc, R
   report(st, o, ref, sc.plant.joints);
 }
 
+// The model-sharing loop: settle's ClosedLoop under odeint. Not a lean peer (it pays settle's
+// model overhead); kept for Case 2, which has no lean peer yet.
 void BM_Peer(benchmark::State& st, const char* name, double rtol) {
   measure(st, name, scenario(name, tolerances(rtol)), run_peer);
+}
+
+void BM_LeanPeer(benchmark::State& st, const char* name, double rtol) {
+  measure(st, name, scenario(name, tolerances(rtol)), run_lean_case1);
 }
 
 void BM_Settle(benchmark::State& st, const char* name, const char* method, double rtol) {
@@ -169,12 +207,13 @@ void BM_Settle(benchmark::State& st, const char* name, const char* method, doubl
 
 // The shipped tolerances, side by side.
 #define SETTLE_SIDE_BY_SIDE(label, name)                                                               \
-  BENCHMARK_CAPTURE(BM_Peer, label, name, 0.0)->Unit(benchmark::kMillisecond)->Iterations(3);           \
+  BENCHMARK_CAPTURE(BM_Peer, label/shared_model, name, 0.0)->Unit(benchmark::kMillisecond)->Iterations(3); \
   BENCHMARK_CAPTURE(BM_Settle, label/bdf, name, "bdf", 0.0)->Unit(benchmark::kMillisecond)->Iterations(3); \
   BENCHMARK_CAPTURE(BM_Settle, label/adams, name, "adams", 0.0)->Unit(benchmark::kMillisecond)->Iterations(3); \
   BENCHMARK_CAPTURE(BM_Settle, label/bs23, name, "bs23", 0.0)->Unit(benchmark::kMillisecond)->Iterations(3); \
   BENCHMARK_CAPTURE(BM_Settle, label/dp45, name, "dp45", 0.0)->Unit(benchmark::kMillisecond)->Iterations(3); \
   BENCHMARK_CAPTURE(BM_Settle, label/verner56, name, "verner56", 0.0)->Unit(benchmark::kMillisecond)->Iterations(3)
+BENCHMARK_CAPTURE(BM_LeanPeer, Case1/lean, "paper_case1", 0.0)->Unit(benchmark::kMillisecond)->Iterations(3);
 SETTLE_SIDE_BY_SIDE(Case1, "paper_case1");
 SETTLE_SIDE_BY_SIDE(Case2, "paper_case2_aso");
 
@@ -189,6 +228,9 @@ void register_work_precision() {
       const std::string tag = std::string("WP/") + c + "/rtol1e-" + std::to_string(k);
       benchmark::RegisterBenchmark((tag + "/peer_dp45").c_str(), BM_Peer, c, rtol)
           ->Unit(benchmark::kMillisecond)->Iterations(1);
+      if (std::string(c) == "paper_case1")
+        benchmark::RegisterBenchmark((tag + "/lean_peer_dp45").c_str(), BM_LeanPeer, c, rtol)
+            ->Unit(benchmark::kMillisecond)->Iterations(1);
       for (const char* m : methods)
         benchmark::RegisterBenchmark((tag + "/" + m).c_str(), BM_Settle, c, m, rtol)
             ->Unit(benchmark::kMillisecond)->Iterations(1);

@@ -373,8 +373,8 @@ Spec load_spec(const std::string& path) {
     s.claims.push_back(c);
   }
 
-  // The declared memory holds the results table (its row, and 64 bytes for the message's
-  // string and the table's own overhead per sample).
+  // The declared memory holds the results table at its peak (table_bytes_per_sample: the
+  // table, the copy a checkpoint writes from, and the file's message column).
   {
     const double per_sample = table_bytes_per_sample(s.inputs.size(), static_cast<std::size_t>(s.joints()), s.claims.size());
     const double mb = per_sample * static_cast<double>(s.samples) / (1024.0 * 1024.0);

@@ -60,3 +60,6 @@ settle_test(test_campaign SOURCES test_campaign.cpp LIBS settle_campaign)
 add_dependencies(test_campaign settle)
 settle_test(test_hardening SOURCES test_hardening.cpp LIBS settle_data)
 add_dependencies(test_hardening settle)
+# The benchmarks' lean peer against settle's closed loop (bench/lean_case1.hpp).
+find_package(Boost 1.74 REQUIRED)
+settle_test(test_peer SOURCES test_peer.cpp LIBS settle_data Boost::headers)

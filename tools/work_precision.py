@@ -25,7 +25,13 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASES = {"paper_case1": "Case 1 (CFFOP-FNITSMC, 12 states)",
          "paper_case2_aso": "Case 2 (NN + ASO, 92 states)"}
 MEASURES = {"err_e1": "max |Δe1| at 0.25 … 10 s [rad]", "err_iae": "max relative error of IAE"}
-STYLE = {"peer_dp45": ("k", "o", "Boost.Odeint dopri5 (peer, no events)")}
+STYLE = {"lean_peer_dp45": ("k", "o", "lean peer: Boost.Odeint dopri5 over its own right-hand side"),
+         "peer_dp45": ("0.6", "x", "Boost.Odeint dopri5 over settle's model (not lean)")}
+PEERS = ("lean_peer_dp45", "peer_dp45")
+# The peer a case's ratios are read against: the lean one where it exists.
+def peer_of(rows, case):
+    have = {r["method"] for r in rows if r["case"] == case}
+    return next((p for p in PEERS if p in have), None)
 
 
 def run_benchmark(path):
@@ -54,7 +60,7 @@ def load(path):
 
 
 def draw(rows, out):
-    methods = sorted({r["method"] for r in rows}, key=lambda m: (m != "peer_dp45", m))
+    methods = sorted({r["method"] for r in rows}, key=lambda m: (m not in PEERS, m))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     fig, axes = plt.subplots(len(MEASURES), len(CASES), figsize=(12, 9), squeeze=False)
     for j, (case, title) in enumerate(CASES.items()):
@@ -67,23 +73,67 @@ def draw(rows, out):
                     continue
                 c, mk, name = STYLE.get(m, (colours[k % len(colours)], "s", f"settle {m}"))
                 ax.loglog([p[1] for p in pts], [p[2] for p in pts], marker=mk, color=c, label=name,
-                          linestyle="--" if m == "peer_dp45" else "-")
+                          linestyle="--" if m in PEERS else "-")
             ax.set_title(title, fontsize=10)
             ax.set_xlabel("wall time [s]")
             ax.set_ylabel(label)
             ax.grid(True, which="both", alpha=0.3)
-    axes[0][0].legend(fontsize=8)
+    axes[0][0].legend(fontsize=7, loc="upper right")  # the slow, inaccurate corner holds no point
     fig.suptitle("Work-precision: error against a tight run (verner56, rtol 1e-12) for rtol 1e-5 … 1e-11",
                  fontsize=11)
     fig.tight_layout()
     for ext in ("png", "svg"):
         fig.savefig(f"{out}.{ext}", dpi=110)
     with open(f"{out}.md", "w") as f:
-        f.write("| case | method | rtol | wall [s] | rhs | steps | err e1 [rad] | err IAE | err ISV |\n")
+        f.write(ratio_table(rows))
+        f.write("\n| case | method | rtol | wall [s] | rhs | steps | err e1 [rad] | err IAE | err ISV |\n")
         f.write("|---|---|---|---|---|---|---|---|---|\n")
         for r in sorted(rows, key=lambda r: (r["case"], r["method"], -r["rtol"])):
             f.write(f"| {r['case']} | {r['method']} | {r['rtol']:.0e} | {r['wall']:.3f} | {r['rhs']:.0f} | "
                     f"{r['steps']:.0f} | {r['err_e1']:.2e} | {r['err_iae']:.2e} | {r['err_isv']:.2e} |\n")
+
+
+def peer_time_at(pts, err):
+    """The peer's wall time at error `err`, interpolated log-log on its (error, time) points;
+    None when err is below the peer's best error (it never gets there)."""
+    import math
+    pts = sorted(pts)  # by error
+    if not pts or err < pts[0][0]:
+        return None
+    if err >= pts[-1][0]:
+        return pts[-1][1]
+    for (e0, t0), (e1, t1) in zip(pts, pts[1:]):
+        if e0 <= err <= e1:
+            if e1 == e0:
+                return min(t0, t1)
+            w = (math.log(err) - math.log(e0)) / (math.log(e1) - math.log(e0))
+            return math.exp(math.log(t0) + w * (math.log(t1) - math.log(t0)))
+    return None
+
+
+def ratio_table(rows):
+    """settle against its case's peer at equal accuracy (max |Δe1|): the peer's time at settle's
+    error over settle's time (> 1: settle is faster)."""
+    out = ["| case | settle method | rtol | its err e1 [rad] | settle wall [s] | peer | peer wall at that error [s] | ratio |",
+           "|---|---|---|---|---|---|---|---|"]
+    for case in CASES:
+        peer = peer_of(rows, case)
+        if not peer:
+            continue
+        # The peer's time to reach an error at most e: its fastest run with an error <= e.
+        raw = sorted((r["err_e1"], r["wall"]) for r in rows if r["case"] == case and r["method"] == peer and r["err_e1"] > 0)
+        front, best = [], float("inf")
+        for e, t in raw:
+            if t < best:
+                front.append((e, t))
+                best = t
+        for r in sorted((r for r in rows if r["case"] == case and r["method"] not in PEERS), key=lambda r: (r["method"], -r["rtol"])):
+            t = peer_time_at(front, r["err_e1"])
+            ratio = f"{t / r['wall']:.2f}x" if t else "beyond the peer's best"
+            out.append(f"| {case} | {r['method']} | {r['rtol']:.0e} | {r['err_e1']:.2e} | {r['wall']:.3f} | {peer} | "
+                       f"{t:.3f} |  {ratio} |" if t else
+                       f"| {case} | {r['method']} | {r['rtol']:.0e} | {r['err_e1']:.2e} | {r['wall']:.3f} | {peer} | – | {ratio} |")
+    return "\n".join(out) + "\n"
 
 
 def main():
