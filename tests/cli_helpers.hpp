@@ -54,6 +54,25 @@ inline int run_interrupted(const std::vector<std::string>& args, int after_ms, i
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
+// This test process's own scratch directory (settle_test_<stem>_<pid> in the temporary
+// directory), made on first use and removed with everything in it when the process exits.
+inline const std::filesystem::path& scratch_dir(const std::string& stem) {
+  struct Dir {
+    std::filesystem::path path;
+    explicit Dir(const std::string& s)
+        : path(std::filesystem::temp_directory_path() / ("settle_test_" + s + "_" + std::to_string(::getpid()))) {
+      std::filesystem::remove_all(path);
+      std::filesystem::create_directories(path);
+    }
+    ~Dir() {
+      std::error_code ec;
+      std::filesystem::remove_all(path, ec);
+    }
+  };
+  static const Dir d(stem);
+  return d.path;
+}
+
 inline std::string slurp(const std::filesystem::path& p) {
   std::ifstream f(p, std::ios::binary);
   std::ostringstream s;

@@ -30,22 +30,7 @@ namespace {
 
 const std::string kApproach = std::string(SETTLE_SOURCE_DIR) + "/data/campaigns/approach_reaching.toml";
 
-fs::path scratch() {
-  static const fs::path d = [] {
-    fs::path p = fs::temp_directory_path() / ("settle_test_campaign_" + std::to_string(::getpid()));
-    fs::create_directories(p);
-    return p;
-  }();
-  return d;
-}
-
-struct Cleanup : ::testing::Environment {
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(scratch(), ec);
-  }
-};
-const auto* const kCleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
+fs::path scratch() { return settle_test::scratch_dir("campaign"); }
 
 // A campaign file in the scratch directory over the shipped approach-law scenario.
 std::string write_campaign(const std::string& name, const std::string& body) {

@@ -25,23 +25,7 @@ using settle_test::slurp;
 
 namespace {
 
-fs::path scratch() {
-  static const fs::path d = [] {
-    const fs::path p = fs::temp_directory_path() / ("settle_hardening_" + std::to_string(::getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p;
-  }();
-  return d;
-}
-
-struct Cleanup : ::testing::Environment {
-  void TearDown() override {
-    std::error_code ec;
-    fs::remove_all(scratch(), ec);
-  }
-};
-const auto* const kCleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
+fs::path scratch() { return settle_test::scratch_dir("hardening"); }
 
 std::string write(const std::string& name, const std::string& text) {
   const fs::path p = scratch() / name;
