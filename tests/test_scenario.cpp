@@ -626,6 +626,16 @@ TEST(Scenario, ResolvedNumbersAreTheShortestThatRoundTrip) {
     const Scenario again = parse_scenario(s.resolved_toml, "resolved.toml");
     EXPECT_EQ(again.resolved_toml, s.resolved_toml) << name;
   }
+  // Arrays of tables and strings that need quoting read back too.
+  const Scenario terms = parse_scenario(
+      "[scenario]\nname = \"it's \\\"quoted\\\" \\u00e9\"\n[disturbance]\nkind = \"sinusoids\"\n"
+      "[[disturbance.terms]]\njoint = 1\namplitude = 0.1\nomega = 3.0\n[[disturbance.terms]]\njoint = 2\namplitude = 2.5\nomega = 0.7\nphase = 0.3\n",
+      "x.toml");
+  const Scenario terms_again = parse_scenario(terms.resolved_toml, "resolved.toml");
+  EXPECT_EQ(terms_again.resolved_toml, terms.resolved_toml);
+  EXPECT_EQ(terms_again.name, "it's \"quoted\" \u00e9");
+  EXPECT_NE(terms.resolved_toml.find("[[disturbance.terms]]"), std::string::npos) << terms.resolved_toml;
+  EXPECT_NE(terms.resolved_toml.find("amplitude = 0.1\n"), std::string::npos) << terms.resolved_toml;
   const Scenario p = parse_scenario("[controller]\neps1 = [0.2, 0.1]\n[plant]\ng = 9.8\n", "x.toml");
   EXPECT_NE(p.resolved_toml.find("eps1 = [ 0.2, 0.1 ]"), std::string::npos) << p.resolved_toml;
   EXPECT_NE(p.resolved_toml.find("g = 9.8\n"), std::string::npos) << p.resolved_toml;
