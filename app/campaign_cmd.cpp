@@ -60,6 +60,11 @@ Prepared prepare(const CampaignArgs& a, const std::string& out, bool coordinator
   if (const std::string why = data::output_path_problem(out, a.campaign, "campaign", a.falsify ? "settle-falsification" : "settle-campaign"); !why.empty())
     throw data::InputError(fmt::format("-o {}: cannot write the output there ({})", out, why));
   if (a.falsify) {
+    const std::filesystem::path o(out);
+    if (const std::string why = data::beside_output_problem((o.parent_path() / o.stem()).string() + ".counterexample.toml",
+                                                             campaign::kCounterexampleMarker);
+        !why.empty())
+      throw data::InputError(fmt::format("-o {}: cannot write beside it ({})", out, why));
     if (!p.spec.falsify.present)
       throw data::InputError(fmt::format("{}: falsify: missing (--falsify needs a [falsify] table naming the claim)", a.campaign));
     if (a.resume || p.shard.of > 1 || a.max_samples > 0 || campaign::mpi_launched())

@@ -30,6 +30,10 @@ std::string duration(double s) {
 }
 
 // The output files beside tune.h5: STEM.best.toml, STEM.summary.md, STEM.convergence.png/.svg.
+// How the files beside the record begin (and so how settle knows its own earlier ones).
+constexpr const char* kBestMarker = "# Written by settle tune (";
+constexpr const char* kSummaryMarker = "# settle tune: ";
+
 std::string beside(const std::string& h5, const std::string& suffix) {
   fs::path p(h5);
   return (p.parent_path() / (p.stem().string() + suffix)).string();
@@ -102,7 +106,7 @@ std::pair<std::size_t, const Evaluation*> suspect_evaluations(const Evaluator& e
 
 std::string summary_table(const Spec& spec, const Summary& sum, const Evaluation& best, std::size_t evaluations) {
   const std::size_t P = spec.parts.size();
-  std::string out = fmt::format("# settle tune: {}\n\n", spec.name);
+  std::string out = fmt::format("{}{}\n\n", kSummaryMarker, spec.name);
   out += fmt::format("Best of {} evaluations ({}{}): objective {:.6g} against {:.6g} at the start ({} over the training "
                      "set; each part is normalised by its value at the start).\n\n",
                      evaluations, to_string(spec.settings.algorithm),
@@ -157,9 +161,9 @@ std::string summary_table(const Spec& spec, const Summary& sum, const Evaluation
 std::string best_toml(const Spec& spec, const Evaluation& best, std::size_t index, double start_objective) {
   const data::Scenario sc = spec.scenario({"", {}}, best.x);  // tuning.set is part of the base
   std::string head = fmt::format(
-      "# Written by settle tune ({}) from {}: the base scenario {} (with tuning.set) and the tuned gains of evaluation {}\n"
+      "{}{}) from {}: the base scenario {} (with tuning.set) and the tuned gains of evaluation {}\n"
       "# (objective {:.6g}; {:.6g} at the start). Run it with settle simulate or settle verify.\n",
-      data::kVersion, spec.path, spec.base_path, index + 1, best.objective, start_objective);
+      kBestMarker, data::kVersion, spec.path, spec.base_path, index + 1, best.objective, start_objective);
   for (const auto& o : spec.overrides(best.x)) head += "#   " + o + "\n";
   return head + "\n" + sc.resolved_toml;
 }
@@ -186,6 +190,11 @@ int tune_main(const TuneArgs& a) {
       fmt::print(stderr, "settle: -o {}: cannot write the tuning record there ({})\n", out, why);
       return false;
     }
+    for (const auto& [suffix, marker] : {std::pair{".best.toml", kBestMarker}, std::pair{".summary.md", kSummaryMarker}})
+      if (const std::string why = data::beside_output_problem(beside(out, suffix), marker); !why.empty()) {
+        fmt::print(stderr, "settle: -o {}: cannot write beside it ({})\n", out, why);
+        return false;
+      }
     return true;
   };
   if (a.resume.empty() && !check_output()) return 2;

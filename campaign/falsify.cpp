@@ -213,7 +213,7 @@ std::string counterexample_toml(const Spec& spec, const Falsification& f) {
                               t.x.begin() + static_cast<std::ptrdiff_t>((t.worst + 1) * t.d));
   const data::Scenario sc = spec.scenario(x);
   const Claim& c = spec.claims[spec.falsify.claim];
-  std::string head = fmt::format("# The worst case settle campaign --falsify found for claim \"{}\" ({}) of {}:\n", c.name, c.describe(), spec.path);
+  std::string head = fmt::format("{} for claim \"{}\" ({}) of {}:\n", kCounterexampleMarker, c.name, c.describe(), spec.path);
   head += fmt::format("# robustness {:.9g} ({}), at simulation {} of the {} search, with\n", t.robustness[t.worst],
                       t.robustness[t.worst] < 0 ? "violated" : "not violated", t.worst + 1, t.method);
   head += "#   " + inputs_at(spec, t, t.worst) + "\n";

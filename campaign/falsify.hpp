@@ -46,8 +46,9 @@ Falsification falsify(const Spec& spec, int threads, const std::function<void(co
 void write_falsification(const std::string& path, const Spec& spec, const Falsification& f);
 
 // The worst input found, as a runnable scenario: the base scenario resolved at that input, with
-// a header saying where it comes from.
+// a header saying where it comes from, which begins with kCounterexampleMarker.
 std::string counterexample_toml(const Spec& spec, const Falsification& f);
+inline constexpr const char* kCounterexampleMarker = "# The worst case settle campaign --falsify found";
 
 // The terminal comparison of the two searches.
 std::string falsification_table(const Spec& spec, const Falsification& f);

@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <string>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -312,6 +313,21 @@ std::string last_line(const std::string& out) {
   std::string last = nl == std::string::npos ? out : out.substr(0, nl + 1);
   if (const auto p = last.rfind('\n'); p != std::string::npos) last = last.substr(p + 1);
   return last;
+}
+
+std::string beside_output_problem(const std::string& path, const std::string& marker) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(path, ec);
+  if (!fs::exists(st)) return "";
+  if (!fs::is_regular_file(fs::status(path, ec))) return fmt::format("{} exists and is not a regular file", path);
+  std::string head(marker.size(), '\0');
+  std::ifstream in(path, std::ios::binary);
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  if (!in || head != marker)
+    return fmt::format("{} exists and is not settle's (it does not begin \"{}\"); settle replaces only its own earlier "
+                       "output: remove it or choose another name", path, marker);
+  return "";
 }
 
 double physical_memory_mb() {

@@ -70,6 +70,12 @@ std::vector<std::string> written_figures(const std::string& out);
 std::string output_path_problem(const std::string& out, const std::string& input, const std::string& input_noun,
                                 const std::string& own_format);
 
+// Why a text file that settle writes beside its main output (tune's STEM.best.toml and
+// STEM.summary.md, falsify's STEM.counterexample.toml) cannot replace what is at `path` ("" when
+// it can): it exists and is not a regular file, or does not begin with `marker`, the start of
+// what settle writes there. Checked before any work, as output_path_problem.
+std::string beside_output_problem(const std::string& path, const std::string& marker);
+
 // The root attribute `format` of a settle HDF5 file ("settle-run", "settle-tune",
 // "settle-campaign", ...); "" for anything else (no file, not HDF5, no such attribute).
 std::string settle_file_format(const std::string& path);

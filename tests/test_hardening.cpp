@@ -92,6 +92,26 @@ TEST(Hardening, EveryOutputRefusesToReplaceWhatIsNotItsOwn) {
   // settle's own earlier output of the same kind is replaced.
   EXPECT_EQ(sh(bin() + " simulate " + scen("approach_fig3") + " --t-final 0.2 -o " + run).code, 0);
   EXPECT_NE(slurp(run), run_bytes);
+  // The files beside an output: tune's STEM.best.toml and STEM.summary.md, falsify's
+  // STEM.counterexample.toml. Settle's own are replaced by a second run; a user's are not.
+  const std::string rec = (scratch() / "tr.h5").string();
+  ASSERT_EQ(sh(bin() + " tune " + t + " -q --no-figures -o " + rec).code, 0);
+  ASSERT_EQ(sh(bin() + " tune " + t + " -q --no-figures -o " + rec).code, 0);
+  for (const char* suffix : {".best.toml", ".summary.md"}) {
+    const std::string mine = (scratch() / (std::string("tu") + suffix)).string();
+    std::ofstream(mine) << "my own notes\n";
+    const std::string other = (scratch() / "tu.h5").string();
+    expect_refused(sh(bin() + " tune " + t + " -q --no-figures -o " + other), "settle replaces only its own earlier output",
+                   std::string("tune beside ") + suffix);
+    EXPECT_EQ(slurp(mine), "my own notes\n");
+    EXPECT_FALSE(fs::exists(other));
+    fs::remove(mine);
+  }
+  const std::string falsify = write("f.toml", slurp(c) + "[[claim]]\nkind = \"status_ok\"\n[falsify]\nbudget = 4\n");
+  std::ofstream(scratch() / "fz.counterexample.toml") << "my own scenario\n";
+  expect_refused(sh(bin() + " campaign " + falsify + " --falsify --no-figures -o " + (scratch() / "fz.h5").string()),
+                 "settle replaces only its own earlier output", "falsify beside");
+  EXPECT_EQ(slurp(scratch() / "fz.counterexample.toml"), "my own scenario\n");
 }
 
 // A FIFO would block open() or dlopen() forever: every reader refuses what is not a regular
