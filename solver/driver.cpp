@@ -7,7 +7,6 @@
 #include <nvector/nvector_serial.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -178,8 +177,7 @@ Summary Driver::run() {
                                  " at t = " + std::to_string(tc) + " s";
         } else if (rhs_budget_hit_) {
           rec_.summary.status = Status::StepLimit;
-          rec_.summary.message = "right-hand-side budget of " + std::to_string(opts_.max_rhs_evals) +
-                                 " evaluations (solver.max_rhs_evals) reached at t = " + std::to_string(tc) + " s";
+          rec_.summary.message = rhs_budget_message(opts_, tc);
         } else if (too_much_work(flag)) {
           rec_.summary.status = Status::StepLimit;
           rec_.summary.message = "step limit of " + std::to_string(opts_.max_steps) +
@@ -224,8 +222,7 @@ Summary Driver::run() {
       if (opts_.max_wall_seconds > 0 && rec_.summary.status == Status::Ok &&
           wall_clock_now() - wall0 > opts_.max_wall_seconds) {
         rec_.summary.status = Status::WallLimit;
-        rec_.summary.message = "wall-time limit of " + std::to_string(opts_.max_wall_seconds) +
-                               " s reached at t = " + std::to_string(t) + " (undecided: where it stops depends on the machine)";
+        rec_.summary.message = wall_limit_message(opts_, t);
       }
     }
   } catch (const NotTheModel& e) {
@@ -269,6 +266,21 @@ void finish_guarded(Recorder& rec, double t, bool model_threw) {
       rec.summary.message += "; " + m;
     }
   }
+}
+
+std::string rhs_budget_message(const Options& o, double t) {
+  return "right-hand-side budget of " + std::to_string(o.max_rhs_evals) + " evaluations (solver.max_rhs_evals) reached at t = " +
+         std::to_string(t) + " s";
+}
+
+std::string wall_limit_message(const Options& o, double t) {
+  return "wall-time limit of " + std::to_string(o.max_wall_seconds) + " s reached at t = " + std::to_string(t) +
+         " (undecided: where it stops depends on the machine)";
+}
+
+std::string diverged_message(const RootSpec& r, double t, bool at_start) {
+  return std::string(at_start ? "diverged at the start: " : "diverged: ") + r.description + " at t = " + std::to_string(t) +
+         (r.component >= 0 ? " (component " + std::to_string(r.component + 1) + ")" : "");
 }
 
 std::string model_exception_message(double t) {

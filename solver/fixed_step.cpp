@@ -2,7 +2,6 @@
 // the Simulink ode1/ode4 settings (SOLVER.md, "Fixed-step"). As in Simulink without
 // zero-crossing detection, every piecewise function takes its branch from the state at each
 // stage; no event is located. Branch changes between steps are counted as unlocated events.
-#include <chrono>
 #include <cmath>
 
 #include "solver/internal.hpp"
@@ -99,14 +98,12 @@ class FixedStep {
         if (opts_.max_wall_seconds > 0 && rec_.summary.status == Status::Ok &&
             wall_clock_now() - wall0 > opts_.max_wall_seconds) {
           rec_.summary.status = Status::WallLimit;
-          rec_.summary.message = "wall-time limit reached at t = " + std::to_string(t) +
-                                 " (undecided: where it stops depends on the machine)";
+          rec_.summary.message = wall_limit_message(opts_, t);
         }
         if (opts_.max_rhs_evals > 0 && rec_.summary.stats.rhs_evals >= opts_.max_rhs_evals && k + 1 < nsteps &&
             rec_.summary.status == Status::Ok) {
           rec_.summary.status = Status::StepLimit;
-          rec_.summary.message = "right-hand-side budget of " + std::to_string(opts_.max_rhs_evals) +
-                                 " evaluations (solver.max_rhs_evals) reached at t = " + std::to_string(t) + " s";
+          rec_.summary.message = rhs_budget_message(opts_, t);
         }
         if (rec_.summary.stats.steps >= opts_.max_steps && k + 1 < nsteps) {
           rec_.summary.status = Status::StepLimit;

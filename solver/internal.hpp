@@ -173,6 +173,12 @@ Summary integrate_fixed_step(HybridSystem& sys, const Options& opts, Observer* o
 // exception never crosses the integrator's C frames, nor leaves the solver: it ends the run as
 // a solver failure with this message.
 std::string model_exception_message(double t);
+// The runs' limits, in one wording for every driver: the right-hand-side budget reached at t
+// (status StepLimit), the wall clock's safety net at t (WallLimit, undecided), and a divergence
+// root r that fired at t (Diverged; `at_start` when the run started beyond it).
+std::string rhs_budget_message(const Options& o, double t);
+std::string wall_limit_message(const Options& o, double t);
+std::string diverged_message(const RootSpec& r, double t, bool at_start);
 // In the catch-all of a driver's loop: the model threw at t, so the run ends as a solver
 // failure, whose message is `known` (a callback's own record of it) or model_exception_message.
 void fail_with_model_exception(Recorder& rec, double t, const std::string& known = {});

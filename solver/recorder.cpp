@@ -169,8 +169,7 @@ void Recorder::start(double t0) {
     const RootSpec& r = sys_.roots()[i];
     if (r.diverges && g1[i] >= 0.0) {
       summary.status = Status::Diverged;
-      summary.message = "diverged at the start: " + r.description + " at t = " + std::to_string(t0) +
-                        (r.component >= 0 ? " (component " + std::to_string(r.component + 1) + ")" : "");
+      summary.message = diverged_message(r, t0, true);
     }
   }
 }
@@ -667,8 +666,7 @@ void Recorder::stop_at_terminal(double t) {
     if (!r.terminal) continue;
     if (r.diverges) {
       summary.status = Status::Diverged;
-      summary.message = "diverged: " + r.description + " at t = " + std::to_string(t) +
-                        (r.component >= 0 ? " (component " + std::to_string(r.component + 1) + ")" : "");
+      summary.message = diverged_message(r, t, false);
     } else {
       summary.status = Status::Terminated;
       summary.message = "terminal root " + r.kind + " at t = " + std::to_string(t);
